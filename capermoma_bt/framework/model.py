@@ -1,0 +1,135 @@
+"""The one in-memory tree model that XML (BehaviorTree.CPP v4) and YAML files load into.
+
+The model is plain data: node type IDs, instance names, attribute values as strings (exactly
+as a BehaviorTree.CPP XML attribute would hold them, ``{key}`` for blackboard references),
+children, and where in which file each node was written, so that validation can point at
+``file:line:column``. Loading from XML and from YAML gives equal models for the same tree
+(locations are not part of equality).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterator
+
+#: BehaviorTree.CPP's format version we read and write.
+BTCPP_FORMAT = "4"
+
+#: The attribute of a <SubTree> node that names the tree it includes.
+SUBTREE_ID_ATTR = "ID"
+#: The BehaviorTree.CPP v4 attribute that remaps every port of a subtree to the same name.
+AUTOREMAP_ATTR = "_autoremap"
+
+
+@dataclass(frozen=True)
+class SourceLocation:
+    """Where a node was written: file, 1-based line and column."""
+
+    file: str
+    line: int
+    column: int = 1
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+@dataclass
+class NodeModel:
+    """One node of a tree.
+
+    Attributes:
+        id: the node type (``Sequence``, ``Explore``, ``SubTree``, ...).
+        name: the instance name (BehaviorTree.CPP's ``name`` attribute); ``None`` when not given.
+        params: every other attribute, port values and remappings, as strings in file order.
+            For a ``SubTree`` node, ``params["ID"]`` names the included tree and the rest are
+            its port remappings (and ``_autoremap``).
+        children: child nodes in order.
+        location: where the node was written (not compared).
+    """
+
+    id: str
+    name: str | None = None
+    params: dict[str, str] = field(default_factory=dict)
+    children: list["NodeModel"] = field(default_factory=list)
+    location: SourceLocation | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def is_subtree(self) -> bool:
+        return self.id == "SubTree"
+
+    @property
+    def subtree_id(self) -> str | None:
+        return self.params.get(SUBTREE_ID_ATTR) if self.is_subtree else None
+
+    @property
+    def label(self) -> str:
+        """The name shown to people: the instance name, else the type."""
+        return self.name or self.id
+
+    def walk(self) -> Iterator["NodeModel"]:
+        """This node and all below it, depth first, in order."""
+        yield self
+        for child in self.children:
+            yield from child.walk()
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"id": self.id}
+        if self.name is not None:
+            out["name"] = self.name
+        if self.params:
+            out["params"] = dict(self.params)
+        if self.children:
+            out["children"] = [c.to_dict() for c in self.children]
+        return out
+
+
+@dataclass
+class TreePort:
+    """A port a tree declares for itself (BehaviorTree.CPP's TreeNodesModel <SubTree> ports)."""
+
+    name: str
+    direction: str = "input"  # input | output | inout
+    default: str | None = None
+    description: str = ""
+
+
+@dataclass
+class TreeDefinition:
+    """One ``<BehaviorTree ID=...>``: a single root node, and the ports it declares."""
+
+    id: str
+    root: NodeModel | None
+    ports: list[TreePort] = field(default_factory=list)
+    location: SourceLocation | None = field(default=None, compare=False, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"id": self.id, "root": self.root.to_dict() if self.root else None}
+        if self.ports:
+            out["ports"] = [p.__dict__.copy() for p in self.ports]
+        return out
+
+
+@dataclass
+class TreeDocument:
+    """A tree file: several trees, one of them the main tree."""
+
+    trees: dict[str, TreeDefinition] = field(default_factory=dict)
+    main_tree: str | None = None
+    source: str | None = field(default=None, compare=False, repr=False)
+    location: SourceLocation | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def main(self) -> TreeDefinition:
+        """The tree to execute: ``main_tree`` or, when there is only one, that one."""
+        if self.main_tree is not None:
+            return self.trees[self.main_tree]
+        if len(self.trees) == 1:
+            return next(iter(self.trees.values()))
+        raise KeyError("no main tree: set main_tree_to_execute")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "format": BTCPP_FORMAT,
+            "main_tree": self.main_tree,
+            "trees": [t.to_dict() for t in self.trees.values()],
+        }

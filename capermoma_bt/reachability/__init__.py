@@ -1,0 +1,1 @@
+"""capermoma_bt.reachability"""
