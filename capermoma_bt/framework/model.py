@@ -45,6 +45,8 @@ class NodeModel:
             its port remappings (and ``_autoremap``).
         children: child nodes in order.
         location: where the node was written (not compared).
+        param_locations: where each attribute in ``params`` was written, by name (not compared;
+            empty for nodes built in code). Validation points at these for port errors.
     """
 
     id: str
@@ -52,6 +54,7 @@ class NodeModel:
     params: dict[str, str] = field(default_factory=dict)
     children: list["NodeModel"] = field(default_factory=list)
     location: SourceLocation | None = field(default=None, compare=False, repr=False)
+    param_locations: dict[str, SourceLocation] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def is_subtree(self) -> bool:
@@ -111,12 +114,18 @@ class TreeDefinition:
 
 @dataclass
 class TreeDocument:
-    """A tree file: several trees, one of them the main tree."""
+    """A tree file: several trees, one of them the main tree.
+
+    ``problems`` holds what a loader found that the model cannot represent (a duplicate
+    BehaviorTree ID, a tree with several roots) when it was asked to load leniently; it holds
+    :class:`capermoma_bt.framework.validate.Diagnostic` objects and validation reports them first.
+    """
 
     trees: dict[str, TreeDefinition] = field(default_factory=dict)
     main_tree: str | None = None
     source: str | None = field(default=None, compare=False, repr=False)
     location: SourceLocation | None = field(default=None, compare=False, repr=False)
+    problems: list[Any] = field(default_factory=list, compare=False, repr=False)
 
     @property
     def main(self) -> TreeDefinition:

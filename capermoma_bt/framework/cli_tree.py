@@ -1,0 +1,108 @@
+"""``capermoma tree ...``: validate, convert, show and export tree files."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from capermoma_bt.errors import UserError
+from capermoma_bt.framework.catalog import NodeCatalog
+from capermoma_bt.framework.control_specs import control_catalog
+from capermoma_bt.framework.display import render_text, to_json, write_graph
+from capermoma_bt.framework.groot import exported_specs, tree_nodes_model_xml
+from capermoma_bt.framework.tree_common import TreeFileError
+from capermoma_bt.framework.treefile import convert, load_tree, write_text_atomic
+from capermoma_bt.framework.validate import validate
+
+
+def _catalog() -> NodeCatalog:
+    """Every node type there is: the plugin registry's catalogue (control nodes and installed
+    skills), or the control nodes alone where the registry is not built yet."""
+    try:
+        from capermoma_bt.framework.registry import load_catalog
+    except ModuleNotFoundError as err:
+        if err.name != "capermoma_bt.framework.registry":
+            raise
+        return control_catalog()
+    return load_catalog()
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``capermoma tree`` and its subcommands."""
+    tree = subparsers.add_parser("tree", help="validate, convert, show and export tree files",
+                                 description="Tree files: BehaviorTree.CPP v4 XML or YAML (docs/tree-files.md).")
+    sub = tree.add_subparsers(dest="tree_command", metavar="SUBCOMMAND")
+    tree.set_defaults(func=lambda args: (tree.print_help(), 2)[1])
+
+    p = sub.add_parser("validate", help="check a tree file against the installed nodes (exit 0 sound, 2 not)")
+    p.add_argument("file", metavar="FILE", help="a .xml or .yaml tree file")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--external-key", metavar="KEY", action="append", default=[],
+                   help="a root blackboard key the runner sets before the first tick (repeatable)")
+    p.set_defaults(func=_validate)
+
+    p = sub.add_parser("convert", help="convert a tree file between XML and YAML (formats by extension)")
+    p.add_argument("src", metavar="A", help="the tree file to read (.xml/.yaml/.yml)")
+    p.add_argument("dst", metavar="B", help="the tree file to write (.xml/.yaml/.yml)")
+    p.set_defaults(func=_convert)
+
+    p = sub.add_parser("show", help="show a tree as text, as the model's JSON, or as a graph")
+    p.add_argument("file", metavar="FILE", help="a .xml or .yaml tree file")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--json", action="store_true", help="print the tree model as JSON")
+    group.add_argument("--dot", metavar="OUT", help="write a graph: OUT.svg, OUT.png or OUT.pdf (drawn), OUT.dot")
+    p.set_defaults(func=_show)
+
+    p = sub.add_parser("export-groot", help="write the TreeNodesModel of every installed node for Groot2")
+    p.add_argument("out", metavar="OUT.xml", help="the file to write")
+    p.set_defaults(func=_export_groot)
+
+
+def _validate(args: argparse.Namespace) -> int:
+    try:
+        doc = load_tree(args.file, strict=False)
+        diagnostics = validate(doc, _catalog(), args.external_key)
+    except TreeFileError as err:
+        diagnostics = [err.diagnostic]
+    if args.json:
+        print(json.dumps({"file": args.file, "ok": not diagnostics,
+                          "diagnostics": [d.to_dict() for d in diagnostics]}, indent=2))
+    else:
+        for diagnostic in diagnostics:
+            print(diagnostic)
+        if diagnostics:
+            count = len(diagnostics)
+            print(f"{args.file}: {count} problem{'s' if count != 1 else ''}; the tree is not sound", file=sys.stderr)
+        else:
+            nodes = sum(len(list(t.root.walk())) for t in doc.trees.values() if t.root)
+            print(f"{args.file}: sound ({len(doc.trees)} tree{'s' if len(doc.trees) != 1 else ''}, {nodes} nodes)")
+    return 2 if diagnostics else 0
+
+
+def _convert(args: argparse.Namespace) -> int:
+    doc = convert(args.src, args.dst, _catalog())
+    print(f"wrote {args.dst} ({len(doc.trees)} tree{'s' if len(doc.trees) != 1 else ''})")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    doc = load_tree(args.file)
+    if args.json:
+        sys.stdout.write(to_json(doc))
+    elif args.dot:
+        write_graph(doc, args.dot, _catalog())
+        print(f"wrote {args.dot}")
+    else:
+        sys.stdout.write(render_text(doc, _catalog()))
+    return 0
+
+
+def _export_groot(args: argparse.Namespace) -> int:
+    if not args.out.lower().endswith(".xml"):
+        raise UserError(f"{args.out}: a Groot2 node model is an XML file; name it .xml")
+    catalog = _catalog()
+    write_text_atomic(args.out, tree_nodes_model_xml(catalog))
+    print(f"wrote {args.out} ({len(exported_specs(catalog))} node types for Groot2)")
+    return 0
+

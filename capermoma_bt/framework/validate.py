@@ -1,0 +1,569 @@
+"""Validation of a loaded tree against the node catalogue, before anything ticks.
+
+Every problem becomes a :class:`Diagnostic` with ``file:line:column``, what is wrong and what to
+do. Checked: the main tree, empty trees and trees with several roots, unknown node IDs (with a
+did-you-mean), the number of children, missing required and unknown ports, literals that do not
+convert to the port's type, BT.CPP script attributes we do not run, SubTree IDs, remappings and
+recursion, and the data flow: every ``{key}`` an input port reads must be written by some node's
+output port, a SubTree remapping, a tree port declaration, a SetBlackboard, or the runner
+(``external_keys``), following BehaviorTree.CPP v4's blackboard scoping.
+
+Scoping (as in BehaviorTree.CPP v4): every SubTree instance has its own blackboard. An attribute
+``child="{parent}"`` on the ``<SubTree>`` element makes the subtree's ``{child}`` the including
+tree's ``{parent}``; ``child="literal"`` sets the subtree's ``{child}`` to a constant;
+``_autoremap="true"`` maps every other key of the subtree to the same name outside. ``{@key}``
+always names the root (main tree) blackboard.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+from typing import Iterable
+
+from capermoma_bt.errors import ValidationError
+from capermoma_bt.framework.catalog import CONVERTERS, NodeCatalog, NodeSpec, PortSpec, blackboard_ref, convert_literal
+from capermoma_bt.framework.control_specs import SUBTREE_RESERVED_ATTRS
+from capermoma_bt.framework.model import NodeModel, SourceLocation, TreeDefinition, TreeDocument
+from capermoma_bt.framework.tree_common import SCRIPT_ATTRS, Diagnostic, TreeFileError
+
+__all__ = ["Diagnostic", "TreeFileError", "validate", "check", "close_match"]
+
+#: Names people bring from BehaviorTree.CPP v3, py_trees or other libraries, and what we call them.
+_KNOWN_ALIASES = {
+    "SequenceStar": "SequenceWithMemory",
+    "Selector": "Fallback",
+    "ReactiveSelector": "ReactiveFallback",
+    "SubTreePlus": "SubTree",
+    "Retry": "RetryUntilSuccessful",
+    "Invert": "Inverter",
+    "Succeeder": "ForceSuccess",
+}
+
+_LITERAL_HINTS = {
+    "int": "write a whole number, e.g. 3",
+    "float": "write a number, e.g. 0.5",
+    "bool": "write true or false",
+    "list[float]": "write numbers separated by ';', e.g. 0.1;0.2;0.3",
+    "list[str]": "write items separated by ';'",
+}
+
+
+def close_match(word: str, candidates: Iterable[str]) -> str | None:
+    """The candidate ``word`` was most likely meant to be (case-insensitive first, then difflib)."""
+    pool = list(candidates)
+    for candidate in pool:
+        if candidate.lower() == word.lower():
+            return candidate
+    found = difflib.get_close_matches(word, pool, n=1, cutoff=0.6)
+    return found[0] if found else None
+
+
+def _what(node: NodeModel) -> str:
+    return f"{node.id} '{node.name}'" if node.name else node.id
+
+
+def _is_yaml(doc: TreeDocument) -> bool:
+    return (doc.source or "").lower().endswith((".yaml", ".yml"))
+
+
+def _example(doc: TreeDocument, name: str, value: str) -> str:
+    return f'{name}: "{value}"' if _is_yaml(doc) else f'{name}="{value}"'
+
+
+# --------------------------------------------------------------------------------- data-flow records
+
+@dataclass
+class _Scope:
+    """One blackboard: the main tree's, or one SubTree instance's."""
+
+    number: int
+    tree_id: str
+    parent: "_Scope | None"
+    remap: dict[str, tuple[str, str, bool]] = field(default_factory=dict)  # key -> (kind, value, at_root)
+    autoremap: bool = False
+    call: NodeModel | None = None  # the SubTree element that made it
+
+    def root(self) -> "_Scope":
+        return self if self.parent is None else self.parent.root()
+
+
+_Key = tuple  # ("bb", scope number, key) or ("const", value)
+
+
+@dataclass
+class _Write:
+    key: _Key
+    type_name: str  # "any" when unknown
+    node: NodeModel | None
+    port: str
+    literal: str | None = None  # a constant written (SetBlackboard value, remapped literal, default)
+
+
+@dataclass
+class _Read:
+    key: _Key
+    type_name: str
+    node: NodeModel
+    port: str
+    ref_text: str
+    scope: _Scope
+    location: SourceLocation | None
+
+
+class _Validator:
+    def __init__(self, doc: TreeDocument, catalog: NodeCatalog, external_keys: Iterable[str]) -> None:
+        self.doc = doc
+        self.catalog = catalog
+        self.external_keys = [k.lstrip("@") for k in external_keys]
+        self.out: list[Diagnostic] = []
+        self._seen: set[str] = set()
+        self.writes: list[_Write] = []
+        self.reads: list[_Read] = []
+        self._scopes = 0
+        self.cyclic: set[str] = set()
+
+    def add(self, location: SourceLocation | None, message: str, hint: str = "") -> None:
+        diag = Diagnostic(location, message, hint, self.doc.source)
+        if str(diag) not in self._seen:
+            self._seen.add(str(diag))
+            self.out.append(diag)
+
+    # ------------------------------------------------------------------------------------ document
+
+    def run(self) -> list[Diagnostic]:
+        doc = self.doc
+        for problem in doc.problems:
+            self.add(problem.location, problem.message, problem.hint)
+        if not doc.trees:
+            self.add(doc.location, "the file defines no BehaviorTree",
+                     "add one (see docs/tree-files.md)")
+            return self.out
+        main = self.main_tree()
+        for tree in doc.trees.values():
+            self.check_tree(tree)
+        self.find_cycles()
+        if main is not None:
+            self.flow_from(main, is_main=True)
+        included = {n.subtree_id for t in doc.trees.values() if t.root for n in t.root.walk() if n.is_subtree}
+        for tree in doc.trees.values():  # trees the main tree never includes: checked on their own
+            if tree is not main and tree.id not in included:
+                self.flow_from(tree, is_main=False)
+        self.check_flow()
+        return sorted(self.out, key=Diagnostic.sort_key)
+
+    def main_tree(self) -> TreeDefinition | None:
+        doc = self.doc
+        setting = "main_tree: NAME" if _is_yaml(doc) else 'main_tree_to_execute="NAME" on <root>'
+        if doc.main_tree is None:
+            if len(doc.trees) == 1:
+                return next(iter(doc.trees.values()))
+            self.add(doc.location, f"no main tree: the file defines {len(doc.trees)} trees "
+                                   f"({', '.join(doc.trees)}) and does not say which one runs",
+                     f"set {setting}")
+            return None
+        if doc.main_tree not in doc.trees:
+            guess = close_match(doc.main_tree, doc.trees)
+            self.add(doc.location, f"main tree '{doc.main_tree}' is not defined",
+                     (f"did you mean '{guess}'? " if guess else "") + f"the file defines {', '.join(doc.trees)}")
+            return None
+        return doc.trees[doc.main_tree]
+
+    # ----------------------------------------------------------------------------------- structure
+
+    def check_tree(self, tree: TreeDefinition) -> None:
+        if tree.root is None:
+            self.add(tree.location, f"BehaviorTree '{tree.id}' is empty",
+                     "give it exactly one root node")
+            return
+        for node in tree.root.walk():
+            self.check_node(node)
+
+    def check_node(self, node: NodeModel) -> None:
+        spec = self.catalog.get(node.id)
+        if spec is None:
+            alias = _KNOWN_ALIASES.get(node.id)
+            if alias is not None and alias in self.catalog:
+                hint = f"capermoma_bt calls it '{alias}' (as BehaviorTree.CPP v4 does)"
+            else:
+                guess = close_match(node.id, self.catalog)
+                hint = (f"did you mean '{guess}'? (capermoma plugins list shows what is)" if guess else
+                        "install the plugin that provides it (capermoma plugins list shows what is installed)")
+            self.add(node.location, f"node '{node.id}' is not installed", hint)
+            return
+        self.check_children(node, spec)
+        if node.is_subtree:
+            self.check_subtree_call(node)
+            return
+        for name, value in node.params.items():
+            self.check_param(node, spec, name, value)
+        for port in spec.ports.values():
+            if port.required and port.name not in node.params:
+                desc = f": {port.description}" if port.description else ""
+                self.add(node.location, f"{_what(node)} needs its {port.direction} port '{port.name}' "
+                                        f"({port.type_name}{desc})",
+                         f"set it, e.g. {_example(self.doc, port.name, '{key}' if port.direction != 'input' else '...')}")
+        self.check_parallel(node)
+
+    def check_children(self, node: NodeModel, spec: NodeSpec) -> None:
+        count = len(node.children)
+        too_few = count < spec.min_children
+        too_many = spec.max_children is not None and count > spec.max_children
+        if not (too_few or too_many):
+            return
+        has = f"has {count}" if count else "has none"
+        if spec.max_children == 0:
+            self.add(node.location, f"{_what(node)} is a leaf ({spec.kind}) and takes no children, but {has}",
+                     "move them under a control node such as Sequence")
+        elif spec.id == "RecoveryNode":
+            self.add(node.location, f"{_what(node)} takes exactly 2 children (the action, then its recovery), {has}",
+                     "give it the action to try and the recovery to run when it fails")
+        elif too_many and spec.kind == "Decorator":
+            self.add(node.location, f"{_what(node)} takes exactly 1 child, {has}",
+                     "wrap the children in a Sequence (or a Fallback)")
+        elif spec.kind == "Decorator":
+            self.add(node.location, f"{_what(node)} takes exactly 1 child, {has}", "give it the node it decorates")
+        else:
+            self.add(node.location, f"{_what(node)} takes {spec.children_rule()}, {has}",
+                     "add children, or remove it" if too_few else "remove the extra children")
+
+    def check_param(self, node: NodeModel, spec: NodeSpec, name: str, value: str) -> None:
+        where = node.param_locations.get(name, node.location)
+        if name in SCRIPT_ATTRS:
+            self.add(where, f"'{name}' is a BehaviorTree.CPP script condition, which capermoma_bt does not run",
+                     "express it with a condition node inside a Fallback or Sequence")
+            return
+        if name == "_autoremap":
+            self.add(where, f"{_what(node)} has _autoremap, which only SubTree takes", "remove it")
+            return
+        port = spec.ports.get(name)
+        if port is None:
+            guess = close_match(name, spec.ports)
+            known = ", ".join(spec.ports) if spec.ports else None
+            hint = (f"did you mean '{guess}'? " if guess else "") + \
+                (f"{spec.id}'s ports are: {known}" if known else f"{spec.id} has no ports")
+            self.add(where, f"{_what(node)} has no port '{name}'", hint)
+            return
+        self.check_value(node, port, value, where)
+
+    def check_value(self, node: NodeModel, port: PortSpec, value: str, where: SourceLocation | None) -> None:
+        ref = blackboard_ref(value)
+        if ref is not None:
+            return
+        stripped = value.strip()
+        if stripped.startswith("{") or stripped.endswith("}"):
+            self.add(where, f"'{value}' on port '{port.name}' of {_what(node)} is not a valid blackboard reference",
+                     "write {key} (letters, digits, _ . /), {@key} for the root blackboard, or {=} for the port's name")
+            return
+        if port.direction != "input":
+            if node.id == "SetBlackboard" and port.name == "output_key":
+                return  # BT.CPP writes output_key="name" without braces
+            self.add(where, f"{port.direction} port '{port.name}' of {_what(node)} is given the literal '{value}'",
+                     f"name the blackboard entry it writes, e.g. {_example(self.doc, port.name, '{' + port.name + '}')}")
+            return
+        try:
+            convert_literal(value, port.type)
+        except ValueError as err:
+            hint = _LITERAL_HINTS.get(port.type_name, f"pass it as {{key}} from a node that writes a {port.type_name}")
+            self.add(where, f"port '{port.name}' of {_what(node)} is {port.type_name}: {err}", hint)
+
+    def check_parallel(self, node: NodeModel) -> None:
+        if node.id != "Parallel":
+            return
+        count = len(node.children)
+        for name in ("success_count", "failure_count"):
+            value = node.params.get(name)
+            if value is None or blackboard_ref(value) is not None:
+                continue
+            try:
+                number = int(value)
+            except ValueError:
+                continue  # reported by check_value
+            if number > count:
+                self.add(node.param_locations.get(name, node.location),
+                         f"Parallel {name}={number} can never be reached with {count} children",
+                         f"use 1..{count}, or -1 for all children")
+
+    # ------------------------------------------------------------------------------------ subtrees
+
+    def used_keys(self, tree: TreeDefinition) -> list[str]:
+        """Keys (scope-local, not ``{@...}``) the nodes of ``tree`` reference, in order."""
+        keys: list[str] = []
+        for node in tree.root.walk() if tree.root else ():
+            for name, value in node.params.items():
+                if node.is_subtree and name in SUBTREE_RESERVED_ATTRS:
+                    continue
+                ref = blackboard_ref(value)
+                key = None
+                if ref is not None and not ref[1]:
+                    key = name if ref[0] == "=" else ref[0]
+                elif node.id == "SetBlackboard" and name == "output_key" and value.strip():
+                    key = value.strip()
+                if key is not None and key not in keys:
+                    keys.append(key)
+        return keys
+
+    def check_subtree_call(self, node: NodeModel) -> None:
+        target_id = node.subtree_id
+        if not target_id:
+            self.add(node.location, "SubTree has no ID",
+                     f"name the tree it includes: {_example(self.doc, 'ID', 'TreeName')}")
+            return
+        target = self.doc.trees.get(target_id)
+        if target is None:
+            guess = close_match(target_id, self.doc.trees)
+            self.add(node.param_locations.get("ID", node.location), f"SubTree ID '{target_id}' is not defined",
+                     (f"did you mean '{guess}'? " if guess else "") + f"the file defines {', '.join(self.doc.trees)}")
+            return
+        auto = node.params.get("_autoremap")
+        if auto is not None:
+            try:
+                convert_literal(auto, bool)
+            except ValueError as err:
+                self.add(node.param_locations.get("_autoremap", node.location), f"_autoremap: {err}",
+                         "write true or false")
+        declared = {p.name: p for p in target.ports}
+        known = list(declared) + [k for k in self.used_keys(target) if k not in declared]
+        for name, value in node.params.items():
+            if name in SUBTREE_RESERVED_ATTRS:
+                continue
+            where = node.param_locations.get(name, node.location)
+            if name in SCRIPT_ATTRS:
+                self.add(where, f"'{name}' is a BehaviorTree.CPP script condition, which capermoma_bt does not run",
+                         "express it with a condition node inside a Fallback or Sequence")
+                continue
+            if name not in known:
+                guess = close_match(name, known)
+                uses = f"'{target_id}' uses: {', '.join(known)}" if known else f"'{target_id}' uses no blackboard keys"
+                self.add(where, f"SubTree '{target_id}' has no port or key '{name}' to remap",
+                         (f"did you mean '{guess}'? " if guess else "") + uses)
+                continue
+            ref = blackboard_ref(value)
+            if ref is None and value.strip().startswith("{"):
+                self.add(where, f"'{value}' is not a valid blackboard reference",
+                         "write {key} (letters, digits, _ . /) or {@key} for the root blackboard")
+            elif ref is None and name in declared and declared[name].direction != "input":
+                self.add(where, f"{declared[name].direction} port '{name}' of tree '{target_id}' is remapped "
+                                f"to the literal '{value}'",
+                         f"map it to an entry of the including tree, e.g. {_example(self.doc, name, '{' + name + '}')}")
+
+    def find_cycles(self) -> None:
+        calls: dict[str, list[NodeModel]] = {
+            tree.id: [n for n in tree.root.walk() if n.is_subtree and n.subtree_id in self.doc.trees]
+            for tree in self.doc.trees.values() if tree.root}
+        state: dict[str, int] = {}  # 1 on the path, 2 done
+        reported: set[frozenset[str]] = set()
+
+        def visit(tree_id: str, path: list[str]) -> None:
+            state[tree_id] = 1
+            for call in calls.get(tree_id, ()):
+                target = call.subtree_id
+                assert target is not None
+                if state.get(target) == 1:
+                    cycle = path[path.index(target):] + [target]
+                    self.cyclic.update(cycle)
+                    members = frozenset(cycle)
+                    if members not in reported:
+                        reported.add(members)
+                        self.add(call.location, f"recursive SubTree: {' -> '.join(cycle)}",
+                                 "a tree cannot include itself, directly or through other trees")
+                elif state.get(target) is None:
+                    visit(target, path + [target])
+            state[tree_id] = 2
+
+        for tree_id in self.doc.trees:
+            if tree_id not in state:
+                visit(tree_id, [tree_id])
+
+    # ----------------------------------------------------------------------------------- data flow
+
+    def new_scope(self, tree_id: str, parent: _Scope | None, call: NodeModel | None) -> _Scope:
+        self._scopes += 1
+        return _Scope(self._scopes, tree_id, parent, call=call)
+
+    def resolve(self, scope: _Scope, key: str, at_root: bool) -> _Key:
+        if at_root:
+            return ("bb", scope.root().number, key)
+        if key in scope.remap:
+            kind, value, value_at_root = scope.remap[key]
+            if kind == "const":
+                return ("const", value)
+            assert scope.parent is not None
+            return self.resolve(scope.parent, value, value_at_root)
+        if scope.autoremap and scope.parent is not None:
+            return self.resolve(scope.parent, key, False)
+        return ("bb", scope.number, key)
+
+    def flow_from(self, tree: TreeDefinition, is_main: bool) -> None:
+        scope = self.new_scope(tree.id, None, None)
+        for key in self.external_keys:
+            self.writes.append(_Write(("bb", scope.number, key), "any", None, key))
+        for port in tree.ports:
+            if port.direction == "output":
+                continue
+            if port.default is not None:
+                self.writes.append(_Write(self.resolve(scope, port.name, False), "any", None, port.name,
+                                          literal=port.default))
+            elif not is_main or port.name in self.external_keys:
+                self.writes.append(_Write(self.resolve(scope, port.name, False), "any", None, port.name))
+            else:
+                self.add(tree.location, f"main tree '{tree.id}' declares input port '{port.name}' with no default, "
+                                        "and nothing sets it",
+                         "give the port a default value")
+                self.writes.append(_Write(self.resolve(scope, port.name, False), "any", None, port.name))
+        self.flow_tree(tree, scope, [tree.id])
+
+    def flow_tree(self, tree: TreeDefinition, scope: _Scope, stack: list[str]) -> None:
+        for node in tree.root.walk() if tree.root else ():
+            spec = self.catalog.get(node.id)
+            if spec is None:
+                continue
+            if node.is_subtree:
+                self.flow_subtree(node, scope, stack)
+                continue
+            for name, value in node.params.items():
+                port = spec.ports.get(name)
+                if port is None:
+                    continue
+                where = node.param_locations.get(name, node.location)
+                ref = blackboard_ref(value)
+                if node.id == "SetBlackboard" and name == "output_key":
+                    if ref is None and (not value.strip() or value.strip().startswith("{")):
+                        continue  # empty or malformed: reported by check_value
+                    key = self.resolve(scope, *(ref if ref else (value.strip(), False)))
+                    source = node.params.get("value", "")
+                    literal = source if blackboard_ref(source) is None else None
+                    self.writes.append(_Write(key, "any" if literal is None else "str", node, name, literal))
+                    continue
+                if ref is None:
+                    continue
+                key_name = name if ref[0] == "=" else ref[0]
+                key = self.resolve(scope, key_name, ref[1])
+                if port.direction in ("output", "inout"):
+                    self.writes.append(_Write(key, port.type_name, node, name))
+                if port.direction in ("input", "inout"):
+                    # SetBlackboard copies an entry of any type.
+                    read_type = "any" if node.id == "SetBlackboard" else port.type_name
+                    self.reads.append(_Read(key, read_type, node, name, value.strip(), scope, where))
+
+    def flow_subtree(self, call: NodeModel, parent: _Scope, stack: list[str]) -> None:
+        target_id = call.subtree_id
+        target = self.doc.trees.get(target_id or "")
+        if target is None or target_id in stack or target_id in self.cyclic:
+            return  # reported by check_subtree_call / find_cycles
+        child = self.new_scope(target.id, parent, call)
+        auto = call.params.get("_autoremap", "false")
+        try:
+            child.autoremap = bool(convert_literal(auto, bool))
+        except ValueError:
+            child.autoremap = False
+        for name, value in call.params.items():
+            if name in SUBTREE_RESERVED_ATTRS or name in SCRIPT_ATTRS:
+                continue
+            ref = blackboard_ref(value)
+            if ref is None:
+                child.remap[name] = ("const", value, False)
+                self.writes.append(_Write(("const", value), "any", call, name, literal=value))
+            else:
+                child.remap[name] = ("key", name if ref[0] == "=" else ref[0], ref[1])
+        for port in target.ports:
+            if port.direction == "output":
+                continue
+            key = self.resolve(child, port.name, False)
+            if port.name in child.remap:
+                continue
+            if port.default is not None:
+                self.writes.append(_Write(key, "any", call, port.name, literal=port.default))
+            elif not child.autoremap:
+                self.add(call.location, f"SubTree '{target.id}' needs its input port '{port.name}' "
+                                        "(declared without a default)",
+                         f"pass it in, e.g. {_example(self.doc, port.name, '{' + port.name + '}')}, "
+                         "or give the port a default")
+                self.writes.append(_Write(key, "any", call, port.name))
+        self.flow_tree(target, child, stack + [target.id])
+
+    def check_flow(self) -> None:
+        writers: dict[_Key, list[_Write]] = {}
+        for write in self.writes:
+            writers.setdefault(write.key, []).append(write)
+        for read in self.reads:
+            if read.key[0] == "const":
+                self.check_constant(read, read.key[1])
+                continue
+            found = writers.get(read.key)
+            if not found:
+                self.report_unwritten(read, writers)
+                continue
+            for write in found:
+                if write.literal is not None:
+                    self.check_constant(read, write.literal, write)
+                elif write.type_name not in ("any", read.type_name) and read.type_name != "any" \
+                        and write.node is not None \
+                        and not (write.type_name == "str" and read.type_name in CONVERTERS):
+                    # A string entry converts when read, as in BT.CPP; other mismatches fail at runtime.
+                    self.add(read.location,
+                             f"{_what(read.node)} reads {read.ref_text} as {read.type_name} (port '{read.port}'), "
+                             f"but {_what(write.node)} writes it as {write.type_name} "
+                             f"(port '{write.port}' at {write.node.location})",
+                             "connect ports of the same type, or use another key")
+
+    def check_constant(self, read: _Read, literal: str, write: _Write | None = None) -> None:
+        try:
+            convert_literal(literal, read.type_name if read.type_name != "any" else "any")
+        except ValueError as err:
+            origin = ""
+            if write is not None and write.node is not None:
+                origin = f" (set by {_what(write.node)} at {write.node.param_locations.get(write.port, write.node.location)})"
+            self.add(read.location, f"{_what(read.node)} reads {read.ref_text} as {read.type_name} "
+                                    f"(port '{read.port}'), but its value '{literal}'{origin} does not convert: {err}",
+                     _LITERAL_HINTS.get(read.type_name, "pass a value of the right type"))
+
+    def report_unwritten(self, read: _Read, writers: dict[_Key, list[_Write]]) -> None:
+        scope_no, key = read.key[1], read.key[2]
+        via = ""
+        ref = blackboard_ref(read.ref_text)
+        local = read.port if ref and ref[0] == "=" else (ref[0] if ref else key)
+        if local != key or scope_no != read.scope.number:
+            owner = self._scope_tree(read.scope, scope_no)
+            via = f", remapped to {{{key}}} of tree '{owner}'" if owner else ""
+        candidates = [k[2] for k in writers if k[0] == "bb" and k[1] == scope_no]
+        guess = close_match(key, candidates)
+        tree_id = read.scope.tree_id
+        options = ["write it with an output port or SetBlackboard"]
+        if read.scope.parent is not None:
+            options.append(f"pass it in the SubTree call ({_example(self.doc, local, '{key}')})")
+        options.append(f"declare it as an input port of tree '{tree_id}' with a default")
+        hint = (f"did you mean {{{guess}}}? Otherwise " if guess else "") + \
+            ", ".join(options[:-1]) + f", or {options[-1]}"
+        self.add(read.location, f"{_what(read.node)} reads {read.ref_text} (port '{read.port}'{via}), but nothing "
+                                "writes it (no output port, SetBlackboard, SubTree remapping or tree port)", hint)
+
+    def _scope_tree(self, scope: _Scope, number: int) -> str | None:
+        current: _Scope | None = scope
+        while current is not None:
+            if current.number == number:
+                return current.tree_id
+            current = current.parent
+        return None
+
+
+def validate(doc: TreeDocument, catalog: NodeCatalog, external_keys: Iterable[str] = ()) -> list[Diagnostic]:
+    """Every problem of ``doc`` against ``catalog``, sorted by place in the file.
+
+    Args:
+        doc: a loaded tree (load it with ``strict=False`` to have duplicate IDs and trees with
+            several roots reported here with the rest).
+        catalog: the node types that exist (control nodes and installed skills).
+        external_keys: root-blackboard keys the runner writes before the first tick; reads of
+            them (``{key}`` in the main tree or ``{@key}`` anywhere) are not flagged.
+    """
+    return _Validator(doc, catalog, external_keys).run()
+
+
+def check(doc: TreeDocument, catalog: NodeCatalog, external_keys: Iterable[str] = ()) -> None:
+    """Raise :class:`ValidationError` listing every problem (``err.diagnostics``) when ``doc`` is unsound."""
+    diagnostics = validate(doc, catalog, external_keys)
+    if diagnostics:
+        err = ValidationError([str(d) for d in diagnostics])
+        err.diagnostics = diagnostics  # type: ignore[attr-defined]
+        raise err

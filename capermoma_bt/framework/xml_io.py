@@ -1,0 +1,336 @@
+"""Tree files in BehaviorTree.CPP v4 XML: load into the tree model and write back.
+
+Parsing goes through defusedxml, so entity declarations (billion laughs) and external entities
+are refused, and records the line and column of every element and attribute. What the loader
+accepts (docs/tree-files.md has the whole reference)::
+
+    <root BTCPP_format="4" main_tree_to_execute="Main">
+      <BehaviorTree ID="Main">
+        <Sequence name="pick">
+          <Explore target_label="{target}"/>            <!-- or <Action ID="Explore" .../> -->
+          <SubTree ID="Grasp" target="{target}"/>        <!-- or _autoremap="true" -->
+        </Sequence>
+      </BehaviorTree>
+      <TreeNodesModel> ... </TreeNodesModel>             <!-- tree ports read, the rest ignored -->
+    </root>
+
+Groot2's editor attributes (``_uid``, ``_fullpath``, ...) are dropped; ``_autoremap`` and BT.CPP's
+pre/post conditions (``_skipIf``, ...) are kept (validation rejects the latter).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import xml.sax
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Iterable
+
+import defusedxml.sax
+from defusedxml.common import DefusedXmlException, EntitiesForbidden, ExternalReferenceForbidden
+
+from capermoma_bt.framework.catalog import NodeCatalog, repr_default
+from capermoma_bt.framework.control_specs import BTCPP_BUILTIN_IDS
+from capermoma_bt.framework.model import (BTCPP_FORMAT, NodeModel, SourceLocation, TreeDefinition, TreeDocument,
+                                          TreePort)
+from capermoma_bt.framework.tree_common import (EXPLICIT_KIND_TAGS, add_tree, fail, finish, keeps_attribute,
+                                                read_source, several_roots)
+
+if TYPE_CHECKING:
+    from xml.sax.xmlreader import AttributesImpl, Locator
+
+_PORT_TAGS = {"input_port": "input", "output_port": "output", "inout_port": "inout"}
+_DIRECTION_TAGS = {v: k for k, v in _PORT_TAGS.items()}
+_ATTRIBUTE = re.compile(r"""\s*([^\s=/>]+)\s*=\s*(?:"[^"]*"|'[^']*')""")
+
+
+@dataclass
+class _Element:
+    """A parsed XML element with where it starts; attributes in file order."""
+
+    tag: str
+    attrs: dict[str, str]
+    location: SourceLocation
+    attr_locations: dict[str, SourceLocation]
+    children: list["_Element"] = field(default_factory=list)
+    text: list[str] = field(default_factory=list)
+
+
+class _Builder(xml.sax.ContentHandler):
+    """SAX handler that builds ``_Element``s with line/column (1-based) of each element and attribute."""
+
+    def __init__(self, text: str, source: str) -> None:
+        super().__init__()
+        self._lines = text.splitlines(keepends=True)
+        self._source = source
+        self._stack: list[_Element] = []
+        self.root: _Element | None = None
+        self.locator: Locator | None = None
+
+    def setDocumentLocator(self, locator: "Locator") -> None:  # noqa: N802 (SAX API)
+        self.locator = locator
+
+    def here(self) -> SourceLocation:
+        assert self.locator is not None
+        return SourceLocation(self._source, self.locator.getLineNumber(), self.locator.getColumnNumber() + 1)
+
+    def _attribute_locations(self, start: SourceLocation, names: Iterable[str]) -> dict[str, SourceLocation]:
+        """Find each attribute in the start tag's text (expat reports only where the element starts)."""
+        wanted = set(names)
+        found: dict[str, SourceLocation] = {}
+        line_no, col = start.line, start.column - 1
+        # Skip "<tag"; attributes may continue over several lines.
+        first = self._lines[line_no - 1] if line_no - 1 < len(self._lines) else ""
+        match = re.match(r"<[^\s/>]+", first[col:])
+        pos = col + (match.end() if match else 1)
+        while wanted and line_no - 1 < len(self._lines):
+            line = self._lines[line_no - 1]
+            while True:
+                m = _ATTRIBUTE.match(line, pos)
+                if not m:
+                    break
+                if m.group(1) in wanted:
+                    found[m.group(1)] = SourceLocation(self._source, line_no, m.start(1) + 1)
+                    wanted.discard(m.group(1))
+                pos = m.end()
+            if line[pos:].strip():
+                break  # the end of the start tag (or text we do not follow)
+            line_no, pos = line_no + 1, 0
+        return found
+
+    def startElement(self, name: str, attrs: "AttributesImpl") -> None:  # noqa: N802 (SAX API)
+        location = self.here()
+        values = {k: attrs[k] for k in attrs.keys()}
+        element = _Element(name, values, location, self._attribute_locations(location, values))
+        if self._stack:
+            self._stack[-1].children.append(element)
+        else:
+            self.root = element
+        self._stack.append(element)
+
+    def endElement(self, name: str) -> None:  # noqa: N802 (SAX API)
+        self._stack.pop()
+
+    def characters(self, content: str) -> None:
+        if self._stack:
+            self._stack[-1].text.append(content)
+
+
+def _entity_declaration(text: str, source: str, name: str | None) -> SourceLocation | None:
+    """Where ``<!ENTITY name`` is declared (expat reports a place inside the declaration)."""
+    match = re.search(r"<!ENTITY\s+(?:%\s*)?" + re.escape(name or "") + r"(?![\w.:-])", text)
+    if not match:
+        return None
+    line = text.count("\n", 0, match.start()) + 1
+    return SourceLocation(source, line, match.start() - (text.rfind("\n", 0, match.start()) + 1) + 1)
+
+
+def _parse(text: str, source: str) -> _Element:
+    builder = _Builder(text, source)
+    try:
+        defusedxml.sax.parseString(text.encode("utf-8"), builder, forbid_dtd=False, forbid_entities=True,
+                                   forbid_external=True)
+    except xml.sax.SAXParseException as err:
+        where = SourceLocation(source, err.getLineNumber(), (err.getColumnNumber() or 0) + 1)
+        raise fail(where, f"malformed XML: {err.getMessage()}", "fix the XML syntax there") from None
+    except (EntitiesForbidden, ExternalReferenceForbidden) as err:
+        where = _entity_declaration(text, source, err.name) or (builder.here() if builder.locator else None)
+        raise fail(where, f"XML entity declarations are refused ({type(err).__name__}: '{err.name}')",
+                   "remove the <!DOCTYPE>/<!ENTITY> block; tree files need no entities", file=source) from None
+    except DefusedXmlException as err:
+        raise fail(None, f"refused unsafe XML ({type(err).__name__})", "remove the DOCTYPE", file=source) from None
+    if builder.root is None:  # pragma: no cover - expat reports "no element found" first
+        raise fail(None, "no XML element", "a tree file starts with <root BTCPP_format=\"4\">", file=source)
+    return builder.root
+
+
+def _looks_like_text(value: str | os.PathLike[str]) -> bool:
+    return isinstance(value, str) and (value.lstrip().startswith("<") or "\n" in value or not value.strip())
+
+
+def load_xml(path_or_text: str | os.PathLike[str], source: str | None = None, *,
+             strict: bool = True) -> TreeDocument:
+    """Load a BehaviorTree.CPP v4 XML tree file (or XML text) into the tree model.
+
+    Args:
+        path_or_text: a path, or the XML itself (a string starting with ``<``).
+        source: the file name to report in messages (default: the path, or ``<string>``).
+        strict: raise on problems the model cannot hold (a duplicate BehaviorTree ID, a tree with
+            several roots); when False they are recorded in ``doc.problems`` and validation reports them.
+
+    Raises:
+        TreeFileError: unreadable file, malformed XML, refused entities, wrong structure; one line
+            with file:line:column.
+        ValidationError: ``strict`` and a duplicate ID or several roots.
+    """
+    text, name = read_source(path_or_text, source, _looks_like_text(path_or_text))
+    root = _parse(text, name)
+    if root.tag != "root":
+        raise fail(root.location, f"the top element is <{root.tag}>, not <root>",
+                   f'a BehaviorTree.CPP v4 file starts with <root BTCPP_format="{BTCPP_FORMAT}">')
+    fmt = root.attrs.get("BTCPP_format")
+    if fmt is not None and fmt.strip() != BTCPP_FORMAT:
+        raise fail(root.attr_locations.get("BTCPP_format", root.location),
+                   f'BTCPP_format="{fmt}" is not supported; capermoma_bt reads version {BTCPP_FORMAT}',
+                   "convert the file to v4 (Groot2 does this when it opens and saves it)")
+    doc = TreeDocument(main_tree=root.attrs.get("main_tree_to_execute"), source=name, location=root.location)
+    declared_ports: dict[str, list[TreePort]] = {}
+    for element in root.children:
+        if element.tag == "BehaviorTree":
+            add_tree(doc, _tree(element, doc))
+        elif element.tag == "TreeNodesModel":
+            declared_ports.update(_tree_ports(element))
+        elif element.tag.lower() == "include":
+            raise fail(element.location, "<include> is not supported",
+                       "put every BehaviorTree the tree needs into this one file")
+        else:
+            raise fail(element.location, f"unexpected <{element.tag}> under <root>",
+                       "only <BehaviorTree ID=...> and <TreeNodesModel> belong there")
+    for tree_id, ports in declared_ports.items():
+        if tree_id in doc.trees:
+            doc.trees[tree_id].ports = ports
+    return finish(doc, strict)
+
+
+def _tree(element: _Element, doc: TreeDocument) -> TreeDefinition:
+    tree_id = element.attrs.get("ID")
+    if not tree_id:
+        raise fail(element.location, "<BehaviorTree> has no ID", 'name it: <BehaviorTree ID="Main">')
+    roots = [_node(child) for child in element.children]
+    if len(roots) > 1:
+        several_roots(doc, tree_id, len(roots), roots[1].location)
+    return TreeDefinition(id=tree_id, root=roots[0] if roots else None, location=element.location)
+
+
+def _node(element: _Element) -> NodeModel:
+    attrs = dict(element.attrs)
+    node_id = element.tag
+    if element.tag in EXPLICIT_KIND_TAGS:
+        node_id = attrs.pop("ID", "")
+        if not node_id:
+            raise fail(element.location, f"<{element.tag}> has no ID",
+                       f'write <{element.tag} ID="NodeType" .../> or simply <NodeType .../>')
+    name = attrs.pop("name", None)
+    params = {k: v for k, v in attrs.items() if keeps_attribute(k)}
+    return NodeModel(id=node_id, name=name, params=params, children=[_node(c) for c in element.children],
+                     location=element.location,
+                     param_locations={k: element.attr_locations.get(k, element.location) for k in params})
+
+
+def _tree_ports(model: _Element) -> dict[str, list[TreePort]]:
+    """The port declarations of ``<SubTree ID=...>`` entries in a TreeNodesModel (others are ignored)."""
+    out: dict[str, list[TreePort]] = {}
+    for entry in model.children:
+        if entry.tag != "SubTree" or not entry.attrs.get("ID"):
+            continue
+        ports = []
+        for port in entry.children:
+            if port.tag not in _PORT_TAGS:
+                continue
+            if not port.attrs.get("name"):
+                raise fail(port.location, f"<{port.tag}> has no name", f'write <{port.tag} name="key"/>')
+            ports.append(TreePort(name=port.attrs["name"], direction=_PORT_TAGS[port.tag],
+                                  default=port.attrs.get("default"),
+                                  description="".join(port.text).strip() or port.attrs.get("description", "")))
+        out[entry.attrs["ID"]] = ports
+    return out
+
+
+# --------------------------------------------------------------------------------------------- dumping
+
+def _attr(value: str) -> str:
+    escaped = (value.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")
+               .replace("\n", "&#10;").replace("\r", "&#13;").replace("\t", "&#9;"))
+    return f'"{escaped}"'
+
+
+def _text(value: str) -> str:
+    return value.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def _attrs(pairs: Iterable[tuple[str, str | None]]) -> str:
+    return "".join(f" {k}={_attr(v)}" for k, v in pairs if v is not None)
+
+
+def _dump_node(node: NodeModel, depth: int, out: list[str]) -> None:
+    pad = "  " * depth
+    pairs: list[tuple[str, str | None]] = []
+    params = dict(node.params)
+    if node.is_subtree and "ID" in params:
+        pairs.append(("ID", params.pop("ID")))
+    pairs.append(("name", node.name))
+    pairs.extend(params.items())
+    head = f"{pad}<{node.id}{_attrs(pairs)}"
+    if not node.children:
+        out.append(head + "/>")
+        return
+    out.append(head + ">")
+    for child in node.children:
+        _dump_node(child, depth + 1, out)
+    out.append(f"{pad}</{node.id}>")
+
+
+def _port_element(tag: str, pairs: list[tuple[str, str | None]], description: str, pad: str) -> str:
+    if description:
+        return f"{pad}<{tag}{_attrs(pairs)}>{_text(description)}</{tag}>"
+    return f"{pad}<{tag}{_attrs(pairs)}/>"
+
+
+def node_model_entries(specs: Iterable, depth: int) -> list[str]:
+    """``<Action ID=...>`` entries with their port elements, for a TreeNodesModel."""
+    pad = "  " * depth
+    out: list[str] = []
+    for spec in specs:
+        ports = list(spec.ports.values())
+        if not ports:
+            out.append(f"{pad}<{spec.kind} ID={_attr(spec.id)}/>")
+            continue
+        out.append(f"{pad}<{spec.kind} ID={_attr(spec.id)}>")
+        for port in ports:
+            default = None if port.default is None else repr_default(port.default)
+            out.append(_port_element(_DIRECTION_TAGS.get(port.direction, "input_port"),
+                                     [("name", port.name), ("type", port.type_name), ("default", default)],
+                                     port.description, pad + "  "))
+        out.append(f"{pad}</{spec.kind}>")
+    return out
+
+
+def dump_xml(doc: TreeDocument, catalog: NodeCatalog | None = None) -> str:
+    """The document as clean, indented BehaviorTree.CPP v4 XML that Groot2 opens.
+
+    Trees that declare ports get a ``<TreeNodesModel>`` ``<SubTree>`` entry; with a catalogue, every
+    node type used that BT.CPP does not know (skills, ``RecoveryNode``) gets an entry too, so that
+    Groot2 shows its ports.
+    """
+    out = ['<?xml version="1.0" encoding="UTF-8"?>',
+           f"<root{_attrs([('BTCPP_format', BTCPP_FORMAT), ('main_tree_to_execute', doc.main_tree)])}>"]
+    for tree in doc.trees.values():
+        if tree.root is None:
+            out.append(f"  <BehaviorTree ID={_attr(tree.id)}/>")
+            continue
+        out.append(f"  <BehaviorTree ID={_attr(tree.id)}>")
+        _dump_node(tree.root, 2, out)
+        out.append("  </BehaviorTree>")
+    model: list[str] = []
+    for tree in doc.trees.values():
+        if not tree.ports:
+            continue
+        model.append(f"    <SubTree ID={_attr(tree.id)}>")
+        for port in tree.ports:
+            model.append(_port_element(_DIRECTION_TAGS.get(port.direction, "input_port"),
+                                       [("name", port.name), ("default", port.default)], port.description, " " * 6))
+        model.append("    </SubTree>")
+    if catalog is not None:
+        used = []
+        for tree in doc.trees.values():
+            for node in tree.root.walk() if tree.root else ():
+                if node.id in catalog and node.id not in BTCPP_BUILTIN_IDS and node.id not in used:
+                    used.append(node.id)
+        model.extend(node_model_entries((catalog[i] for i in sorted(used)), 2))
+    if model:
+        out.append("")
+        out.append("  <TreeNodesModel>")
+        out.extend(model)
+        out.append("  </TreeNodesModel>")
+    out.append("</root>")
+    return "\n".join(out) + "\n"

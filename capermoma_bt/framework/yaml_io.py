@@ -1,0 +1,376 @@
+"""Tree files in YAML: the same model as the BehaviorTree.CPP XML, written for people.
+
+::
+
+    main_tree: Main
+    trees:
+      Main:
+        ports:                                   # optional: the tree's own ports
+          target: {direction: input, default: apple}
+        root:
+          Sequence:
+            name: pick                           # reserved keys: name, children
+            children:
+              - Explore: {target_label: "{target}", min_score: 0.6}
+              - SubTree: {ID: Grasp, target: "{target}"}
+      Grasp:
+        root:
+          Fallback:                              # only children: a list is enough
+            - GraspObject
+            - AlwaysFailure
+
+A node is a one-key mapping, node ID -> its attributes (or a list of its children, or nothing);
+a node without attributes may be written as its bare ID. Values are kept exactly as written
+(``0.60`` stays ``0.60``); booleans become ``true``/``false``. The loader composes YAML's node
+graph with a safe loader and refuses every tag that is not a plain value (``!!python/...``), so a
+tree file can never construct objects. docs/tree-files.md is the full reference.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import os
+import re
+from typing import Iterator
+
+import yaml
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from capermoma_bt.framework.model import NodeModel, SourceLocation, TreeDefinition, TreeDocument, TreePort
+from capermoma_bt.framework.tree_common import add_tree, fail, finish, keeps_attribute, read_source
+
+_TAG = "tag:yaml.org,2002:"
+_PLAIN_TAGS = {f"{_TAG}{t}" for t in ("str", "int", "float", "bool", "null", "timestamp")}
+_TOP_KEYS = ("main_tree", "trees")
+_TREE_KEYS = ("root", "ports")
+_PORT_KEYS = ("direction", "default", "description")
+_DIRECTIONS = ("input", "output", "inout")
+_RESERVED_NODE_KEYS = ("name", "children")
+_TRUE = {"yes", "true", "on", "y"}
+
+
+class _Loader(yaml.SafeLoader):
+    """The safe loader; only its composer is used (nothing is constructed).
+
+    Aliases are refused: a tree walked through nested aliases can grow exponentially (YAML's
+    billion laughs), and a SubTree is the way to reuse part of a tree.
+    """
+
+    source = "<string>"
+
+    def compose_node(self, parent: Node | None, index: object) -> Node | None:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise fail(SourceLocation(self.source, event.start_mark.line + 1, event.start_mark.column + 1),
+                       f"YAML alias '*{event.anchor}' is refused", "reuse part of a tree with a SubTree instead")
+        return super().compose_node(parent, index)
+
+
+def _loc(node: Node, source: str) -> SourceLocation:
+    return SourceLocation(source, node.start_mark.line + 1, node.start_mark.column + 1)
+
+
+class _Reader:
+    """Turns a composed YAML node graph into the tree model, with a location for every piece."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def loc(self, node: Node) -> SourceLocation:
+        return _loc(node, self.source)
+
+    def check_tag(self, node: Node) -> None:
+        if isinstance(node, ScalarNode) and node.tag not in _PLAIN_TAGS:
+            raise fail(self.loc(node), f"YAML tag '{node.tag.replace(_TAG, '!!')}' is refused",
+                       "tree files hold plain values only (strings, numbers, true/false)")
+        if isinstance(node, MappingNode) and node.tag != f"{_TAG}map" or \
+                isinstance(node, SequenceNode) and node.tag != f"{_TAG}seq":
+            raise fail(self.loc(node), f"YAML tag '{node.tag.replace(_TAG, '!!')}' is refused",
+                       "tree files hold plain mappings and lists only")
+
+    def scalar(self, node: Node, what: str) -> str | None:
+        """A scalar as the string an XML attribute would hold (``None`` for YAML null)."""
+        self.check_tag(node)
+        if isinstance(node, MappingNode) and len(node.value) == 1 and \
+                isinstance(node.value[0][1], ScalarNode) and node.value[0][1].tag == f"{_TAG}null":
+            key = node.value[0][0].value
+            raise fail(self.loc(node), f"{what} is a mapping, not a value",
+                       f'quote blackboard references: write "{{{key}}}" (YAML reads {{{key}}} as a mapping)')
+        if not isinstance(node, ScalarNode):
+            hint = 'write a list as one string, e.g. "1;2;3"' if isinstance(node, SequenceNode) else "write one value"
+            raise fail(self.loc(node), f"{what} must be a single value", hint)
+        if node.tag == f"{_TAG}null":
+            return None
+        if node.tag == f"{_TAG}bool":
+            return "true" if node.value.lower() in _TRUE else "false"
+        return node.value
+
+    def pairs(self, node: MappingNode, what: str) -> Iterator[tuple[str, ScalarNode, Node]]:
+        """A mapping's (key text, key node, value node), refusing duplicate and non-scalar keys."""
+        seen: dict[str, ScalarNode] = {}
+        for key_node, value_node in node.value:
+            key = self.scalar(key_node, f"a key in {what}")
+            if key is None or key == "":
+                raise fail(self.loc(key_node), f"empty key in {what}", "give every entry a name")
+            if key in seen:
+                raise fail(self.loc(key_node), f"'{key}' appears twice in {what} (first at {self.loc(seen[key])})",
+                           "keep one of them")
+            seen[key] = key_node
+            yield key, key_node, value_node
+
+    def mapping(self, node: Node, what: str, example: str) -> MappingNode:
+        self.check_tag(node)
+        if not isinstance(node, MappingNode):
+            raise fail(self.loc(node), f"{what} must be a mapping", f"write it as {example}")
+        return node
+
+    def unknown_key(self, key: str, key_node: Node, allowed: tuple[str, ...], what: str) -> Exception:
+        close = difflib.get_close_matches(key, allowed, n=1)
+        hint = (f"did you mean '{close[0]}'? " if close else "") + f"{what} takes: {', '.join(allowed)}"
+        return fail(self.loc(key_node), f"unknown key '{key}' in {what}", hint)
+
+    # ---------------------------------------------------------------------------------- structure
+
+    def document(self, root: Node | None) -> TreeDocument:
+        doc = TreeDocument(source=self.source)
+        if root is None:
+            raise fail(SourceLocation(self.source, 1, 1), "the file is empty",
+                       "a tree file has main_tree: and trees: (see docs/tree-files.md)")
+        top = self.mapping(root, "the file", "main_tree: Main / trees: {Main: {root: ...}}")
+        doc.location = self.loc(top)
+        trees_node = None
+        for key, key_node, value in self.pairs(top, "the file"):
+            if key == "main_tree":
+                doc.main_tree = self.scalar(value, "main_tree")
+                doc.location = self.loc(value)
+            elif key == "trees":
+                trees_node = value
+            else:
+                raise self.unknown_key(key, key_node, _TOP_KEYS, "the file")
+        if trees_node is None:
+            raise fail(self.loc(top), "the file has no trees:", "add trees: {Main: {root: ...}}")
+        self.check_tag(trees_node)
+        if isinstance(trees_node, ScalarNode) and trees_node.tag == f"{_TAG}null":
+            return doc
+        trees = self.mapping(trees_node, "trees:", "trees: {Main: {root: ...}}")
+        for tree_id, key_node, body in self._tree_pairs(trees):
+            add_tree(doc, self.tree(tree_id, key_node, body))
+        return doc
+
+    def _tree_pairs(self, trees: MappingNode) -> Iterator[tuple[str, ScalarNode, Node]]:
+        # Duplicate tree IDs are recorded by add_tree (with both places), not refused here.
+        for key_node, value_node in trees.value:
+            tree_id = self.scalar(key_node, "a tree ID")
+            if not tree_id:
+                raise fail(self.loc(key_node), "empty tree ID", "name the tree")
+            yield tree_id, key_node, value_node
+
+    def tree(self, tree_id: str, key_node: Node, body: Node) -> TreeDefinition:
+        what = f"tree '{tree_id}'"
+        tree = TreeDefinition(id=tree_id, root=None, location=self.loc(key_node))
+        self.check_tag(body)
+        if isinstance(body, ScalarNode) and body.tag == f"{_TAG}null":
+            return tree
+        body = self.mapping(body, what, "Main: {root: {Sequence: [...]}}")
+        for key, key_node2, value in self.pairs(body, what):
+            if key == "root":
+                if not (isinstance(value, ScalarNode) and value.tag == f"{_TAG}null"):
+                    tree.root = self.node(value)
+            elif key == "ports":
+                tree.ports = self.ports(value, what)
+            else:
+                raise self.unknown_key(key, key_node2, _TREE_KEYS, what)
+        return tree
+
+    def ports(self, node: Node, what: str) -> list[TreePort]:
+        self.check_tag(node)
+        if isinstance(node, ScalarNode) and node.tag == f"{_TAG}null":
+            return []
+        ports_node = self.mapping(node, f"the ports of {what}", "ports: {target: {direction: input, default: apple}}")
+        out = []
+        for name, _, body in self.pairs(ports_node, f"the ports of {what}"):
+            port = TreePort(name=name)
+            self.check_tag(body)
+            if not (isinstance(body, ScalarNode) and body.tag == f"{_TAG}null"):
+                spec = self.mapping(body, f"port '{name}' of {what}", f"{name}: {{direction: input, default: ...}}")
+                for key, key_node, value in self.pairs(spec, f"port '{name}'"):
+                    text = self.scalar(value, f"'{key}' of port '{name}'")
+                    if key == "direction":
+                        if text not in _DIRECTIONS:
+                            raise fail(self.loc(value), f"port '{name}' has direction '{text}'",
+                                       f"use one of {', '.join(_DIRECTIONS)}")
+                        port.direction = text
+                    elif key == "default":
+                        port.default = text
+                    elif key == "description":
+                        port.description = text or ""
+                    else:
+                        raise self.unknown_key(key, key_node, _PORT_KEYS, f"port '{name}'")
+            out.append(port)
+        return out
+
+    def node(self, node: Node) -> NodeModel:
+        self.check_tag(node)
+        if isinstance(node, ScalarNode):
+            node_id = self.scalar(node, "a node")
+            if not node_id:
+                raise fail(self.loc(node), "empty node", "write a node ID, e.g. AlwaysSuccess")
+            return NodeModel(id=node_id, location=self.loc(node))
+        if isinstance(node, SequenceNode):
+            raise fail(self.loc(node), "a list where one node belongs",
+                       "a tree's root is one node: wrap the list in a control node, e.g. Sequence: [...]")
+        entries = list(self.pairs(node, "a node"))
+        if len(entries) != 1:
+            keys = [k for k, _, _ in entries]
+            first_value = entries[0][2] if entries else None
+            if isinstance(first_value, ScalarNode) and first_value.tag == f"{_TAG}null":
+                hint = f"indent the attributes {', '.join(keys[1:])} under '{keys[0]}:'"
+            else:
+                hint = "write each node as its own list item ('- ') of its parent's children"
+            raise fail(self.loc(node), f"a node is a one-key mapping (node ID -> attributes), "
+                                       f"found {len(keys)} keys: {', '.join(keys)}", hint)
+        node_id, key_node, body = entries[0]
+        model = NodeModel(id=node_id, location=self.loc(key_node))
+        self.check_tag(body)
+        if isinstance(body, SequenceNode):
+            model.children = [self.node(c) for c in body.value]
+        elif isinstance(body, MappingNode):
+            for key, attr_node, value in self.pairs(body, f"node '{node_id}'"):
+                if key == "children":
+                    self.check_tag(value)
+                    if not isinstance(value, SequenceNode):
+                        raise fail(self.loc(value), f"children of '{node_id}' must be a list",
+                                   "write children: followed by '- Node' items")
+                    model.children = [self.node(c) for c in value.value]
+                elif key == "name":
+                    model.name = self.scalar(value, f"the name of '{node_id}'")
+                elif keeps_attribute(key):
+                    text = self.scalar(value, f"'{key}' of '{node_id}'")
+                    if text is None:
+                        raise fail(self.loc(value) if value.start_mark != attr_node.start_mark else self.loc(attr_node),
+                                   f"'{key}' of '{node_id}' has no value",
+                                   f'write {key}: "" for an empty string, or remove it')
+                    model.params[key] = text
+                    model.param_locations[key] = self.loc(attr_node)
+        elif not (isinstance(body, ScalarNode) and body.tag == f"{_TAG}null"):
+            raise fail(self.loc(body), f"'{node_id}' is followed by a single value",
+                       f"write {node_id}: {{port: value}} for attributes, or a list of its children")
+        return model
+
+
+def _looks_like_text(value: str | os.PathLike[str]) -> bool:
+    if not isinstance(value, str):
+        return False
+    return "\n" in value or not value.lower().endswith((".yaml", ".yml"))
+
+
+def load_yaml(path_or_text: str | os.PathLike[str], source: str | None = None, *,
+              strict: bool = True) -> TreeDocument:
+    """Load a YAML tree file (or YAML text) into the tree model.
+
+    Args:
+        path_or_text: a path (a ``PathLike`` or a string ending in ``.yaml``/``.yml``), or the YAML itself.
+        source: the file name to report in messages (default: the path, or ``<string>``).
+        strict: raise on duplicate tree IDs; when False they are recorded in ``doc.problems``.
+
+    Raises:
+        TreeFileError: unreadable file, malformed YAML, refused tags, wrong structure; one line
+            with file:line:column.
+        ValidationError: ``strict`` and a duplicate tree ID.
+    """
+    text, name = read_source(path_or_text, source, _looks_like_text(path_or_text))
+    loader = _Loader(text)
+    loader.source = name
+    try:
+        root = loader.get_single_node()
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        where = SourceLocation(name, mark.line + 1, mark.column + 1) if mark else None
+        what = " ".join(p for p in (err.context, err.problem) if p)
+        raise fail(where, f"malformed YAML: {what}", "fix the YAML syntax there", file=name) from None
+    except yaml.YAMLError as err:
+        raise fail(None, f"malformed YAML: {err}", "fix the YAML syntax", file=name) from None
+    finally:
+        loader.dispose()
+    return finish(_Reader(name).document(root), strict)
+
+
+# --------------------------------------------------------------------------------------------- dumping
+
+_PLAIN = re.compile(r"^(?:[A-Za-z0-9_./]|-[0-9.])[A-Za-z0-9_./@+\- ;]*$")
+_RESOLVER = yaml.resolver.Resolver()
+_MAX_FLOW = 120  # longest line written with a flow mapping {port: value, ...}
+
+
+def _scalar(text: str) -> str:
+    """``text`` as a YAML scalar that loads back as exactly ``text``: plain where that is safe, else quoted."""
+    if _PLAIN.match(text) and not text.endswith(" "):
+        tag = _RESOLVER.resolve(ScalarNode, text, (True, False))
+        if tag in (f"{_TAG}str", f"{_TAG}int", f"{_TAG}float") or \
+                (tag == f"{_TAG}bool" and text in ("true", "false")):
+            return text
+    return json.dumps(text, ensure_ascii=False)
+
+
+def _flow(params: dict[str, str]) -> str:
+    return "{" + ", ".join(f"{_scalar(k)}: {_scalar(v)}" for k, v in params.items()) + "}"
+
+
+def _node_lines(node: NodeModel, indent: int, lead: str) -> list[str]:
+    """Lines of ``node`` whose first line starts with ``lead`` (``"- "`` or ``"root: "``) at ``indent``."""
+    pad = " " * indent
+    head = f"{pad}{lead}{_scalar(node.id)}"
+    inner = indent + len(lead) + 2  # where the node's attributes go
+    params = dict(node.params)
+    first = {"ID": params.pop("ID")} if node.is_subtree and "ID" in params else {}
+    attrs = first | ({"name": node.name} if node.name is not None else {}) | params
+    if not node.children:
+        if not attrs:
+            return [head]
+        flow = f"{head}: {_flow(attrs)}"
+        if len(flow) <= _MAX_FLOW:
+            return [flow]
+        return [f"{head}:"] + [f"{' ' * inner}{_scalar(k)}: {_scalar(v)}" for k, v in attrs.items()]
+    lines = [f"{head}:"]
+    if not attrs:
+        child_indent = indent + len(lead) + 2
+    else:
+        lines += [f"{' ' * inner}{_scalar(k)}: {_scalar(v)}" for k, v in attrs.items()]
+        lines.append(f"{' ' * inner}children:")
+        child_indent = inner + 2
+    for child in node.children:
+        lines += _node_lines(child, child_indent, "- ")
+    return lines
+
+
+def dump_yaml(doc: TreeDocument) -> str:
+    """The document as a YAML tree file (loads back into an equal model)."""
+    out = ["# capermoma_bt tree file; the format is described in docs/tree-files.md"]
+    if doc.main_tree is not None:
+        out.append(f"main_tree: {_scalar(doc.main_tree)}")
+    if not doc.trees:
+        out.append("trees: {}")
+        return "\n".join(out) + "\n"
+    out.append("trees:")
+    for tree in doc.trees.values():
+        out.append(f"  {_scalar(tree.id)}:")
+        if tree.ports:
+            out.append("    ports:")
+            for port in tree.ports:
+                spec = {"direction": port.direction}
+                if port.default is not None:
+                    spec["default"] = port.default
+                if port.description:
+                    spec["description"] = port.description
+                out.append(f"      {_scalar(port.name)}: {_flow(spec)}")
+        if tree.root is None:
+            out.append("    root: null")
+        else:
+            root_lines = _node_lines(tree.root, 6, "")
+            if len(root_lines) == 1 and not tree.root.params and tree.root.name is None:
+                out.append(f"    root: {root_lines[0].strip()}")
+            else:
+                out.append("    root:")
+                out += root_lines
+    return "\n".join(out) + "\n"

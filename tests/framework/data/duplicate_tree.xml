@@ -1,0 +1,11 @@
+<root BTCPP_format="4" main_tree_to_execute="Main">
+  <BehaviorTree ID="Main">
+    <SubTree ID="Grasp"/>
+  </BehaviorTree>
+  <BehaviorTree ID="Grasp">
+    <AlwaysSuccess/>
+  </BehaviorTree>
+  <BehaviorTree ID="Grasp">
+    <AlwaysFailure/>
+  </BehaviorTree>
+</root>

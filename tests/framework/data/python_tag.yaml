@@ -1,0 +1,5 @@
+main_tree: Main
+trees:
+  Main:
+    root:
+      Explore: {target_label: !!python/object/apply:os.system ["echo pwned"]}
