@@ -1,0 +1,97 @@
+"""``capermoma bench`` (experiment campaigns) and ``capermoma report`` (tables and figures)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from capermoma_bt.errors import UserError
+from capermoma_bt.experiments import campaign as campaigns
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``bench`` and ``report`` to the ``capermoma`` command."""
+    bench = subparsers.add_parser(
+        "bench", help="run an experiment campaign (the thesis' Experiments 1-3, or random layouts)",
+        description="Run a campaign of trials in parallel. Each finished trial is written at once to "
+                    "OUT/CAMPAIGN/trials/<trial_id>.json; a killed campaign continues with --resume. "
+                    "Writes OUT/CAMPAIGN/results.csv and OUT/CAMPAIGN/REPORT.md at the end.")
+    bench.add_argument("campaign", choices=campaigns.CAMPAIGNS,
+                       help="exp1: 4 scenarios x 5 poses; exp2: ablations on scenario 2; exp3: mustard bottle "
+                            "and coffee cup on scenario 2, pose index 2; random: N seeded random layouts")
+    bench.add_argument("--trials", type=int, metavar="N",
+                       help="repetitions of each configuration (exp1-3, default 1) or layouts (random, default "
+                            f"{campaigns.DEFAULT_RANDOM_TRIALS})")
+    bench.add_argument("--workers", type=int, default=2, metavar="N", help="trials at once (default 2)")
+    bench.add_argument("--backend", choices=("local", "ray"), default="local",
+                       help="local processes (default) or Ray tasks (pip install 'capermoma-bt[ray]')")
+    bench.add_argument("--ray-address", metavar="ADDR",
+                       help="Ray cluster to join (default: start or join a local Ray)")
+    bench.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
+                       help="results root; the campaign goes to DIR/CAMPAIGN (default results)")
+    bench.add_argument("--resume", action="store_true", help="continue a campaign: skip trials already written")
+    bench.add_argument("--seed", type=int, default=0, metavar="S", help="campaign seed (default 0)")
+    bench.add_argument("--wall-budget", type=float, metavar="SEC",
+                       help="kill a trial after this many wall-clock seconds and record it as a timeout")
+    bench.add_argument("--sim-budget", type=float, metavar="SEC",
+                       help="simulated seconds a trial may use before it fails as a timeout (passed to the "
+                            "trial as options['sim_budget_s']; default: the trial function's)")
+    bench.add_argument("--trial-fn", default=campaigns.DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
+                       help="the function that runs one trial (default %(default)s)")
+    bench.add_argument("--no-progress", action="store_true", help="no progress bar")
+    bench.add_argument("--no-report", action="store_true", help="do not write REPORT.md at the end")
+    bench.set_defaults(func=bench_command)
+
+    report = subparsers.add_parser(
+        "report", help="write a Markdown report with tables and figures from campaign results",
+        description="Tables (stage times mean ± std, outcomes, ours beside the thesis and the oracle) and "
+                    "figures from OUT/CAMPAIGN (one campaign) or OUT (all campaigns under it).")
+    report.add_argument("dir", type=Path, metavar="DIR", help="a campaign directory or a results root")
+    report.add_argument("--out", type=Path, metavar="REPORT.md",
+                        help="where the report goes (default DIR/REPORT.md); figures go to figures/ beside it")
+    report.add_argument("--results-md", type=Path, metavar="FILE",
+                        help="also regenerate the results section of FILE (docs/results.md) with the commit hash")
+    report.set_defaults(func=report_command)
+
+
+def bench_command(args: argparse.Namespace) -> int:
+    """Run a campaign; exit 0 when every trial has a result (successful or not)."""
+    options = {}
+    if args.sim_budget is not None:
+        if args.sim_budget <= 0:
+            raise UserError(f"--sim-budget must be positive, not {args.sim_budget}")
+        options["sim_budget_s"] = args.sim_budget
+    out_dir = args.out / args.campaign
+    include_reference = True
+    if args.campaign == "exp2":
+        # The full tree on scenario 2 is exp1's trials with the same seeds; run it only when exp1 lacks them.
+        reference = [s for s in campaigns.build_campaign("exp1", trials=args.trials, seed=args.seed,
+                                                         resolve_tree=campaigns.default_resolve_tree,
+                                                         options=options)
+                     if s.world == "scenario2"]
+        include_reference = not campaigns.reference_in(args.out / "exp1", reference)
+    specs = campaigns.build_campaign(args.campaign, trials=args.trials, seed=args.seed,
+                                     resolve_tree=campaigns.default_resolve_tree,
+                                     include_reference=include_reference, options=options)
+    if args.campaign == "exp2" and not include_reference:
+        print(f"exp2: the full system's scenario-2 trials are taken from {args.out / 'exp1'}", file=sys.stderr)
+    summary = campaigns.run_campaign(specs, args.trial_fn, out_dir, workers=args.workers, backend=args.backend,
+                                     resume=args.resume, progress=not args.no_progress,
+                                     wall_budget_s=args.wall_budget, ray_address=args.ray_address)
+    print(summary.line())
+    print(f"CSV: {summary.csv_path}")
+    if not args.no_report:
+        from capermoma_bt.experiments.report import write_report  # noqa: PLC0415 - matplotlib on demand
+        print(f"report: {write_report(out_dir)}")
+    return 0
+
+
+def report_command(args: argparse.Namespace) -> int:
+    """Write the report (and, if asked, the results section of docs/results.md)."""
+    from capermoma_bt.experiments.report import write_report, write_results_md  # noqa: PLC0415
+
+    print(f"report: {write_report(args.dir, args.out)}")
+    if args.results_md is not None:
+        print(f"results: {write_results_md(args.dir, args.results_md)}")
+    return 0

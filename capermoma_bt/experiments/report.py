@@ -1,0 +1,428 @@
+"""``capermoma report``: thesis-style tables and figures from campaign results, beside the thesis' numbers.
+
+Reads the result files of one campaign directory (``results/exp1``) or of all campaigns under a root
+(``results/``), groups the trials by campaign, world, variant and object, and writes a Markdown report
+with:
+
+* stage times, mean ± standard deviation per group (the sample std, n - 1, as the thesis' tables),
+  ours beside the thesis';
+* the split of our total into simulated and compute seconds, and wall-clock time;
+* outcomes: successes and failure reasons per group, ours beside the thesis';
+* our total over the thesis' and over the oracle's lower bound (where trials recorded one);
+* the gaze ablation (mapping with and without gaze) and the reachability ablation;
+* figures (PNG): stage bars with error bars per scenario (like thesis Fig. 5.3), the gaze ablation
+  (like Fig. 5.18), success by group.
+
+Stage times are averaged over the trials that ran to their end (``success`` or ``failure``); trials
+that ended in an ``error`` (a crash, a dead worker, the wall budget) count in the outcomes only, since
+their times stop wherever the crash happened.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+from collections import Counter, defaultdict
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from capermoma_bt.errors import UserError
+from capermoma_bt.experiments import thesis
+from capermoma_bt.experiments.results import STAGES, THESIS_STAGES, TOTAL, TrialResult, load_result, write_atomic
+
+#: Campaigns in the order the report shows them; others follow in name order.
+CAMPAIGN_ORDER = ("exp1", "exp2", "exp3", "random")
+CAMPAIGN_TITLES = {
+    "exp1": "Experiment 1: four scenarios, five poses of the apple",
+    "exp2": "Experiment 2: ablations on scenario 2",
+    "exp3": "Experiment 3: other objects (scenario 2, thesis pose 3 = our pose index 2)",
+    "random": "Random layouts",
+}
+VARIANT_TITLES = {"full": "full", "no_gaze": "no gaze", "no_reachability": "no reachability"}
+RESULTS_BEGIN = "<!-- capermoma-results:begin (written by `capermoma report --results-md`; do not edit) -->"
+RESULTS_END = "<!-- capermoma-results:end -->"
+
+# ---------------------------------------------------------------------------------------------
+# loading and grouping
+# ---------------------------------------------------------------------------------------------
+
+def load_results(path: Path | str) -> list[TrialResult]:
+    """All results under ``path``: a result file, a campaign directory, or a root of campaign directories.
+
+    Raises:
+        UserError: the path does not exist, holds no results, or a result file is unreadable.
+    """
+    path = Path(path)
+    if path.is_file():
+        return [load_result(path)]
+    if not path.is_dir():
+        raise UserError("no such file or directory; give a campaign directory such as results/exp1",
+                        where=str(path))
+    if (path / "trials").is_dir():
+        files = sorted((path / "trials").glob("*.json"))
+    else:
+        files = sorted(path.glob("*/trials/*.json"))
+    results = [load_result(f) for f in files if not f.name.startswith(".")]
+    if not results:
+        raise UserError("holds no trial results (trials/*.json); run `capermoma bench` first", where=str(path))
+    return results
+
+
+@dataclass(frozen=True)
+class GroupKey:
+    """Trials that are repetitions of one configuration: same campaign, world, variant and object."""
+
+    campaign: str
+    world: str
+    variant: str
+    object_label: str
+
+    @property
+    def label(self) -> str:
+        scenario = self.world.replace("scenario", "Scenario ") if self.world.startswith("scenario") else self.world
+        parts = [scenario]
+        if self.variant != "full":
+            parts.append(VARIANT_TITLES.get(self.variant, self.variant))
+        if self.object_label != "apple":
+            parts.append(self.object_label.replace("_", " "))
+        return ", ".join(parts)
+
+
+def group_key(result: TrialResult) -> GroupKey:
+    s = result.spec
+    return GroupKey(s.campaign, s.scenario, s.variant, s.object_label or "apple")
+
+
+def _campaign_rank(name: str) -> tuple[int, str]:
+    return (CAMPAIGN_ORDER.index(name), name) if name in CAMPAIGN_ORDER else (len(CAMPAIGN_ORDER), name)
+
+
+def _variant_rank(name: str) -> int:
+    order = ("full", "no_gaze", "no_reachability")
+    return order.index(name) if name in order else len(order)
+
+
+def group_results(results: Iterable[TrialResult]) -> dict[GroupKey, list[TrialResult]]:
+    """Results by group, groups in report order, trials by pose and id within a group."""
+    groups: dict[GroupKey, list[TrialResult]] = defaultdict(list)
+    for result in results:
+        groups[group_key(result)].append(result)
+    ordered = sorted(groups, key=lambda k: (_campaign_rank(k.campaign), k.world, _variant_rank(k.variant),
+                                            k.object_label))
+    return {k: sorted(groups[k], key=lambda r: (r.spec.pose, r.spec.trial_id)) for k in ordered}
+
+
+def mean_std(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and sample standard deviation (n - 1, as the thesis); nan where undefined."""
+    if not values:
+        return math.nan, math.nan
+    arr = np.asarray(values, dtype=float)
+    return float(arr.mean()), float(arr.std(ddof=1)) if arr.size > 1 else math.nan
+
+
+def timed(results: Sequence[TrialResult]) -> list[TrialResult]:
+    """The trials whose times count: those that ran to their end (not ``error``)."""
+    return [r for r in results if r.outcome != "error"]
+
+
+@dataclass(frozen=True)
+class GroupStats:
+    """Our numbers for one group."""
+
+    n: int
+    n_timed: int
+    successes: int
+    stage: dict[str, tuple[float, float]]  # stage or total -> (mean, std) of sim + compute seconds
+    sim_total: tuple[float, float]
+    compute_total: tuple[float, float]
+    wall: tuple[float, float]
+    over_oracle: tuple[float, float] | None  # per-trial total / oracle bound
+    oracle: tuple[float, float] | None
+    reasons: Counter
+
+
+def group_stats(results: Sequence[TrialResult]) -> GroupStats:
+    ran = timed(results)
+    stage = {name: mean_std([r.stage(name).total_s for r in ran]) for name in (*STAGES, TOTAL)}
+    bounded = [r for r in ran if r.metrics.get("oracle_lower_bound_s")]
+    ratios = [r.total.total_s / float(r.metrics["oracle_lower_bound_s"]) for r in bounded]
+    return GroupStats(
+        n=len(results), n_timed=len(ran), successes=sum(r.succeeded for r in results), stage=stage,
+        sim_total=mean_std([r.total.sim_s for r in ran]), compute_total=mean_std([r.total.compute_s for r in ran]),
+        wall=mean_std([r.wall_s for r in results]),
+        over_oracle=mean_std(ratios) if ratios else None,
+        oracle=mean_std([float(r.metrics["oracle_lower_bound_s"]) for r in bounded]) if bounded else None,
+        reasons=Counter(r.failure_reason or "(no reason given)" for r in results if not r.succeeded),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Markdown
+# ---------------------------------------------------------------------------------------------
+
+def _num(value: float, digits: int = 2) -> str:
+    return "–" if value is None or not math.isfinite(value) else f"{value:.{digits}f}"
+
+
+def _ms(pair: tuple[float, float] | None, digits: int = 2) -> str:
+    if pair is None or not math.isfinite(pair[0]):
+        return "–"
+    mean, std = pair
+    return _num(mean, digits) if not math.isfinite(std) else f"{_num(mean, digits)} ± {_num(std, digits)}"
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
+    return lines + [""]
+
+
+def _reasons(counter: Counter, limit: int = 80) -> str:
+    if not counter:
+        return "none"
+    parts = []
+    for reason, count in counter.most_common():
+        short = reason if len(reason) <= limit else reason[: limit - 1] + "…"
+        parts.append(short if count == 1 else f"{short} (×{count})")
+    return "; ".join(parts)
+
+
+def _thesis_reasons(ref: thesis.ThesisReference) -> str:
+    if ref.successes is None:
+        return "not reported"
+    counter = Counter(t.reason for t in ref.per_trial if not t.success)
+    return _reasons(counter) if ref.per_trial else "–"
+
+
+def _stage_columns(groups: dict[GroupKey, list[TrialResult]]) -> list[str]:
+    """The thesis' stages, plus ``place`` and ``other`` where any of our trials spent time in them."""
+    extra = [s for s in STAGES if s not in THESIS_STAGES
+             and any(r.stages[s].total_s > 0 for rs in groups.values() for r in rs)]
+    return [*THESIS_STAGES, *extra]
+
+
+def _section(title: str, groups: dict[GroupKey, list[TrialResult]], figures: list[tuple[str, str]]) -> list[str]:
+    stages = _stage_columns(groups)
+    stats = {k: group_stats(v) for k, v in groups.items()}
+    refs = {k: thesis.reference_for(k.world, k.variant, k.object_label) for k in groups}
+    lines = [f"## {title}", ""]
+
+    lines += ["### Stage times (s, mean ± std; ours = simulated + compute seconds)", ""]
+    header = ["group", "n", *stages, "total"]
+    rows = []
+    for key, st in stats.items():
+        rows.append([f"{key.label}: ours", str(st.n_timed), *(_ms(st.stage[s]) for s in stages), _ms(st.stage[TOTAL])])
+        ref = refs[key]
+        if ref is not None and ref.mean:
+            std = ref.std or {}
+            rows.append([f"{key.label}: thesis", str(ref.trials),
+                         *(_ms((ref.mean[s], std.get(s, math.nan))) if s in ref.mean else "–" for s in stages),
+                         _ms((ref.mean[TOTAL], std.get(TOTAL, math.nan)))])
+    lines += _table(header, rows)
+
+    lines += ["### Where our time went (s, mean ± std)", ""]
+    lines += _table(["group", "simulated", "compute", "total", "wall clock"],
+                    [[k.label, _ms(st.sim_total), _ms(st.compute_total), _ms(st.stage[TOTAL]), _ms(st.wall)]
+                     for k, st in stats.items()])
+
+    lines += ["### Outcomes", ""]
+    rows = []
+    for key, st in stats.items():
+        ref = refs[key]
+        thesis_success = (f"{ref.successes}/{ref.trials}" if ref is not None and ref.successes is not None
+                          else ("not reported" if ref is not None else "–"))
+        rows.append([key.label, f"{st.successes}/{st.n}", _reasons(st.reasons), thesis_success,
+                     _thesis_reasons(ref) if ref is not None else "–"])
+    lines += _table(["group", "successes (ours)", "failure reasons (ours)", "successes (thesis)",
+                     "failure reasons (thesis)"], rows)
+
+    lines += ["### Against the thesis and the oracle", ""]
+    rows = []
+    for key, st in stats.items():
+        ref = refs[key]
+        ours = st.stage[TOTAL][0]
+        theirs = ref.mean.get(TOTAL) if ref is not None and ref.mean else None
+        rows.append([key.label, _num(ours), _num(theirs) if theirs else "–",
+                     _num(ours / theirs) if theirs and math.isfinite(ours) else "–",
+                     _ms(st.oracle), _ms(st.over_oracle)])
+    lines += _table(["group", "total ours (s)", "total thesis (s)", "ours / thesis", "oracle bound (s)",
+                     "ours / oracle"], rows)
+    for caption, rel in figures:
+        lines += [f"![{caption}]({rel})", "", f"*{caption}*", ""]
+    return lines
+
+
+def _gaze_ablation_lines(full: list[TrialResult], no_gaze: list[TrialResult]) -> list[str]:
+    with_gaze = mean_std([r.stages["mapping"].total_s for r in timed(full)])
+    without = mean_std([r.stages["mapping"].total_s for r in timed(no_gaze)])
+    ref_full, ref_ng = thesis.EXP1["scenario2"].mean["mapping"], thesis.ABLATION_NO_GAZE.mean["mapping"]
+    ours_cut = 1.0 - with_gaze[0] / without[0] if without[0] and math.isfinite(without[0]) else math.nan
+    lines = ["### Gaze ablation: mapping time, scenario 2", ""]
+    lines += _table(["", "with gaze (s)", "without gaze (s)", "saved by gaze"], [
+        ["ours", _ms(with_gaze), _ms(without), f"{_num(100 * ours_cut, 0)} %"],
+        ["thesis", _num(ref_full), _num(ref_ng), f"{_num(100 * (1 - ref_full / ref_ng), 0)} %"],
+    ])
+    return lines
+
+
+def _reachability_lines(full: list[TrialResult], no_reach: list[TrialResult]) -> list[str]:
+    t_ok = sum(ok for ok, _ in thesis.ABLATION_NO_REACHABILITY_OUTCOMES)
+    t_n = len(thesis.ABLATION_NO_REACHABILITY_OUTCOMES)
+    ref = thesis.EXP1["scenario2"]
+    lines = ["### Reachability ablation: success rate, scenario 2", ""]
+    lines += _table(["", "with reachability", "without reachability"], [
+        ["ours", f"{sum(r.succeeded for r in full)}/{len(full)}" if full else "–",
+         f"{sum(r.succeeded for r in no_reach)}/{len(no_reach)}"],
+        ["thesis", f"{ref.successes}/{len(ref.trials)}", f"{t_ok}/{t_n}"],
+    ])
+    return lines
+
+
+def _trial_table(results: Sequence[TrialResult]) -> list[str]:
+    rows = []
+    for r in sorted(results, key=lambda r: (_campaign_rank(r.spec.campaign), r.spec.trial_id)):
+        oracle = r.metrics.get("oracle_lower_bound_s")
+        rows.append([r.spec.campaign, r.spec.trial_id, str(r.spec.seed), r.outcome, r.failure_reason or "",
+                     *(_num(r.stages[s].total_s) for s in THESIS_STAGES),
+                     _num(r.total.total_s), _num(r.total.sim_s), _num(r.total.compute_s), _num(r.wall_s, 1),
+                     _num(float(oracle)) if oracle else "–"])
+    return _table(["campaign", "trial", "seed", "outcome", "reason", *THESIS_STAGES, "total", "sim", "compute",
+                   "wall", "oracle"], rows)
+
+
+def git_commit(cwd: Path | None = None) -> str:
+    """``git rev-parse HEAD`` (with ``+dirty`` when tracked files changed), or ``unknown``."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True,
+                              timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=cwd,
+                               capture_output=True, text=True, check=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return head + ("+dirty" if dirty else "")
+
+
+def render_report(results: Sequence[TrialResult], fig_dir: Path, fig_link: str, *, source: str,
+                  commit: str | None = None, heading_level: int = 1,
+                  reference: Sequence[TrialResult] = ()) -> str:
+    """The report's Markdown; figures are written to ``fig_dir`` and linked as ``fig_link/NAME.png``.
+
+    Args:
+        results: the trials to report.
+        fig_dir: where the PNG files go (created).
+        fig_link: the figures' folder as the Markdown file links it (relative to the report).
+        source: where the results came from (shown in the report).
+        commit: the code's commit (shown); None leaves it out.
+        heading_level: 1 for a report of its own, 2 or more to embed it in another document.
+        reference: more results used only as the ablations' full-system reference (exp1's scenario-2
+            trials when exp2 did not run them itself); they get no section of their own.
+    """
+    from capermoma_bt.experiments import plots  # noqa: PLC0415 - matplotlib only when a report is made
+
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    by_campaign: dict[str, list[TrialResult]] = defaultdict(list)
+    for r in results:
+        by_campaign[r.spec.campaign].append(r)
+    campaigns = sorted(by_campaign, key=_campaign_rank)
+
+    lines = ["# capermoma_bt: experiment report", ""]
+    when = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    meta = [f"{len(results)} trials from `{source}`", f"campaigns: {', '.join(campaigns)}", f"made {when}"]
+    if commit:
+        meta.insert(0, f"commit `{commit}`")
+    lines += ["; ".join(meta) + ".", "",
+              "Our times are simulated seconds (the robot moving at the real HSR's limits) plus compute seconds "
+              "(what a real robot would wait for); the thesis measured wall-clock time in Gazebo. Std is the "
+              "sample standard deviation (n − 1). Stage times count trials that ran to their end; trials that "
+              "ended in an error count in the outcomes only.", "",
+              f"Thesis numbers: {thesis.SOURCE}.", ""]
+
+    for campaign in campaigns:
+        groups = group_results(by_campaign[campaign])
+        figures = []
+        name = f"stage_bars_{campaign}.png"
+        plots.stage_bars(groups, fig_dir / name, title=CAMPAIGN_TITLES.get(campaign, campaign))
+        figures.append((f"{campaign}: stage times per group, ours (simulated + compute) beside the thesis "
+                        "(cf. thesis Fig. 5.3)", f"{fig_link}/{name}"))
+        name = f"success_{campaign}.png"
+        plots.success_bars(groups, fig_dir / name, title=f"{campaign}: grasp success")
+        figures.append((f"{campaign}: success by group, ours beside the thesis", f"{fig_link}/{name}"))
+        lines += _section(CAMPAIGN_TITLES.get(campaign, f"Campaign {campaign}"), groups, figures)
+
+    # The ablations compare with the full system on scenario 2: from exp2 itself or from exp1.
+    pool = [r for r in [*results, *reference] if r.spec.campaign != "random" and r.spec.scenario == "scenario2"
+            and (r.spec.object_label or "apple") == "apple"]
+    full = [r for r in pool if r.spec.variant == "full"]
+    full_exp2 = [r for r in full if r.spec.campaign == "exp2"]
+    full = full_exp2 or full
+    no_gaze = [r for r in pool if r.spec.variant == "no_gaze"]
+    no_reach = [r for r in pool if r.spec.variant == "no_reachability"]
+    if no_gaze or no_reach:
+        lines += ["## Ablations (scenario 2)", ""]
+        if no_gaze:
+            lines += _gaze_ablation_lines(full, no_gaze)
+            plots.gaze_ablation(full, no_gaze, fig_dir / "gaze_ablation.png")
+            caption = "Mapping time with and without gaze control, per pose, ours beside the thesis (cf. Fig. 5.18)"
+            lines += [f"![{caption}]({fig_link}/gaze_ablation.png)", "", f"*{caption}*", ""]
+        if no_reach:
+            lines += _reachability_lines(full, no_reach)
+
+    lines += ["## All trials (s)", ""] + _trial_table(results)
+    text = "\n".join(lines).rstrip() + "\n"
+    if heading_level > 1:
+        text = re.sub(r"^(#+) ", lambda m: "#" * (len(m.group(1)) + heading_level - 1) + " ", text, flags=re.M)
+    return text
+
+
+def _sibling_reference(results_dir: Path, results: Sequence[TrialResult]) -> list[TrialResult]:
+    """exp1's results beside an exp2 directory that lacks the full system's trials (see ``bench exp2``)."""
+    campaigns = {r.spec.campaign for r in results}
+    has_full = any(r.spec.variant == "full" and r.spec.scenario == "scenario2" for r in results)
+    sibling = results_dir.parent / "exp1"
+    if campaigns == {"exp2"} and not has_full and (sibling / "trials").is_dir():
+        return [r for r in load_results(sibling) if r.spec.scenario == "scenario2"]
+    return []
+
+
+def write_report(results_dir: Path | str, out: Path | str | None = None) -> Path:
+    """Write ``REPORT.md`` (default: in ``results_dir``) with its figures in ``figures/`` beside it."""
+    results_dir = Path(results_dir)
+    results = load_results(results_dir)
+    out_path = Path(out) if out is not None else (results_dir if results_dir.is_dir() else results_dir.parent) / "REPORT.md"
+    fig_dir = out_path.parent / "figures"
+    text = render_report(results, fig_dir, "figures", source=str(results_dir), commit=git_commit(),
+                         reference=_sibling_reference(results_dir, results))
+    write_atomic(out_path, text)
+    return out_path
+
+
+def write_results_md(results_dir: Path | str, results_md: Path | str) -> Path:
+    """Regenerate the marked section of ``docs/results.md`` from campaign results, with the commit hash.
+
+    The text between :data:`RESULTS_BEGIN` and :data:`RESULTS_END` is replaced; the rest of the file
+    (the hand-written introduction) stays. Figures go to ``results/`` beside the file.
+
+    Raises:
+        UserError: the file lacks the markers.
+    """
+    results_dir, md = Path(results_dir), Path(results_md)
+    results = load_results(results_dir)
+    current = md.read_text(encoding="utf-8") if md.exists() else f"# Results\n\n{RESULTS_BEGIN}\n{RESULTS_END}\n"
+    if RESULTS_BEGIN not in current or RESULTS_END not in current:
+        raise UserError(f"has no results markers; put the lines {RESULTS_BEGIN!r} and {RESULTS_END!r} "
+                        "where the results go", where=str(md))
+    body = render_report(results, md.parent / "results", "results", source=str(results_dir), commit=git_commit(),
+                         heading_level=2)
+    head, _, rest = current.partition(RESULTS_BEGIN)
+    _, _, tail = rest.partition(RESULTS_END)
+    write_atomic(md, f"{head}{RESULTS_BEGIN}\n\n{body}\n{RESULTS_END}{tail}")
+    return md
