@@ -1,0 +1,63 @@
+"""``capermoma reachability``: build and inspect the HSR's reachability map."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from capermoma_bt.errors import UserError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``reachability`` command group."""
+    parser = subparsers.add_parser("reachability", help="build or inspect the arm's reachability map")
+    sub = parser.add_subparsers(dest="reachability_command", metavar="SUBCOMMAND")
+    build = sub.add_parser("build", help="sample the arm with pinocchio and save the (inverse) reachability map")
+    build.add_argument("--samples", type=int, default=None, help="joint-space samples (default 1500000)")
+    build.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    build.add_argument("--out", type=Path, default=None,
+                       help="output .npz (default: the cache, ~/.cache/capermoma_bt/hsrb_reachability_<hash>.npz)")
+    build.set_defaults(func=_build)
+    info = sub.add_parser("info", help="print a map's size and build information")
+    info.add_argument("path", type=Path, nargs="?", default=None, help="map .npz (default: the default map)")
+    info.set_defaults(func=_info)
+    parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
+
+
+def _build(args: argparse.Namespace) -> int:
+    from capermoma_bt.reachability import store
+    samples = store.DEFAULT_SAMPLES if args.samples is None else args.samples
+    if samples < 1000:
+        raise UserError(f"--samples {samples}: too few for a useful map; use at least 1000 (default 1500000)")
+    out = args.out or store.cached_map_path()
+    if out.suffix != ".npz":
+        raise UserError(f"--out {out}: the map is written as .npz; give a path ending in .npz")
+    try:
+        rmap = store.build_and_save(out, samples, args.seed, show_progress=True)
+    except OSError as err:
+        raise UserError(f"--out {out}: cannot write ({err.strerror}); choose a writable path") from err
+    size = out.stat().st_size / 1e6
+    print(f"wrote {out}: {rmap.num_cells} cells from {samples} samples in {rmap.meta['seconds']} s ({size:.1f} MB)")
+    return 0
+
+
+def _info(args: argparse.Namespace) -> int:
+    from capermoma_bt.reachability import store
+    from capermoma_bt.reachability.reachability_map import ReachabilityMap
+    if args.path is None:
+        rmap = store.default_map(show_progress=True)
+        where = "default map"
+    else:
+        if not args.path.exists():
+            raise UserError(f"{args.path}: no such file; build one with 'capermoma reachability build --out PATH'")
+        try:
+            rmap = ReachabilityMap.load(args.path)
+        except (ValueError, OSError, KeyError) as err:
+            raise UserError(f"{args.path}: not a reachability map ({err}); rebuild it") from err
+        where = str(args.path)
+    g = rmap.grid
+    print(f"{where}: {rmap.num_cells} cells, grid {g.shape} at {g.resolution} m from {g.origin}", file=sys.stdout)
+    for key, value in sorted(rmap.meta.items()):
+        print(f"  {key}: {value}")
+    return 0
