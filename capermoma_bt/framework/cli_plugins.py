@@ -1,0 +1,89 @@
+"""``capermoma plugins list [--json] [--group G]``: what is installed."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+from capermoma_bt.framework.registry import (DETECTORS_GROUP, GRASP_SCORERS_GROUP, HOOKS_GROUP, SKILLS_GROUP,
+                                             PluginLoadWarning, load_group, load_plugins)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("plugins", help="the installed plugins (skills, hooks, detectors, ...)")
+    sub = parser.add_subparsers(dest="plugins_command", metavar="ACTION")
+    lister = sub.add_parser("list", help="list installed plugins with distribution, version and ports")
+    lister.add_argument("--json", action="store_true", help="machine-readable output")
+    lister.add_argument("--group", default=SKILLS_GROUP,
+                        help=f"entry-point group (default {SKILLS_GROUP}; also {HOOKS_GROUP}, "
+                             f"{DETECTORS_GROUP}, {GRASP_SCORERS_GROUP})")
+    lister.set_defaults(func=cmd_list)
+    parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
+
+
+def print_plugin_warnings(caught: list[warnings.WarningMessage]) -> None:
+    """Plugin load warnings as one line each on stderr (not Python's warning format)."""
+    for item in caught:
+        if issubclass(item.category, PluginLoadWarning):
+            print(f"capermoma: warning: {item.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(item.message, item.category, item.filename, item.lineno)
+
+
+def _skill_rows() -> list[dict[str, Any]]:
+    plugins = load_plugins()
+    rows = []
+    for name, entry in plugins.skills.items():
+        spec = entry.obj.spec(name, distribution=entry.distribution, version=entry.version)
+        row = spec.to_dict()
+        row["object"] = entry.value
+        rows.append(row)
+    return rows
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PluginLoadWarning)
+        if args.group == SKILLS_GROUP:
+            rows = _skill_rows()
+        else:
+            rows = [{"name": e.name, "distribution": e.distribution, "version": e.version, "object": e.value}
+                    for e in load_group(args.group).values()]
+    print_plugin_warnings(caught)
+    if args.json:
+        try:
+            print(json.dumps({"group": args.group, "plugins": rows}, indent=2, default=str))
+        except BrokenPipeError:  # `| head`: the reader has what it wanted
+            pass
+        return 0
+    console = Console(highlight=False, width=None if sys.stdout.isatty() else 140)
+    if args.group == SKILLS_GROUP:
+        table = Table(title=f"skills ({SKILLS_GROUP})", show_lines=True)
+        table.caption = "every skill also has the input port budget_s (sim-time budget, s; 0: none)"
+        for column in ("ID", "kind", "distribution", "version"):
+            table.add_column(column, no_wrap=True)
+        table.add_column("ports", no_wrap=True)
+        table.add_column("description", ratio=1)
+        for row in rows:
+            ports = "\n".join(
+                f"{'→' if p['direction'] == 'output' else '↔' if p['direction'] == 'inout' else '←'} "
+                f"{p['name']}: {p['type']}" + (f" = {p['default']}" if p["default"] is not None else "")
+                + (" (required)" if p["required"] else "")
+                for p in row["ports"] if p["name"] != "budget_s")
+            table.add_row(row["id"], row["kind"], row["distribution"], row["version"], ports, row["description"])
+    else:
+        table = Table(title=args.group)
+        for column in ("name", "distribution", "version", "object"):
+            table.add_column(column)
+        for row in rows:
+            table.add_row(row["name"], row["distribution"], row["version"], row["object"])
+    console.print(table)
+    if not rows:
+        console.print(f"no plugins installed in {args.group}")
+    return 0

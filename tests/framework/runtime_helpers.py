@@ -1,0 +1,117 @@
+"""Test skills and helpers shared by the runtime tests (not a test module)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from capermoma_bt.framework.catalog import NodeCatalog
+from capermoma_bt.framework.control_specs import CONTROL_NODES
+from capermoma_bt.framework.skill import InOutPort, InputPort, OutputPort, Skill, Status
+from capermoma_bt.framework.treefile import load_tree
+
+
+class Emit(Skill):
+    """Write a value to an output port and succeed."""
+
+    ports = (InputPort("value", float, default=1.5, description="what to write"),
+             OutputPort("out", float, description="the value"))
+
+    def step(self) -> Status:
+        self.write("out", self.read("value"))
+        return Status.SUCCESS
+
+
+class Expect(Skill):
+    """Succeed when the input equals `equals` (both as given), else fail with the reason."""
+
+    ports = (InputPort("value", float, description="what arrives"),
+             InputPort("equals", float, description="what it must be"))
+
+    def step(self) -> Status:
+        got = self.read("value")
+        return Status.SUCCESS if got == self.read("equals") else self.fail(f"got {got}")
+
+
+class Boom(Skill):
+    """Raise in the phase named by `where`."""
+
+    ports = (InputPort("where", str, default="step", description="start, step or stop"),)
+
+    def start(self) -> None:
+        if self.read("where") == "start":
+            raise RuntimeError("boom in start")
+
+    def step(self) -> Status:
+        if self.read("where") == "step":
+            raise RuntimeError("boom in step")
+        return Status.SUCCESS
+
+    def stop(self, new_status: Status) -> None:
+        if self.read("where") == "stop":
+            raise RuntimeError("boom in stop")
+
+
+class Forever(Skill):
+    """RUNNING forever; counts its stops."""
+
+    budget_s = 0.0
+    ports = (OutputPort("stops", int, description="how often stop() ran"),)
+
+    def setup(self, context) -> None:
+        self.stopped: list[str] = []
+
+    def step(self) -> Status:
+        return Status.RUNNING
+
+    def stop(self, new_status: Status) -> None:
+        self.stopped.append(new_status.name)
+
+
+class Slow(Forever):
+    """RUNNING forever, with a default budget of 0.5 s of sim time."""
+
+    budget_s = 0.5
+
+
+class Cloud(Skill):
+    """Write a point array (to check summaries) and a counter."""
+
+    ports = (OutputPort("points", object, description="an (N, 3) array"),
+             InOutPort("counter", int, description="incremented"))
+
+    def step(self) -> Status:
+        self.write("points", np.zeros((5, 3), dtype=np.float32))
+        self.write("counter", self.read("counter", 0) + 1)
+        return Status.SUCCESS
+
+
+class Draw(Skill):
+    """Draw a number from the context's generator."""
+
+    ports = (OutputPort("sample", float, description="a uniform sample"),)
+
+    def step(self) -> Status:
+        self.write("sample", float(self.rng.uniform()))
+        return Status.SUCCESS
+
+
+TEST_SKILLS: dict[str, type[Skill]] = {cls.__name__: cls for cls in (Emit, Expect, Boom, Forever, Slow, Cloud, Draw)}
+
+
+def make_catalog() -> NodeCatalog:
+    catalog = NodeCatalog(CONTROL_NODES)
+    for name, cls in TEST_SKILLS.items():
+        catalog.add(cls.spec(name, distribution="tests", version="0"))
+    return catalog
+
+
+def write_tree(tmp_path: Path, body: str, name: str = "t.xml", main: str = "Main") -> Path:
+    path = tmp_path / name
+    path.write_text(f'<root BTCPP_format="4" main_tree_to_execute="{main}">\n{body}\n</root>\n')
+    return path
+
+
+def load_xml_text(tmp_path: Path, body: str, main: str = "Main"):
+    return load_tree(write_tree(tmp_path, body, main=main))
