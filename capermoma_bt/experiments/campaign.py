@@ -58,7 +58,7 @@ from capermoma_bt.experiments.results import (
 #: The trial function of real runs (written next to this module).
 DEFAULT_TRIAL_FN = "capermoma_bt.experiments.trial:run_trial_spec"
 
-CAMPAIGNS: tuple[str, ...] = ("exp1", "exp2", "exp3", "random")
+CAMPAIGNS: tuple[str, ...] = ("exp1", "exp2", "exp3", "random", "perceive")
 SCENARIOS: tuple[str, ...] = ("scenario1", "scenario2", "scenario3", "scenario4")
 #: Target poses per scenario world (thesis Fig. 5.2); indices 0..4.
 POSES_PER_SCENARIO = 5
@@ -69,6 +69,8 @@ VARIANT_TREES: dict[str, str] = {
     "full": "capermoma.xml",
     "no_gaze": "capermoma_no_gaze.xml",
     "no_reachability": "capermoma_no_reachability.xml",
+    "perceive": "perceive.xml",
+    "perceive_no_gaze": "perceive_no_gaze.xml",
 }
 #: The thesis' Experiment 3 pose, counted from 0 (its "pose 3").
 EXP3_POSE = 2
@@ -176,7 +178,8 @@ def build_campaign(
     """The specs of a named campaign.
 
     Args:
-        name: ``exp1``, ``exp2``, ``exp3`` or ``random``.
+        name: ``exp1``, ``exp2``, ``exp3``, ``random`` or ``perceive`` (the perception half of the
+            pipeline, trees/perceive.xml, on exp1's 20 combinations).
         trials: repetitions of each configuration (exp1-3, default 1) or the number of layouts
             (``random``, default :data:`DEFAULT_RANDOM_TRIALS`).
         seed: the campaign's seed; every trial's seed derives from it (:func:`trial_seed`).
@@ -195,6 +198,10 @@ def build_campaign(
     reps = range(trials or 1)
     if name == "exp1":
         return [_spec("exp1", "full", world, pose, "apple", rep, seed, resolve, opts)
+                for world in SCENARIOS for pose in range(POSES_PER_SCENARIO) for rep in reps]
+    if name == "perceive":
+        # issue 4: the perception half alone (explore, gaze, approach, map) on exp1's 20 combinations
+        return [_spec("perceive", "perceive", world, pose, "apple", rep, seed, resolve, opts)
                 for world in SCENARIOS for pose in range(POSES_PER_SCENARIO) for rep in reps]
     if name == "exp2":
         variants = ["no_gaze", "no_reachability"] + (["full"] if include_reference else [])

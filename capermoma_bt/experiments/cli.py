@@ -19,7 +19,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "Writes OUT/CAMPAIGN/results.csv and OUT/CAMPAIGN/REPORT.md at the end.")
     bench.add_argument("campaign", choices=campaigns.CAMPAIGNS,
                        help="exp1: 4 scenarios x 5 poses; exp2: ablations on scenario 2; exp3: mustard bottle "
-                            "and coffee cup on scenario 2, pose index 2; random: N seeded random layouts")
+                            "and coffee cup on scenario 2, pose index 2; random: N seeded random layouts; perceive: the "
+                            "perception half (trees/perceive.xml) on exp1's 20 combinations")
     bench.add_argument("--trials", type=int, metavar="N",
                        help="repetitions of each configuration (exp1-3, default 1) or layouts (random, default "
                             f"{campaigns.DEFAULT_RANDOM_TRIALS})")
@@ -37,6 +38,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     bench.add_argument("--sim-budget", type=float, metavar="SEC",
                        help="simulated seconds a trial may use before it fails as a timeout (passed to the "
                             "trial as options['sim_budget_s']; default: the trial function's)")
+    bench.add_argument("--detector", default=None, metavar="NAME",
+                       help="detector plugin the trials use (default oracle; see capermoma plugins list)")
     bench.add_argument("--trial-fn", default=campaigns.DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
                        help="the function that runs one trial (default %(default)s)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -62,6 +65,8 @@ def bench_command(args: argparse.Namespace) -> int:
         if args.sim_budget <= 0:
             raise UserError(f"--sim-budget must be positive, not {args.sim_budget}")
         options["sim_budget_s"] = args.sim_budget
+    if args.detector is not None:
+        options["detector"] = args.detector
     out_dir = args.out / args.campaign
     include_reference = True
     if args.campaign == "exp2":

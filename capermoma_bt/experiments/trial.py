@@ -1,0 +1,357 @@
+"""One trial: a tree, run on the simulated HSR in one world, measured and written down.
+
+:func:`run_trial` opens a PyBullet session (:func:`capermoma_bt.sim.session.open_session`), hands
+the skills a :class:`~capermoma_bt.framework.context.SkillContext` over it, runs the tree with the
+framework's runner, and turns what happened into a :class:`~capermoma_bt.experiments.results.TrialResult`:
+
+* the outcome, judged against the simulator's ground truth, never the tree's word alone: a grasping
+  tree succeeds only when the target was really lifted at least 5 cm and held between the fingers; a
+  placing tree only when the target came to rest in the place region; a perceiving tree only when the
+  map it made is of the target (not of a decoy);
+* the time of each stage, attributed by which skill was running (each skill class declares its
+  ``stage``), as sim seconds plus compute seconds;
+* the files: the result JSON, the tick log, a top-down PNG of the map and the robot's path, and one
+  CSV row in the thesis' columns.
+
+:func:`run_trial_spec` is the trial function of campaigns (``capermoma bench``); :func:`validate_spec`
+checks a spec against the real world files before any trial starts.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from capermoma_bt.errors import UserError
+from capermoma_bt.experiments.results import (STAGES, StageTime, TickRecord, TrialResult, TrialSpec,
+                                              append_csv_row, save_result, stage_times_from_ticks)
+
+#: The project's trees/ folder; a tree given by name (``capermoma``) is looked up there.
+TREES_DIR = Path(__file__).resolve().parents[2] / "trees"
+#: Skills with no ``stage`` of their own that the experiments still attribute (the core plugin's).
+DEFAULT_STAGES = {"MoveBase": "navigation", "OpenGripper": "grasp", "CloseGripper": "grasp"}
+
+
+def resolve_tree(name_or_path: str | Path) -> Path:
+    """A tree file from a path or a name in trees/ (``capermoma`` -> trees/capermoma.xml)."""
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    for suffix in (".xml", ".yaml", ".yml"):
+        candidate = TREES_DIR / f"{name_or_path}{suffix}"
+        if candidate.is_file():
+            return candidate
+    names = sorted({p.stem for p in TREES_DIR.glob("*.xml")})
+    raise UserError(f"tree {name_or_path!r} not found; give a path or one of: {', '.join(names)}")
+
+
+def validate_spec(spec: TrialSpec) -> None:
+    """Check a trial before it runs: the tree, the world, the pose and the object exist."""
+    from capermoma_bt.sim import world as worldmod
+
+    where = f"trial {spec.trial_id}"
+    try:
+        resolve_tree(spec.tree)
+        world = worldmod.load_world(spec.world)
+    except UserError as err:
+        raise UserError(str(err), where=where) from None
+    n = len(world.target_poses)
+    if not 0 <= spec.pose < n:
+        raise UserError(f"pose {spec.pose} out of range for {spec.world}: it has poses 0..{n - 1}", where=where)
+    if spec.object_label is not None and spec.object_label not in worldmod.OBJECT_CATALOG:
+        raise UserError(f"unknown object {spec.object_label!r}; known: {', '.join(sorted(worldmod.OBJECT_CATALOG))}",
+                        where=where)
+
+
+# ------------------------------------------------------------------------------------------------
+# watching the simulation between ticks
+# ------------------------------------------------------------------------------------------------
+
+@dataclass
+class _Observer:
+    """The simulation the runner steps, with the ground truth sampled after every step."""
+
+    session: Any
+    lifted_ever: bool = False
+    lifted_at: float | None = None
+    path: list[tuple[float, float, float]] = field(default_factory=list)
+
+    def now(self) -> float:
+        return self.session.now()
+
+    def step(self, dt: float) -> float:
+        t = self.session.step(dt)
+        gt = self.session.world.ground_truth
+        if gt.lifted():
+            if not self.lifted_ever:
+                self.lifted_at = t
+            self.lifted_ever = True
+        pose = self.session.robot.base_pose()
+        self.path.append((pose.x, pose.y, pose.theta))
+        return t
+
+    def close(self) -> None:
+        self.session.close()
+
+
+def open_trial(world: str | Path, *, pose: int = 0, seed: int = 0, object_label: str | None = None,
+               gui: bool = False, detector: str = "oracle", detector_params: dict | None = None,
+               camera_size: tuple[int, int] = (320, 240), depth_noise: bool = True):
+    """The simulation session and the skills' context for one trial."""
+    from capermoma_bt.framework.context import SkillContext
+    from capermoma_bt.sim.session import open_session
+
+    session = open_session(world, pose=pose, seed=seed, gui=gui, object_label=object_label,
+                           camera_size=camera_size, depth_noise=depth_noise)
+    params = {"seed": seed, "world": str(world), "pose": pose, "target_label": session.world.target_label,
+              "place_target": session.world.place_target, "detector": detector,
+              "detector_params": dict(detector_params or {})}
+    context = SkillContext(robot=session.robot, clock=session, world=session.world,
+                           rng=np.random.default_rng(np.random.SeedSequence([seed, 7717])), params=params)
+    return context, session
+
+
+# ------------------------------------------------------------------------------------------------
+# stage attribution and ground-truth judgement
+# ------------------------------------------------------------------------------------------------
+
+def stage_of_skills(built) -> dict[str, str]:
+    """Node ID -> stage, from each skill class's ``stage`` attribute."""
+    from capermoma_bt.framework.skill import SkillNode
+
+    out: dict[str, str] = {}
+    for info in built.nodes:
+        behaviour = info.behaviour
+        if isinstance(behaviour, SkillNode):
+            stage = getattr(type(behaviour.skill), "stage", None) or DEFAULT_STAGES.get(info.node_id)
+            if stage in STAGES:
+                out[info.node_id] = stage
+    return out
+
+
+def stage_times(built, result, tick_dt: float) -> dict[str, StageTime]:
+    """Each stage's sim and compute time from what was running in each tick."""
+    ticks = result.running_by_tick
+    records: list[TickRecord] = []
+    for i, (_tick, sim_time, paths) in enumerate(ticks):
+        nxt = ticks[i + 1][1] if i + 1 < len(ticks) else sim_time + (tick_dt if result.outcome == "TIMEOUT" else 0.0)
+        running = tuple(built.info(built.node(p)).node_id for p in paths)
+        records.append(TickRecord(sim_dt=max(nxt - sim_time, 0.0), running=running))
+    records.append(TickRecord(sim_dt=0.0, compute_s=dict(result.compute_time_by_skill)))
+    return stage_times_from_ticks(records, stage_of_skills(built))
+
+
+def _node_ids(built) -> set[str]:
+    return {info.node_id for info in built.nodes}
+
+
+def _target_in_region(session) -> bool:
+    """Ground truth: the target rests inside the place region, on its surface, not in the hand."""
+    place = session.world.place_target
+    if not place:
+        return False
+    gt = session.world.ground_truth
+    pos, _ = gt.pose(gt.target_name)
+    center = np.asarray(place["center"], float)[:2]
+    yaw = float(place.get("yaw", 0.0))
+    c, s = math.cos(-yaw), math.sin(-yaw)
+    d = pos[:2] - center
+    local = np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
+    half = np.asarray(place["size"], float)[:2] / 2.0
+    held = any(gt.fingers_touching(gt.target_body))
+    return bool(np.all(np.abs(local) <= half + 0.02) and pos[2] >= float(place["height"]) - 0.02 and not held)
+
+
+def _mapped_object(session, context) -> tuple[str | None, float | None]:
+    """Which object the target map is of (the nearest object to the map's centre) and how far off."""
+    model = context.services.get("world_model")
+    if model is None:
+        return None, None
+    pts, _ = model.mapper.target_cloud()
+    if len(pts) == 0:
+        return None, None
+    centre = pts.mean(axis=0)
+    gt = session.world.ground_truth
+    best, best_d = None, math.inf
+    for name in session.world.built.objects:
+        pos, _ = gt.pose(name)
+        d = float(np.linalg.norm(pos - centre))
+        if d < best_d:
+            best, best_d = name, d
+    return best, best_d
+
+
+def judge(built, result, observer: _Observer, context) -> tuple[str, str, dict[str, Any]]:
+    """(outcome, failure reason, metrics) from the run and the ground truth."""
+    session = observer.session
+    gt = session.world.ground_truth
+    ids = _node_ids(built)
+    metrics: dict[str, Any] = {"tree_outcome": result.outcome, "ticks": result.ticks,
+                               "sim_time_s": round(result.sim_time, 3)}
+    grasps = "GraspObject" in ids
+    places = "PlaceObject" in ids
+    metrics["grasped"] = observer.lifted_ever
+    if observer.lifted_at is not None:
+        metrics["lifted_at_s"] = round(observer.lifted_at, 3)
+    if places:
+        metrics["placed"] = _target_in_region(session)
+    mapped, offset = _mapped_object(session, context)
+    if mapped is not None:
+        metrics["mapped_object"] = mapped
+        metrics["mapped_offset_m"] = round(offset, 4)
+    for key, fn in (("base_contacts", "base_contacts"), ("object_displacement_m", "max_displacement")):
+        value = getattr(gt, fn, None)
+        if callable(value):
+            try:
+                metrics[key] = value()
+            except Exception:  # noqa: BLE001 - a metric that cannot be read is left out
+                pass
+    failures = result.failures
+    reason = failures[-1]["reason"] if failures else ""
+    if result.outcome != "SUCCESS":
+        if result.outcome == "TIMEOUT":
+            reason = f"timeout: sim-time budget spent ({reason})" if reason else "timeout: sim-time budget spent"
+        return "failure", reason or result.outcome.lower(), metrics
+    if grasps and not observer.lifted_ever:
+        return "failure", "false_success: the tree succeeded but the target was never lifted", metrics
+    if places and not metrics["placed"]:
+        return "failure", "false_success: the tree succeeded but the target does not rest in the place region", metrics
+    if not grasps and mapped is not None and mapped != gt.target_name:
+        return "failure", f"wrong_object: the map is of {mapped}, not the target {gt.target_name}", metrics
+    return "success", "", metrics
+
+
+# ------------------------------------------------------------------------------------------------
+# running one trial
+# ------------------------------------------------------------------------------------------------
+
+def run_trial(tree: str | Path, world: str | Path, *, pose: int = 0, seed: int = 0,
+              object_label: str | None = None, variant: str = "full", campaign: str = "run",
+              trial_id: str | None = None, out_dir: str | Path | None = None, viz: str = "none",
+              watch: Iterable[str] = (), gui: bool = False, detector: str = "oracle",
+              detector_params: dict | None = None, max_sim_time: float = 900.0, tick_rate_hz: float = 10.0,
+              camera_size: tuple[int, int] = (320, 240), speed: float = 0.0, write_csv: bool = True,
+              console=None) -> TrialResult:
+    """Run ``tree`` in ``world`` once and return (and, with ``out_dir``, write) its result."""
+    from capermoma_bt.framework.builder import build_tree
+    from capermoma_bt.framework.registry import load_plugins
+    from capermoma_bt.framework.runner import run_built
+    from capermoma_bt.framework.treefile import load_tree
+    from capermoma_bt.framework.viz import make_view
+
+    wall0 = time.perf_counter()
+    tree_path = resolve_tree(tree)
+    doc = load_tree(tree_path)
+    plugins = load_plugins()
+    trial_id = trial_id or f"{Path(str(world)).stem}-pose{pose}-{object_label or 'target'}-{variant}-s{seed}"
+    spec = TrialSpec(campaign=campaign, trial_id=trial_id, tree=str(tree_path), world=str(world), pose=pose,
+                     object_label=object_label, seed=seed, variant=variant)
+    out = Path(out_dir) if out_dir is not None else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    context, session = open_trial(world, pose=pose, seed=seed, object_label=object_label, gui=gui,
+                                  detector=detector, detector_params=detector_params, camera_size=camera_size)
+    observer = _Observer(session)
+    try:
+        built = build_tree(doc, plugins.catalog(), plugins.skill_classes(), context)
+        log_path = out / f"{trial_id}.ticklog.jsonl" if out is not None else None
+        header = {"seed": seed, "world": str(world), "pose": pose, "object": object_label, "variant": variant,
+                  "tree": str(tree_path)}
+        view = make_view(viz, console=console, watch=watch) if console is not None else make_view(viz, watch=watch)
+        result = run_built(built, observer, tick_rate_hz=tick_rate_hz, max_sim_time=max_sim_time, view=view,
+                           log_path=log_path, watch=watch, hooks=plugins.hooks, header=header, speed=speed,
+                           context=context)
+        outcome, reason, metrics = judge(built, result, observer, context)
+        stages = stage_times(built, result, 1.0 / tick_rate_hz)
+        artefacts: dict[str, str] = {}
+        if out is not None:
+            artefacts["tick_log"] = str(log_path)
+            png = out / f"{trial_id}.map.png"
+            try:
+                draw_trial_map(png, context, observer, title=f"{trial_id}: {outcome} {reason}".strip())
+                artefacts["map_png"] = str(png)
+            except Exception as exc:  # noqa: BLE001 - a picture must never lose a trial
+                metrics["map_png_error"] = f"{type(exc).__name__}: {exc}"
+        trial = TrialResult(spec=spec, outcome=outcome, failure_reason=reason, stages=stages,
+                            wall_s=time.perf_counter() - wall0, metrics=metrics, artefacts=artefacts)
+    finally:
+        observer.close()
+    if out is not None:
+        save_result(trial, out / f"{trial_id}.result.json")
+        trial.artefacts["result_json"] = str(out / f"{trial_id}.result.json")
+        if write_csv:
+            append_csv_row(trial, out / "trials.csv")
+    return trial
+
+
+def run_trial_spec(spec: TrialSpec, artefact_dir: str | Path) -> TrialResult:
+    """The trial function of campaigns: run ``spec`` and put its files in ``artefact_dir``."""
+    options = dict(spec.options)
+    try:
+        return run_trial(spec.tree, spec.world, pose=spec.pose, seed=spec.seed, object_label=spec.object_label,
+                         variant=spec.variant, campaign=spec.campaign, trial_id=spec.trial_id, out_dir=artefact_dir,
+                         viz="none", detector=options.get("detector", "oracle"),
+                         max_sim_time=float(options.get("sim_budget_s", 900.0)), write_csv=False)
+    except Exception as exc:  # noqa: BLE001 - a crash is the trial's result, the campaign goes on
+        return TrialResult(spec=spec, outcome="error", failure_reason=f"crash: {type(exc).__name__}: {exc}",
+                           traceback=traceback.format_exc())
+
+
+# ------------------------------------------------------------------------------------------------
+# the picture
+# ------------------------------------------------------------------------------------------------
+
+def draw_trial_map(path: Path, context, observer: _Observer, title: str = "") -> None:
+    """Top-down PNG: the occupancy grid the robot built, its path, the target (estimate and truth)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    model = context.services.get("world_model")
+    fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
+    if model is not None:
+        grid = model.grid
+        img = np.full(grid.shape, 0.5)
+        img[grid.free()] = 1.0
+        img[grid.occupied()] = 0.0
+        x0, y0 = grid.origin
+        h, w = grid.shape
+        ax.imshow(img, origin="lower", cmap="gray", vmin=0, vmax=1,
+                  extent=(x0, x0 + w * grid.resolution, y0, y0 + h * grid.resolution), interpolation="nearest")
+    if observer.path:
+        pts = np.array(observer.path)
+        ax.plot(pts[:, 0], pts[:, 1], "-", color="tab:blue", lw=1.5, label="robot path")
+        ax.plot(pts[0, 0], pts[0, 1], "o", color="tab:blue", ms=7, label="start")
+    gt = observer.session.world.ground_truth
+    pos, _ = gt.pose(gt.target_name)
+    ax.plot(pos[0], pos[1], "*", color="tab:red", ms=14, label=f"target ({gt.target_label}, truth)")
+    if model is not None and model.target_estimate is not None:
+        est = model.target_estimate
+        ax.plot(est[0], est[1], "x", color="tab:orange", ms=10, mew=2, label="target estimate")
+    place = observer.session.world.place_target
+    if place:
+        cx, cy = np.asarray(place["center"], float)[:2]
+        sx, sy = np.asarray(place["size"], float)[:2]
+        ax.add_patch(plt.Rectangle((cx - sx / 2, cy - sy / 2), sx, sy, fill=False, ec="tab:green", lw=1.5,
+                                   label="place region"))
+    if observer.path:
+        pts = np.array(observer.path)
+        lo = np.minimum(pts[:, :2].min(axis=0), pos[:2]) - 2.0
+        hi = np.maximum(pts[:, :2].max(axis=0), pos[:2]) + 2.0
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title, fontsize=9)
+    ax.legend(loc="upper right", fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

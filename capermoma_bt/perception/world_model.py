@@ -1,0 +1,173 @@
+"""What the robot knows of a room it has never seen: the map, the target, the target's surface.
+
+:class:`WorldModel` gathers the per-frame perception that several skills share, so that it runs
+once per sensor reading whichever skills are ticking: the 2-D occupancy grid (laser and depth),
+detection on every frame, the target tracker (which keeps decoys and false positives from being
+taken for the target), and, once mapping is switched on, the target's TSDF and the scene volume.
+It holds no robot: the caller hands it each frame and scan, so it is tested on synthetic data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from capermoma_bt.mapping.occupancy import OccupancyGrid
+from capermoma_bt.mapping.tsdf import TargetMapper
+from capermoma_bt.perception.detection import Detection, Detector
+from capermoma_bt.perception.tracking import TargetTracker, TrackUpdate
+from capermoma_bt.robot import hsrb_model
+from capermoma_bt.robot.interface import CameraFrame, LaserScan, Pose2D
+
+
+@dataclass
+class PerceptionStats:
+    frames: int = 0
+    detector_errors: int = 0
+    last_detector_error: str | None = None
+    mapped_frames: int = 0
+    target_seen_frames: int = 0
+    history: list[tuple[float, bool]] = field(default_factory=list)  # (stamp, target seen)
+
+
+class WorldModel:
+    """The shared, incrementally built model of the scene.
+
+    Args:
+        target_label: the label of the object to find.
+        detector: a :class:`~capermoma_bt.perception.detection.Detector` (oracle, colour, ...).
+        grid: the occupancy grid (default: 5 cm cells, growing as the robot explores).
+        tracker: the target tracker (default: gating as documented in perception.tracking).
+        mapper: the target TSDF (default: 5 mm target voxels, 2 cm scene voxels).
+        self_filter: optional ``(frame) -> bool mask`` of pixels that show the robot itself; they
+            are dropped before mapping (a real robot renders its model for this).
+        depth_stride: pixel stride of the depth image for the occupancy update.
+    """
+
+    def __init__(self, target_label: str, detector: Detector, *, grid: OccupancyGrid | None = None,
+                 tracker: TargetTracker | None = None, mapper: TargetMapper | None = None,
+                 self_filter: Callable[[CameraFrame], np.ndarray] | None = None, depth_stride: int = 2,
+                 robot_radius: float = hsrb_model.NAV_ROBOT_RADIUS,
+                 inflation: float = hsrb_model.NAV_INFLATION) -> None:
+        self.target_label = target_label
+        self.detector = detector
+        self.grid = grid or OccupancyGrid()
+        self.tracker = tracker or TargetTracker(target_label, min_score=0.3)
+        self.mapper = mapper or TargetMapper()
+        self.self_filter = self_filter
+        self.depth_stride = depth_stride
+        self.robot_radius, self.inflation = robot_radius, inflation
+        self.mapping = False
+        self.stats = PerceptionStats()
+        self.stamp: float | None = None
+        self.frame: CameraFrame | None = None
+        self.detections: list[Detection] = []
+        self.track: TrackUpdate | None = None
+        self._blocked_cache: tuple[int, bool, np.ndarray] | None = None
+        self.held_object = False
+
+    # ------------------------------------------------------------------------------- updates
+    def update(self, frame: CameraFrame, scan: LaserScan | None, base_pose: Pose2D) -> bool:
+        """Fold one reading in; returns False when this stamp was already seen (nothing done)."""
+        if self.stamp is not None and frame.stamp <= self.stamp:
+            return False
+        self.stamp = frame.stamp
+        self.frame = frame
+        self.stats.frames += 1
+        if self.self_filter is not None:
+            own = self.self_filter(frame)
+            if own is not None and own.any():
+                depth = frame.depth.copy()
+                depth[own] = np.nan
+                frame = _with_depth(frame, depth)
+                self.frame = frame
+        if scan is not None:
+            self.grid.update_scan(scan)
+        self.grid.update_depth(frame, stride=self.depth_stride)
+        # the robot's own footprint is free, whatever the sensors made of it
+        self.grid.clear_disk(base_pose.x, base_pose.y, hsrb_model.BASE_RADIUS)
+        try:
+            self.detections = list(self.detector.detect(frame))
+        except Exception as exc:  # noqa: BLE001 - a detector plugin that raises costs one frame
+            self.detections = []
+            self.stats.detector_errors += 1
+            self.stats.last_detector_error = f"{type(exc).__name__}: {exc}"
+        self.track = self.tracker.update(frame, self.detections)
+        seen = self.track.detection is not None
+        self.stats.target_seen_frames += int(seen)
+        self.stats.history.append((frame.stamp, seen))
+        if self.mapping and self.tracker.locked and seen and not self.held_object:
+            report = self.mapper.integrate(frame, self.track.detection.mask)
+            self.stats.mapped_frames += int(getattr(report, "target_pixels", 1) > 0)
+        return True
+
+    # ------------------------------------------------------------------------------- queries
+    @property
+    def target_estimate(self) -> np.ndarray | None:
+        """The tracked target position (map frame), or None before a detection."""
+        return self.tracker.estimate
+
+    @property
+    def target_in_view(self) -> bool:
+        return self.track is not None and self.track.detection is not None
+
+    def blocked(self, unknown_is_blocked: bool = False) -> np.ndarray:
+        """The planning grid (inflated obstacles), cached until the grid changes."""
+        key = (self.grid.version, unknown_is_blocked)
+        if self._blocked_cache is None or self._blocked_cache[:2] != key:
+            blocked = self.grid.plan_blocked(self.robot_radius, self.inflation, unknown_is_blocked)
+            self._blocked_cache = (key[0], key[1], blocked)
+        return self._blocked_cache[2]
+
+    @property
+    def resolution(self) -> float:
+        return self.grid.resolution
+
+    @property
+    def origin(self) -> np.ndarray:
+        return self.grid.origin
+
+    def table_extent(self, xy: Sequence[float], directions: np.ndarray, max_range: float = 2.0) -> np.ndarray:
+        """Distance from ``xy`` to the edge of the furniture under it along each unit direction.
+
+        Walks outward on the occupancy grid from the target until it leaves occupied cells (the
+        table under the object) and returns the first distance that is no longer occupied; 0 where
+        the target's cell is not occupied at all.
+        """
+        occupied = self.grid.occupied()
+        res = self.grid.resolution
+        steps = np.arange(0.0, max_range, res * 0.5)
+        out = np.zeros(len(directions))
+        h, w = occupied.shape
+        for i, d in enumerate(np.asarray(directions, float)):
+            pts = np.asarray(xy, float)[None, :2] + steps[:, None] * d[None, :2]
+            rc = self.grid.world_to_cell(pts)
+            inside = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+            occ = np.zeros(len(pts), bool)
+            occ[inside] = occupied[rc[inside, 0], rc[inside, 1]]
+            # the first free sample after the last occupied run that started near the target
+            if not occ[: max(1, int(0.15 / (res * 0.5)))].any():
+                out[i] = 0.0
+                continue
+            first_free = int(np.argmax(~occ)) if (~occ).any() else len(occ) - 1
+            out[i] = steps[first_free]
+        return out
+
+
+def _with_depth(frame: CameraFrame, depth: np.ndarray) -> CameraFrame:
+    from dataclasses import replace
+    return replace(frame, depth=depth)
+
+
+def describe(model: WorldModel) -> dict[str, Any]:
+    """A short summary for logs."""
+    est = model.target_estimate
+    return {
+        "frames": model.stats.frames,
+        "target": None if est is None else [round(float(v), 3) for v in est],
+        "locked": model.tracker.locked,
+        "mapping": model.mapping,
+        "detector_errors": model.stats.detector_errors,
+    }

@@ -1,0 +1,105 @@
+"""Approach sampling (thesis §4.2.5): N goals on a circle around the target, go to the closest reachable."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.mapping.costfield import distance_field
+from capermoma_bt.planning.navigator import Navigator, NavStatus
+from capermoma_bt.robot.interface import Pose2D
+
+from capermoma_bt_perception_skills.support import Driver, sense, world_model, xy
+
+
+def approach_goals(center: np.ndarray, edge_distance: np.ndarray, directions: np.ndarray,
+                   clearance: float) -> np.ndarray:
+    """Goals ``(N, 3)``: beyond the furniture's edge along each direction, each facing the centre."""
+    radius = edge_distance + clearance
+    pts = center[None, :2] + radius[:, None] * directions
+    heading = np.arctan2(center[1] - pts[:, 1], center[0] - pts[:, 0])
+    return np.column_stack([pts, heading])
+
+
+class Approach(Skill):
+    """Sample N goals around the target (radius from the table's extent), drive to the closest reachable one."""
+
+    stage = "mapping"
+
+    ports = (
+        InputPort("target_point", object, description="the target's 3-D point (map frame)"),
+        InputPort("num_goals", int, default=10, description="goals sampled on the circle (thesis: N = 10)"),
+        InputPort("clearance", float, default=0.42,
+                  description="distance kept from the table's edge, metres (robot radius 0.30 + inflation 0.10 + margin)"),
+        InputPort("radius", float, default=0.0, description="fixed circle radius, metres (0: from the table's extent)"),
+        OutputPort("approach_pose", Pose2D, description="the goal reached"),
+    )
+    budget_s = 240.0
+
+    def setup(self, context) -> None:
+        # the perception stack starts with the run, as on a real robot: not inside a stage's time
+        world_model(self)
+
+    def start(self) -> None:
+        self.model = world_model(self)
+        self.tried: set[int] = set()
+        self.driver: Driver | None = None
+        self.goals: np.ndarray | None = None
+        self.current = -1
+
+    def _target(self) -> np.ndarray:
+        est = self.model.target_estimate
+        return np.asarray(est if est is not None else self.read("target_point"), float)
+
+    def _choose(self) -> int | None:
+        model = self.model
+        target = self._target()
+        n = self.read("num_goals")
+        angles = 2.0 * math.pi * np.arange(n) / n
+        dirs = np.column_stack([np.cos(angles), np.sin(angles)])
+        fixed = self.read("radius")
+        edge = np.full(n, fixed) if fixed > 0 else model.table_extent(target[:2], dirs)
+        clearance = 0.0 if fixed > 0 else self.read("clearance")
+        self.goals = approach_goals(target, edge, dirs, clearance)
+        blocked = model.blocked()
+        pose = self.robot.base_pose()
+        # path length from the robot (from the nearest free cell when it stands inside fresh inflation)
+        dist = distance_field(~blocked, model.grid.world_to_cell(np.array([pose.x, pose.y])), model.resolution,
+                              start_search_m=0.8)
+        rc = model.grid.world_to_cell(self.goals[:, :2])
+        h, w = blocked.shape
+        costs = np.full(n, np.inf)
+        for i, (r, c) in enumerate(rc):
+            if i in self.tried or not (0 <= r < h and 0 <= c < w) or blocked[r, c]:
+                continue
+            costs[i] = dist[r, c]
+        if not np.isfinite(costs).any():
+            return None
+        return int(np.argmin(costs))
+
+    def step(self) -> Status:
+        model = sense(self, self.model)
+        if self.driver is None:
+            choice = self._choose()
+            if choice is None:
+                return self.fail(f"unreachable: none of the {self.read('num_goals')} approach goals is reachable")
+            self.current = choice
+            self.tried.add(choice)
+            goal = self.goals[choice]
+            target = self._target()
+            self.driver = Driver(self, Navigator(Pose2D(*goal), face_point=target[:2],
+                                                 seed=int(self.rng.integers(1 << 30))))
+        step = self.driver.tick(model)
+        if step.status is NavStatus.ARRIVED:
+            self.write("approach_pose", self.robot.base_pose())
+            return Status.SUCCESS
+        if step.status is NavStatus.FAILED:
+            self.log(f"approach goal {self.current} failed ({step.reason}); trying the next")
+            self.driver = None
+        return Status.RUNNING
+
+    def stop(self, new_status: Status) -> None:
+        self.robot.stop_base()
+

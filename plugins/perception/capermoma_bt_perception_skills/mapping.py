@@ -1,0 +1,87 @@
+"""Targeted object mapping (thesis §4.2.6): a TSDF of the target from its masked depth, while approaching."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+
+from capermoma_bt_perception_skills.support import sense, world_model
+
+
+class MapObject(Skill):
+    """Integrate the target's masked depth into its TSDF until enough of its surface is seen."""
+
+    stage = "mapping"
+
+    ports = (
+        InputPort("min_points", int, default=250, description="surface points the target's map needs"),
+        InputPort("min_views", int, default=3, description="frames that must have seen the target"),
+        InputPort("min_spread_deg", float, default=12.0, description="angle between the most different views, degrees"),
+        InputPort("settle_s", float, default=3.0,
+                  description="once the base stands still this long, the view-spread requirement is waived"),
+        InputPort("reset", bool, default=False, description="forget the target's map first (it may have moved)"),
+        OutputPort("target_cloud", object, description="(points (N,3), normals (N,3)) of the target, map frame"),
+        OutputPort("scene_cloud", object, description="(points, normals) of the scene around it, for collision checks"),
+    )
+    budget_s = 120.0
+
+    def setup(self, context) -> None:
+        # the perception stack starts with the run, as on a real robot: not inside a stage's time
+        world_model(self)
+
+    def start(self) -> None:
+        self.model = world_model(self)
+        if self.read("reset"):
+            self.model.mapper.reset()
+        self.model.mapping = True
+        self.still_since: float | None = None
+
+    def step(self) -> Status:
+        model = sense(self, self.model)
+        if not model.tracker.locked:
+            return Status.RUNNING
+        moving = self._base_moving()
+        now = self.now()
+        if moving:
+            self.still_since = None
+        elif self.still_since is None:
+            self.still_since = now
+        settled = self.still_since is not None and now - self.still_since >= self.read("settle_s")
+        spread = 0.0 if settled else self.read("min_spread_deg")
+        if model.mapper.sufficient(min_points=self.read("min_points"), min_views=self.read("min_views"),
+                                   min_view_angle_spread_deg=spread):
+            self._publish()
+            return Status.SUCCESS
+        return Status.RUNNING
+
+    def _base_moving(self) -> bool:
+        pose = self.robot.base_pose()
+        last = getattr(self, "_last_pose", None)
+        self._last_pose = pose
+        if last is None:
+            return True
+        return bool(np.hypot(pose.x - last.x, pose.y - last.y) > 1e-3 or abs(pose.theta - last.theta) > 1e-3)
+
+    def _publish(self) -> None:
+        mapper = self.model.mapper
+        pts, nrm = mapper.target_cloud()
+        self.write("target_cloud", (pts, nrm))
+        self.write("scene_cloud", mapper.scene_cloud())
+        stats = mapper.observed_surface()
+        self.log(f"target mapped: {stats.points} surface points from {stats.views} views "
+                 f"(spread {stats.view_spread_deg:.0f} deg)")
+
+    def stop(self, new_status: Status) -> None:
+        self.model.mapping = False
+
+
+class TargetVisible(Skill):
+    """Condition: the tracked target is in the present camera frame."""
+
+    kind = "Condition"
+    ports = ()
+
+    def step(self) -> Status:
+        model = sense(self)
+        return Status.SUCCESS if model.target_in_view else Status.FAILURE

@@ -1,0 +1,22 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- The first half of the pipeline (thesis §4.2.1-4.2.6): explore the unknown room until the target is
+     seen, then gaze at it while approaching it and mapping it.
+     Run it with capermoma run, world scenario2, on the simulator (see the README). -->
+<root BTCPP_format="4" main_tree_to_execute="Perceive">
+  <BehaviorTree ID="Perceive">
+    <Sequence name="Perceive">
+      <Explore name="Explore" target_point="{target_point}"/>
+      <SubTree ID="ApproachAndMap" name="ApproachAndMap" target_point="{target_point}"
+               target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+    </Sequence>
+  </BehaviorTree>
+
+  <!-- Gaze never succeeds: the Parallel ends when Approach and MapObject have both succeeded. -->
+  <BehaviorTree ID="ApproachAndMap">
+    <Parallel name="GazeApproachMap" success_count="2" failure_count="1">
+      <Gaze name="Gaze" target_point="{target_point}"/>
+      <Approach name="Approach" target_point="{target_point}"/>
+      <MapObject name="MapObject" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+    </Parallel>
+  </BehaviorTree>
+</root>
