@@ -131,11 +131,11 @@ DARK = (0.15, 0.15, 0.17, 1.0)
 GREY = (0.55, 0.55, 0.58, 1.0)
 
 LINKS: dict[str, LinkSpec] = {
-    "odom": LinkSpec("odom"),
+    "odom": LinkSpec("odom", mass=0.01),  # a mass only to keep URDF loaders quiet
     "odom_x_link": LinkSpec("odom_x_link", mass=0.01),
     "odom_y_link": LinkSpec("odom_y_link", mass=0.01),
     "base_footprint": LinkSpec("base_footprint", mass=0.01),
-    "base_link": LinkSpec("base_link", mass=50.0, com=(0, 0, 0.15), shapes=[
+    "base_link": LinkSpec("base_link", mass=28.0, com=(0, 0, 0.15), shapes=[
         ("cylinder", (0.215, 0.24), (0, 0, 0.135), (0, 0, 0), WHITE, True),
         ("box", (0.16, 0.24, 0.40), (-0.06, 0, 0.45), (0, 0, 0), WHITE, True),   # body column
         ("cylinder", (0.03, 0.02), (0.17, 0, 0.26), (0, 0, 0), DARK, False),      # laser window
@@ -147,8 +147,10 @@ LINKS: dict[str, LinkSpec] = {
         ("cylinder", (0.04, 0.03), (0, 0, 0.015), (0, 0, 0), DARK, False),
     ]),
     "head_tilt_link": LinkSpec("head_tilt_link", mass=1.0, com=(-0.03, 0, 0.12), shapes=[
-        ("box", (0.12, 0.22, 0.12), (-0.03, 0, 0.13), (0, 0, 0), WHITE, True),
-        ("box", (0.04, 0.18, 0.04), (0.0, 0.0, 0.215), (0, 0, 0), DARK, False),  # the Xtion
+        # the head's shell sits low and back, and the Xtion's body behind its optical centre, so
+        # that neither shows in the head camera's view (its lower edge looks 24.5 deg down)
+        ("box", (0.12, 0.22, 0.12), (-0.05, 0, 0.11), (0, 0, 0), WHITE, True),
+        ("box", (0.03, 0.18, 0.04), (-0.096, 0.0, 0.215), (0, 0, 0), DARK, False),  # the Xtion
     ]),
     "head_rgbd_sensor_link": LinkSpec("head_rgbd_sensor_link", mass=0.01),
     "arm_lift_link": LinkSpec("arm_lift_link", mass=1.0, shapes=[

@@ -1,0 +1,86 @@
+"""``capermoma world ...`` and ``capermoma robot urdf``: world files and the robot model."""
+
+from __future__ import annotations
+
+import argparse
+
+from capermoma_bt.errors import UserError, ValidationError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    world = subparsers.add_parser("world", help="check, draw and list simulation worlds")
+    wsub = world.add_subparsers(dest="world_command", metavar="ACTION")
+    check = wsub.add_parser("check", help="validate a world file (exit 0: fine, 2: errors, one line each)")
+    check.add_argument("file", help="a world YAML file or a shipped name (scenario2)")
+    check.set_defaults(func=_check)
+    show = wsub.add_parser("show", help="draw a world top-down to a PNG")
+    show.add_argument("file", help="a world YAML file or a shipped name (scenario2)")
+    show.add_argument("--png", required=True, metavar="OUT.png", help="where to write the picture")
+    show.add_argument("--pose", type=int, default=0, metavar="K", help="target pose index (0-based; default 0)")
+    show.add_argument("--seed", type=int, default=None, metavar="S",
+                      help="draw seed S's randomised layout (default: the nominal layout)")
+    show.add_argument("--object", default=None, metavar="KIND", help="replace the target (e.g. mustard_bottle)")
+    show.set_defaults(func=_show)
+    lst = wsub.add_parser("list", help="list the shipped worlds (sim_worlds/)")
+    lst.set_defaults(func=_list)
+    world.set_defaults(func=lambda args: _usage(world))
+
+    robot = subparsers.add_parser("robot", help="the simulated robot's model")
+    rsub = robot.add_subparsers(dest="robot_command", metavar="ACTION")
+    urdf = rsub.add_parser("urdf", help="print the path of the URDF the simulator loads")
+    urdf.set_defaults(func=_urdf)
+    robot.set_defaults(func=lambda args: _usage(robot))
+
+
+def _usage(parser: argparse.ArgumentParser) -> int:
+    parser.print_help()
+    return 2
+
+
+def _check(args: argparse.Namespace) -> int:
+    from capermoma_bt.sim.world import load_world
+
+    try:
+        spec = load_world(args.file)
+    except ValidationError as err:
+        for line in err.errors:
+            print(line)
+        print(f"{len(err.errors)} error(s)")
+        return 2
+    print(f"{spec.path}: ok ({len(spec.walls)} walls, {len(spec.tables)} tables, {len(spec.objects)} objects, "
+          f"{len(spec.target.poses)} target poses)")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from capermoma_bt.sim.draw import draw_world
+    from capermoma_bt.sim.world import load_world, resolve_world
+
+    spec = load_world(args.file)
+    resolved = resolve_world(spec, pose=args.pose, seed=args.seed, object_label=args.object)
+    try:
+        out = draw_world(resolved, args.png)
+    except OSError as err:
+        raise UserError(f"cannot write {args.png!r}: {err.strerror}; fix the path") from None
+    print(out)
+    return 0
+
+
+def _list(args: argparse.Namespace) -> int:
+    from capermoma_bt.sim.world import WORLDS_DIR, load_world, shipped_worlds
+
+    for name in shipped_worlds():
+        try:
+            spec = load_world(name)
+            print(f"{name:12s} {spec.description}")
+        except ValidationError as err:
+            print(f"{name:12s} (invalid: {err})")
+    print(f"(from {WORLDS_DIR})")
+    return 0
+
+
+def _urdf(args: argparse.Namespace) -> int:
+    from capermoma_bt.sim.hsrb import urdf_path
+
+    print(urdf_path())
+    return 0

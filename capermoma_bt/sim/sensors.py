@@ -1,0 +1,108 @@
+"""Camera and laser maths for the simulated HSR: projection from intrinsics, depth, noise, rays.
+
+Plain numpy; the PyBullet calls stay in :mod:`capermoma_bt.sim.robot`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from capermoma_bt.robot import hsrb_model as hm
+from capermoma_bt.robot.interface import CameraIntrinsics
+
+#: Render planes: nearer/farther than the sensor's valid range, so that close objects still
+#: occlude and far walls still show in RGB; depth outside [near, far] of the intrinsics is NaN.
+RENDER_NEAR = 0.05
+RENDER_FAR = 30.0
+
+#: GL camera (x right, y up, looking down -z) from the optical frame (x right, y down, z forward).
+_OPTICAL_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+def xtion_intrinsics(width: int = hm.CAMERA_WIDTH, height: int = hm.CAMERA_HEIGHT) -> CameraIntrinsics:
+    """The head camera's intrinsics at 640x480, scaled to ``width`` x ``height``."""
+    full = CameraIntrinsics(hm.CAMERA_WIDTH, hm.CAMERA_HEIGHT, hm.CAMERA_FX, hm.CAMERA_FY, hm.CAMERA_CX,
+                            hm.CAMERA_CY, hm.CAMERA_NEAR, hm.CAMERA_FAR)
+    return full if (width, height) == (full.width, full.height) else full.scaled(width, height)
+
+
+def projection_matrix(intr: CameraIntrinsics, near: float = RENDER_NEAR, far: float = RENDER_FAR) -> list[float]:
+    """OpenGL projection (column-major, 16 floats) reproducing a pinhole camera.
+
+    Pixel centres follow OpenCV: pixel ``u`` covers [u - 0.5, u + 0.5], so the image spans
+    [-0.5, W - 0.5]. The image's row 0 is its top.
+    """
+    w, h = intr.width, intr.height
+    m = np.array([
+        [2.0 * intr.fx / w, 0.0, 1.0 - 2.0 * (intr.cx + 0.5) / w, 0.0],
+        [0.0, 2.0 * intr.fy / h, 2.0 * (intr.cy + 0.5) / h - 1.0, 0.0],
+        [0.0, 0.0, -(far + near) / (far - near), -2.0 * far * near / (far - near)],
+        [0.0, 0.0, -1.0, 0.0],
+    ])
+    return m.T.reshape(-1).tolist()
+
+
+def view_matrix(T_map_optical: np.ndarray) -> list[float]:
+    """OpenGL view matrix (column-major) of a camera whose optical frame is ``T_map_optical``."""
+    T_map_gl = T_map_optical @ _OPTICAL_TO_GL
+    return np.linalg.inv(T_map_gl).T.reshape(-1).tolist()
+
+
+def linearize_depth(buffer: np.ndarray, near: float = RENDER_NEAR, far: float = RENDER_FAR) -> np.ndarray:
+    """Metric z-depth (along the optical axis) from an OpenGL depth buffer in [0, 1]."""
+    d = np.asarray(buffer, dtype=np.float32)
+    return np.float32(far * near) / (np.float32(far) - np.float32(far - near) * d)
+
+
+def depth_sigma(z: np.ndarray) -> np.ndarray:
+    """Axial noise (1 sigma, m) of a structured-light sensor at depth ``z``.
+
+    The Kinect/Xtion model of Nguyen, Izadi and Lovell (3DIMPVT 2012):
+    sigma = 0.0012 + 0.0019 (z - 0.4)^2.
+    """
+    return 0.0012 + 0.0019 * (z - 0.4) ** 2
+
+
+def apply_depth_noise(depth: np.ndarray, rng: np.random.Generator, dropout: float = 0.01) -> np.ndarray:
+    """Gaussian axial noise growing with z^2, plus random drop-outs (NaN)."""
+    z = depth.astype(np.float32)
+    noisy = z + rng.standard_normal(z.shape, dtype=np.float32) * depth_sigma(z)
+    if dropout > 0.0:
+        noisy[rng.random(z.shape, dtype=np.float32) < dropout] = np.nan
+    return noisy
+
+
+def mask_depth_range(depth: np.ndarray, intr: CameraIntrinsics) -> np.ndarray:
+    """NaN where the depth is outside the sensor's valid range."""
+    out = depth.copy()
+    out[~((out >= intr.near) & (out <= intr.far))] = np.nan
+    return out
+
+
+def laser_ray_starts(angles: np.ndarray, laser_x: float, base_radius: float) -> np.ndarray:
+    """Distance along each ray from the laser to the base's outline (a circle of ``base_radius``).
+
+    The laser sits inside the base's collision cylinder; rays start where they leave it, so
+    that they do not hit the robot's own base (the real scanner looks out of a window).
+    """
+    s = laser_x * np.sin(angles)
+    return -laser_x * np.cos(angles) + np.sqrt(np.maximum(base_radius ** 2 - s * s, 0.0))
+
+
+def pose_matrix(position, quaternion) -> np.ndarray:
+    """4x4 from a PyBullet position and quaternion (x, y, z, w)."""
+    x, y, z, w = quaternion
+    m = np.eye(4)
+    m[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+    m[:3, 3] = position
+    return m
+
+
+def wrap_angle(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
