@@ -61,11 +61,11 @@ def validate_spec(spec: TrialSpec) -> None:
         world = worldmod.load_world(spec.world)
     except UserError as err:
         raise UserError(str(err), where=where) from None
-    n = len(world.target_poses)
+    n = len(world.target.poses)
     if not 0 <= spec.pose < n:
         raise UserError(f"pose {spec.pose} out of range for {spec.world}: it has poses 0..{n - 1}", where=where)
-    if spec.object_label is not None and spec.object_label not in worldmod.OBJECT_CATALOG:
-        raise UserError(f"unknown object {spec.object_label!r}; known: {', '.join(sorted(worldmod.OBJECT_CATALOG))}",
+    if spec.object_label is not None and spec.object_label not in world.catalog:
+        raise UserError(f"unknown object {spec.object_label!r}; known: {', '.join(sorted(world.catalog))}",
                         where=where)
 
 

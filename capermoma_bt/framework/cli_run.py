@@ -62,6 +62,12 @@ def _add_run_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", metavar="W", help="run in the PyBullet simulator in world W "
                                                      "(default: the stand-in robot, no simulator)")
     parser.add_argument("--gui", action="store_true", help="with --world: open PyBullet's window")
+    parser.add_argument("--pose", type=int, default=0, metavar="K",
+                        help="with --world: the target's pose, counted from 0 (default 0; the thesis' pose K+1)")
+    parser.add_argument("--object", metavar="NAME", default=None,
+                        help="with --world: the target object (default: the world's; e.g. mustard_bottle)")
+    parser.add_argument("--detector", metavar="NAME", default="oracle",
+                        help="with --world: the detector plugin (default oracle; also color)")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -159,10 +165,39 @@ def run_file(args: argparse.Namespace, tree: Path, *, live_speed: float = 1.0) -
     return result.exit_code
 
 
+def run_world_trial(args: argparse.Namespace, tree: Path, *, live_speed: float = 1.0) -> int:
+    """One trial in the simulator: result JSON, tick log, map PNG and a CSV row under --out."""
+    from capermoma_bt.experiments.results import TrialSpec
+    from capermoma_bt.experiments.trial import run_trial, validate_spec
+
+    validate_spec(TrialSpec(campaign="run", trial_id="run", tree=str(tree), world=args.world, pose=args.pose,
+                            object_label=args.object, seed=args.seed))
+    viz = _view_kind(args)
+    speed = _speed(args, viz, live_speed)
+    result = run_trial(tree, args.world, pose=args.pose, seed=args.seed, object_label=args.object,
+                       out_dir=args.out, viz=viz, watch=_watch(args), gui=bool(args.gui), detector=args.detector,
+                       max_sim_time=args.max_sim_time, tick_rate_hz=args.tick_rate, speed=speed)
+    total = result.total
+    print(f"{result.outcome}{': ' + result.failure_reason if result.failure_reason else ''}  "
+          f"total {total.total_s:.1f} s ({total.sim_s:.1f} s sim + {total.compute_s:.1f} s compute), "
+          f"wall {result.wall_s:.1f} s")
+    for stage in ("exploration", "mapping", "placement", "navigation", "grasp", "place"):
+        st = result.stages[stage]
+        if st.total_s > 0:
+            print(f"  {stage:<12} {st.total_s:7.2f} s  ({st.sim_s:.2f} sim + {st.compute_s:.2f} compute)")
+    for name, path in sorted(result.artefacts.items()):
+        print(f"  {name}: {path}")
+    return 0 if result.succeeded else 1
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     tree = Path(args.tree)
     if not tree.is_file():
-        raise UserError(f"{tree}: no such tree file")
+        from capermoma_bt.experiments.trial import resolve_tree
+
+        tree = resolve_tree(args.tree)
+    if args.world:
+        return run_world_trial(args, tree)
     return run_file(args, tree)
 
 
