@@ -62,13 +62,15 @@ class NBVResult:
 
 
 def ray_gains(occupied: np.ndarray, unknown: np.ndarray, resolution: float, origin, positions_xy: np.ndarray,
-              n_rays: int = 72, sensor_range: float = 4.0, interest: np.ndarray | None = None
-              ) -> tuple[np.ndarray, np.ndarray]:
+              n_rays: int = 72, sensor_range: float = 4.0, interest: np.ndarray | None = None,
+              countable: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Per-ray unknown area (m^2) and interest sums, both ``(C, n_rays)``, from each position.
 
     Rays are sampled every ``resolution`` from half a cell out and stop at (and include) the
     first occupied cell; samples outside the grid count as unknown (never observed) and do not
-    stop the ray.
+    stop the ray. With ``countable`` (a bool grid), the gain counts those cells instead of the
+    unknown ones, occupied cells included: the object search counts surfaces the camera has not
+    seen yet (a table top is occupied, and worth looking at).
     """
     origin = np.asarray(origin, float)
     step = resolution
@@ -77,7 +79,10 @@ def ray_gains(occupied: np.ndarray, unknown: np.ndarray, resolution: float, orig
     theta = np.arange(n_rays) * (2 * math.pi / n_rays)
     # One gather from a state image padded with unknown cells by the sensor range.
     pad = n_samples + 1
-    state = np.pad(np.where(occupied, 2, np.where(unknown, 1, 0)).astype(np.uint8), pad, constant_values=1)
+    if countable is None:
+        state = np.pad(np.where(occupied, 2, np.where(unknown, 1, 0)).astype(np.uint8), pad, constant_values=1)
+    else:  # bit 1: stops the ray; bit 0: counts
+        state = np.pad((occupied.astype(np.uint8) << 1) | countable.astype(np.uint8), pad, constant_values=1)
     rows_p, cols_p = state.shape
     pos = np.asarray(positions_xy, float)
     c0 = (pos[:, 0] - origin[0]) / resolution + pad                           # (C,) fractional cells
@@ -90,12 +95,13 @@ def ray_gains(occupied: np.ndarray, unknown: np.ndarray, resolution: float, orig
     np.clip(row, 0, rows_p - 1, out=row)
     flat = row * cols_p + col                                                 # (C, R, S)
     s = state.reshape(-1)[flat]
-    occ = s == 2
+    occ = (s & 2) > 0 if countable is not None else s == 2
     # Samples up to and including the first occupied one are seen.
     seen = np.ones_like(occ)
     seen[..., 1:] = ~np.maximum.accumulate(occ, axis=-1)[..., :-1]
     area = (t * step * (2 * math.pi / n_rays)).astype(np.float32)             # r dr dtheta
-    gain = ((s == 1) & seen) @ area
+    counts = ((s & 1) > 0) if countable is not None else (s == 1)
+    gain = (counts & seen) @ area
     if interest is None:
         return gain.astype(float), np.zeros(gain.shape)
     weights = np.pad(np.asarray(interest, np.float32), pad).reshape(-1)[flat]
@@ -121,7 +127,8 @@ def next_best_view(grid, robot_pose: Pose2D, rng: np.random.Generator, *, n_cand
                    lam: float = 0.25, sensor_range: float = 4.0, fov: float = math.radians(120.0),
                    n_rays: int = 72, min_frontier_size: int = 5, robot_radius: float = NAV_ROBOT_RADIUS,
                    inflation: float = NAV_INFLATION, interest: np.ndarray | None = None,
-                   interest_weight: float = 0.0, diagnostics: dict | None = None) -> NBVResult | None:
+                   interest_weight: float = 0.0, unseen: np.ndarray | None = None,
+                   diagnostics: dict | None = None) -> NBVResult | None:
     """The next-best-view base goal, or ``None`` when no frontier is left (or none is reachable).
 
     Args:
@@ -141,12 +148,20 @@ def next_best_view(grid, robot_pose: Pose2D, rng: np.random.Generator, *, n_cand
         robot_radius, inflation: Obstacles are inflated by their sum for reachability.
         interest: Optional per-cell weights of the object-targeted gain (grid's shape).
         interest_weight: Weight of the interest term (0 disables it).
+        unseen: Optional object-search layer (grid's shape): cells no camera image has covered
+            yet within detection range. When given, frontiers are the seen free cells next to
+            unseen ones, and the gain counts unseen cells (table tops included) instead of cells
+            unknown to the occupancy grid: the laser maps a room long before the camera has
+            looked at everything in it.
         diagnostics: If given, filled with ``reason`` (why None) and counts.
     """
     diag = diagnostics if diagnostics is not None else {}
     free, unknown, occupied = grid.free(), grid.unknown(), grid.occupied()
     res, origin = grid.resolution, grid.origin
-    frontiers = find_frontiers(free, unknown, res, origin, min_frontier_size)
+    if unseen is not None:
+        frontiers = find_frontiers(free & ~unseen, unseen, res, origin, min_frontier_size)
+    else:
+        frontiers = find_frontiers(free, unknown, res, origin, min_frontier_size)
     diag["frontiers"] = len(frontiers)
     if not frontiers:
         diag["reason"] = "no frontier left"
@@ -177,7 +192,8 @@ def next_best_view(grid, robot_pose: Pose2D, rng: np.random.Generator, *, n_cand
         owner.setdefault(i, fi)
     idx = np.array(sorted(chosen))
     pos = centres[idx]
-    gains_r, interest_r = ray_gains(occupied, unknown, res, origin, pos, n_rays, sensor_range, interest)
+    gains_r, interest_r = ray_gains(occupied, unknown, res, origin, pos, n_rays, sensor_range, interest,
+                                    countable=unseen)
     per_ray = gains_r + interest_weight * interest_r
     heading, gain = best_heading(per_ray, fov)
     path_cost = cost[rr[idx], cc[idx]]

@@ -17,6 +17,7 @@ import numpy as np
 from capermoma_bt.mapping.occupancy import OccupancyGrid
 from capermoma_bt.mapping.tsdf import TargetMapper
 from capermoma_bt.perception.detection import Detection, Detector
+from capermoma_bt.perception.projection import depth_to_points
 from capermoma_bt.perception.tracking import TargetTracker, TrackUpdate
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.robot.interface import CameraFrame, LaserScan, Pose2D
@@ -44,13 +45,16 @@ class WorldModel:
         self_filter: optional ``(frame) -> bool mask`` of pixels that show the robot itself; they
             are dropped before mapping (a real robot renders its model for this).
         depth_stride: pixel stride of the depth image for the occupancy update.
+        robot_radius, inflation: the planning grid's inflation (hard radius, then the soft margin).
+        search_range: metres within which a camera image counts as having searched a surface
+            (beyond it the target would be too small to detect).
     """
 
     def __init__(self, target_label: str, detector: Detector, *, grid: OccupancyGrid | None = None,
                  tracker: TargetTracker | None = None, mapper: TargetMapper | None = None,
                  self_filter: Callable[[CameraFrame], np.ndarray] | None = None, depth_stride: int = 2,
                  robot_radius: float = hsrb_model.NAV_ROBOT_RADIUS,
-                 inflation: float = hsrb_model.NAV_INFLATION) -> None:
+                 inflation: float = hsrb_model.NAV_INFLATION, search_range: float = 2.5) -> None:
         self.target_label = target_label
         self.detector = detector
         self.grid = grid or OccupancyGrid()
@@ -65,8 +69,11 @@ class WorldModel:
         self.frame: CameraFrame | None = None
         self.detections: list[Detection] = []
         self.track: TrackUpdate | None = None
-        self._blocked_cache: tuple[int, bool, np.ndarray] | None = None
+        self._blocked_cache: dict | None = None
         self.held_object = False
+        self.search_range = search_range
+        self._seen = np.zeros(self.grid.shape, bool)
+        self._seen_origin = self.grid.origin.copy()
 
     # ------------------------------------------------------------------------------- updates
     def update(self, frame: CameraFrame, scan: LaserScan | None, base_pose: Pose2D) -> bool:
@@ -86,6 +93,7 @@ class WorldModel:
         if scan is not None:
             self.grid.update_scan(scan)
         self.grid.update_depth(frame, stride=self.depth_stride)
+        self._mark_seen(frame)
         # the robot's own footprint is free, whatever the sensors made of it
         self.grid.clear_disk(base_pose.x, base_pose.y, hsrb_model.BASE_RADIUS)
         try:
@@ -103,6 +111,35 @@ class WorldModel:
             self.stats.mapped_frames += int(getattr(report, "target_pixels", 1) > 0)
         return True
 
+    def _align_seen(self) -> np.ndarray:
+        """The camera-coverage layer, re-embedded when the occupancy grid has grown."""
+        grid = self.grid
+        if self._seen.shape != grid.shape or not np.allclose(self._seen_origin, grid.origin):
+            new = np.zeros(grid.shape, bool)
+            dc, dr = np.round((self._seen_origin - grid.origin) / grid.resolution).astype(int)
+            h, w = self._seen.shape
+            new[dr:dr + h, dc:dc + w] = self._seen
+            self._seen, self._seen_origin = new, grid.origin.copy()
+        return self._seen
+
+    def _mark_seen(self, frame: CameraFrame) -> None:
+        seen = self._align_seen()
+        pts = depth_to_points(frame, stride=4)
+        if len(pts) == 0:
+            return
+        cam = frame.T_map_camera[:3, 3]
+        pts = pts[np.linalg.norm(pts - cam, axis=1) <= self.search_range]
+        rc = self.grid.world_to_cell(pts[:, :2])
+        h, w = seen.shape
+        ok = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+        seen[rc[ok, 0], rc[ok, 1]] = True
+
+    def search_unseen(self) -> np.ndarray:
+        """Cells still worth a look for the target: never observed, or an obstacle (a table top, a
+        shelf) that no camera image has covered within ``search_range``."""
+        seen = self._align_seen()
+        return self.grid.unknown() | (self.grid.occupied() & ~seen)
+
     # ------------------------------------------------------------------------------- queries
     @property
     def target_estimate(self) -> np.ndarray | None:
@@ -113,13 +150,18 @@ class WorldModel:
     def target_in_view(self) -> bool:
         return self.track is not None and self.track.detection is not None
 
-    def blocked(self, unknown_is_blocked: bool = False) -> np.ndarray:
-        """The planning grid (inflated obstacles), cached until the grid changes."""
-        key = (self.grid.version, unknown_is_blocked)
-        if self._blocked_cache is None or self._blocked_cache[:2] != key:
-            blocked = self.grid.plan_blocked(self.robot_radius, self.inflation, unknown_is_blocked)
-            self._blocked_cache = (key[0], key[1], blocked)
-        return self._blocked_cache[2]
+    def blocked(self, hard: bool = False) -> np.ndarray:
+        """The planning grid: obstacles inflated by robot radius + inflation, or, with ``hard``, by
+        the robot radius and a 2 cm margin only (the inscribed radius: narrow doorways), cached until
+        the grid changes."""
+        key = (self.grid.version, hard)
+        cache = self._blocked_cache if self._blocked_cache is not None else {}
+        if key not in cache:
+            margin = 0.02 if hard else self.inflation
+            cache = {k: v for k, v in cache.items() if k[0] == key[0]}
+            cache[key] = self.grid.plan_blocked(self.robot_radius, margin, False)
+            self._blocked_cache = cache
+        return cache[key]
 
     @property
     def resolution(self) -> float:

@@ -86,16 +86,25 @@ class Navigator:
         self.stuck_count = 0
         self._progress_ref: tuple[float, np.ndarray] | None = None
         self.last_reason: str | None = None
+        #: whether the present path needed the hard grid (robot radius only: a narrow passage)
+        self.on_hard_grid = False
 
     # ------------------------------------------------------------------------------ planning
-    def _plan(self, pose: Pose2D, blocked: np.ndarray, resolution: float, origin_xy) -> str | None:
+    def _plan(self, pose: Pose2D, blocked: np.ndarray, resolution: float, origin_xy,
+              blocked_hard: np.ndarray | None = None) -> str | None:
         self.plans += 1
-        result = plan_path_result(blocked, resolution, origin_xy, (pose.x, pose.y), self.goal_xy,
-                                  time_limit=self.config.plan_time_limit, seed=self.seed + self.plans)
-        if not result.ok:
-            self.path = self.follower = None
+        grids = [(blocked, False)] + ([(blocked_hard, True)] if blocked_hard is not None else [])
+        reason = PlanFailure.NO_PATH.value
+        for grid, hard in grids:
+            result = plan_path_result(grid, resolution, origin_xy, (pose.x, pose.y), self.goal_xy,
+                                      time_limit=self.config.plan_time_limit, seed=self.seed + self.plans)
+            if result.ok:
+                break
             reason = result.failure.value if result.failure else PlanFailure.NO_PATH.value
+        else:
+            self.path = self.follower = None
             return reason
+        self.on_hard_grid = hard
         self.path = result.path
         self.follower = PathFollower(result.path, final_heading=self.final_heading, face_point=self.face_point,
                                      config=self.config.follower)
@@ -111,8 +120,14 @@ class Navigator:
     # ------------------------------------------------------------------------------ stepping
     def step(self, now: float, pose: Pose2D, blocked: np.ndarray, resolution: float,
              origin_xy: Sequence[float], dt: float, *, base_contact: bool = False,
-             velocity: Sequence[float] | None = None) -> NavStep:
-        """One control period: the command to send and where things stand."""
+             velocity: Sequence[float] | None = None, blocked_hard: np.ndarray | None = None) -> NavStep:
+        """One control period: the command to send and where things stand.
+
+        ``blocked`` is the planning grid (obstacles inflated by robot radius + inflation);
+        ``blocked_hard``, when given, is the same inflated by the robot radius alone, used when no
+        path exists on ``blocked`` (a doorway narrower than the inflation allows): the inflation is
+        a preference, the robot's radius is not.
+        """
         stop = (0.0, 0.0, 0.0)
         if self.follower is not None and self.follower.done(pose):
             return NavStep(NavStatus.ARRIVED, stop)
@@ -122,7 +137,8 @@ class Navigator:
             replan_reason = "first plan"
         elif base_contact:
             replan_reason = "contact"
-        elif self.follower.blocked_ahead(blocked, resolution, origin_xy, horizon=self.config.check_horizon,
+        elif self.follower.blocked_ahead(blocked_hard if self.on_hard_grid and blocked_hard is not None
+                                         else blocked, resolution, origin_xy, horizon=self.config.check_horizon,
                                          ignore_within=self.config.ignore_within):
             replan_reason = "blocked ahead"
         else:
@@ -139,7 +155,7 @@ class Navigator:
         if replan_reason is not None:
             if self.plans > self.config.max_replans:
                 return self._fail(f"replan_limit ({self.last_reason or replan_reason})")
-            failure = self._plan(pose, blocked, resolution, origin_xy)
+            failure = self._plan(pose, blocked, resolution, origin_xy, blocked_hard)
             self._progress_ref = (now, xy)
             replanned = True
             self.last_reason = replan_reason

@@ -76,3 +76,25 @@ def test_unreachable_goal_fails_with_reason():
     nav = Navigator((2.6, 2.5))  # inside the wall
     step, _, _ = drive(nav, Pose2D(1.0, 2.5, 0.0), lambda _t: blocked)
     assert step.reason == "goal_blocked"
+
+
+def test_narrow_doorway_uses_the_hard_grid():
+    from scipy import ndimage
+    occupied = room()
+    occupied[:, 50:52] = True
+    occupied[45:61, 50:52] = False  # a 0.8 m doorway
+    def inflate(r):
+        k = int(round(r / RES))
+        yy, xx = np.mgrid[-k:k + 1, -k:k + 1]
+        return ndimage.binary_dilation(occupied, structure=(xx ** 2 + yy ** 2) <= k * k)
+    soft, hard = inflate(0.40), inflate(0.32)
+    nav = Navigator((4.0, 2.6), seed=2)
+    t, pose = 0.0, Pose2D(1.0, 2.6, 0.0)
+    for _ in range(1500):
+        step = nav.step(t, pose, soft, RES, ORIGIN, 0.1, blocked_hard=hard)
+        if step.status is not NavStatus.RUNNING:
+            break
+        pose = integrate(pose, step.command, 0.1)
+        t += 0.1
+    assert step.status is NavStatus.ARRIVED
+    assert nav.on_hard_grid

@@ -88,7 +88,7 @@ class Driver:
         if contact:
             robot.clear_base_contact()
         step = self.navigator.step(now, robot.base_pose(), model.blocked(), model.resolution, model.origin, dt,
-                                   base_contact=contact)
+                                   base_contact=contact, blocked_hard=model.blocked(hard=True))
         if step.status is NavStatus.RUNNING:
             robot.set_base_velocity(*step.command)
         else:
