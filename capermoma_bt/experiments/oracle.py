@@ -173,9 +173,10 @@ def oracle_lower_bound(
         if path is None:
             continue
         rotation = wrap_angle(gtheta - start_pose[2])
-        base_s = base_motion_time(float(path.length), rotation, rotate_while_driving=rotate_while_driving)
+        length = float(path.length() if callable(path.length) else path.length)
+        base_s = base_motion_time(length, rotation, rotate_while_driving=rotate_while_driving)
         arm_s = arm_motion_time(stow_q, candidate.grasp_q)
-        bound = OracleBound(base_s + arm_s + lift_s, base_s, arm_s, lift_s, float(path.length), rotation, candidate)
+        bound = OracleBound(base_s + arm_s + lift_s, base_s, arm_s, lift_s, length, rotation, candidate)
         if best is None or bound.total_s < best.total_s:
             best = bound
     return best

@@ -87,6 +87,11 @@ class _Observer:
 
     def step(self, dt: float) -> float:
         t = self.session.step(dt)
+        # The simulator renders the head camera and casts the laser here, between ticks: on a real
+        # robot the sensors deliver these, so their cost must not count as the skills' compute time.
+        robot = self.session.robot
+        robot.camera_frame()
+        robot.laser_scan()
         gt = self.session.world.ground_truth
         if gt.lifted():
             if not self.lifted_ever:
@@ -237,7 +242,7 @@ def run_trial(tree: str | Path, world: str | Path, *, pose: int = 0, seed: int =
               watch: Iterable[str] = (), gui: bool = False, detector: str = "oracle",
               detector_params: dict | None = None, max_sim_time: float = 900.0, tick_rate_hz: float = 10.0,
               camera_size: tuple[int, int] = (320, 240), speed: float = 0.0, write_csv: bool = True,
-              console=None) -> TrialResult:
+              oracle_bound: bool = True, console=None) -> TrialResult:
     """Run ``tree`` in ``world`` once and return (and, with ``out_dir``, write) its result."""
     from capermoma_bt.framework.builder import build_tree
     from capermoma_bt.framework.registry import load_plugins
@@ -259,7 +264,13 @@ def run_trial(tree: str | Path, world: str | Path, *, pose: int = 0, seed: int =
                                   detector=detector, detector_params=detector_params, camera_size=camera_size)
     observer = _Observer(session)
     try:
+        try:
+            oracle = oracle_bound_for(session) if oracle_bound else {}
+        except Exception as exc:  # noqa: BLE001 - the bound is a comparison, never a reason to lose a trial
+            oracle = {"oracle_error": f"{type(exc).__name__}: {exc}"}
         built = build_tree(doc, plugins.catalog(), plugins.skill_classes(), context)
+        session.robot.camera_frame()  # the first frame and scan arrive before the first tick
+        session.robot.laser_scan()
         log_path = out / f"{trial_id}.ticklog.jsonl" if out is not None else None
         header = {"seed": seed, "world": str(world), "pose": pose, "object": object_label, "variant": variant,
                   "tree": str(tree_path)}
@@ -268,6 +279,7 @@ def run_trial(tree: str | Path, world: str | Path, *, pose: int = 0, seed: int =
                            log_path=log_path, watch=watch, hooks=plugins.hooks, header=header, speed=speed,
                            context=context)
         outcome, reason, metrics = judge(built, result, observer, context)
+        metrics.update(oracle)
         stages = stage_times(built, result, 1.0 / tick_rate_hz)
         artefacts: dict[str, str] = {}
         if out is not None:
@@ -355,3 +367,88 @@ def draw_trial_map(path: Path, context, observer: _Observer, title: str = "") ->
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+# ------------------------------------------------------------------------------------------------
+# the oracle's lower bound (issue 6, item 4)
+# ------------------------------------------------------------------------------------------------
+
+def ground_truth_grid(spec, resolution: float = 0.05, margin: float = 1.0):
+    """The world file's walls and tables rasterised: (occupied (H, W) bool, origin (x0, y0))."""
+    import cv2
+
+    xmin, ymin, xmax, ymax = spec.bounds()
+    x0, y0 = xmin - margin, ymin - margin
+    w = int(math.ceil((xmax - xmin + 2 * margin) / resolution))
+    h = int(math.ceil((ymax - ymin + 2 * margin) / resolution))
+    img = np.zeros((h, w), np.uint8)
+
+    def fill(corners: np.ndarray) -> None:
+        px = np.round((corners - [x0, y0]) / resolution).astype(np.int32)
+        cv2.fillPoly(img, [px.reshape(-1, 1, 2)], 1)
+
+    for wall in spec.walls:
+        for a, b in wall.segments():
+            d = b - a
+            n = np.array([-d[1], d[0]]) / max(np.linalg.norm(d), 1e-9) * wall.thickness / 2
+            fill(np.array([a + n, b + n, b - n, a - n]))
+    for table in spec.tables:
+        hx, hy = table.size[0] / 2, table.size[1] / 2
+        corners = np.array([table.to_world(c) for c in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))])
+        fill(corners)
+    return img.astype(bool), (x0, y0)
+
+
+def oracle_bound_for(session) -> dict[str, Any]:
+    """The oracle's time for this trial: it knows the target's true pose from the start.
+
+    Its grasp candidates are top and side grasps at the target's true position; the reachability
+    map places the base for them on the true map; the path is planned on the true map inflated by
+    the robot radius, driven at the base limits (turning while driving), and the arm moves
+    at its joint limits from the start posture to the grasp, then lifts 5 cm.
+    """
+    from capermoma_bt.experiments.oracle import OracleCandidate, oracle_lower_bound
+    from capermoma_bt.grasping.candidates import GraspCandidate
+    from capermoma_bt.mapping.occupancy import inflate_mask
+    from capermoma_bt.reachability.placement import place_base
+    from capermoma_bt.reachability import default_map
+    from capermoma_bt.robot import hsrb_model
+
+    spec = session.world.spec
+    occupied, origin = ground_truth_grid(spec)
+    gt = session.world.ground_truth
+    target, _ = gt.target_start_pose()
+    target = np.asarray(target, float)
+    grasps = []
+    for k in range(8):  # top grasps, closing axis turned in 45 degree steps
+        yaw = k * math.pi / 4
+        pose = np.eye(4)
+        closing = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        approach = np.array([0.0, 0.0, -1.0])
+        pose[:3, 1], pose[:3, 2] = closing, approach
+        pose[:3, 0] = np.cross(closing, approach)
+        pose[:3, 3] = target + np.array([0, 0, 0.06])
+        grasps.append(GraspCandidate(pose, 0.08, 1.0, approach, 1.0, {}))
+    for k in range(8):  # side grasps from eight directions
+        yaw = k * math.pi / 4
+        approach = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        closing = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
+        pose = np.eye(4)
+        pose[:3, 1], pose[:3, 2] = closing, approach
+        pose[:3, 0] = np.cross(closing, approach)
+        pose[:3, 3] = target - 0.06 * approach
+        grasps.append(GraspCandidate(pose, 0.08, 1.0, approach, 1.0, {}))
+    start = session.world.resolved.start
+    placement = place_base(grasps, default_map(), occupied, 0.05, origin, (start[0], start[1]), target_xyz=target)
+    ranked = list(placement.ranked) or ([placement.best] if placement.best is not None else [])
+    if not ranked:
+        return {"oracle_error": f"no placement: {placement.reason}"}
+    # the robot's radius is the hard limit (the inflation is a preference): a lower bound uses that
+    blocked = inflate_mask(occupied, hsrb_model.NAV_ROBOT_RADIUS + 0.02, 0.05)
+    candidates = [OracleCandidate((c.base.x, c.base.y, c.base.theta), c.arm_seed) for c in ranked[:5]]
+    stow = {j: v for j, v in session.robot.joint_positions().items() if j in hsrb_model.ARM_JOINTS}
+    bound = oracle_lower_bound(blocked=blocked, resolution=0.05, origin_xy=origin, start_pose=tuple(start),
+                               candidates=candidates, stow_q=stow, lift_m=0.05, rotate_while_driving=True)
+    if bound is None:
+        return {"oracle_error": "no candidate base pose is reachable on the true map"}
+    return {k: round(v, 3) if isinstance(v, float) else v for k, v in bound.to_metrics().items()}

@@ -23,6 +23,9 @@ from capermoma_bt.framework.viz import VIEWS
 
 #: The demonstration tree, in the project's trees/ folder.
 DEMO_TREE = Path(__file__).resolve().parents[2] / "trees" / "demo.xml"
+#: The demo's world and tree (``make demo``).
+DEMO_WORLD = "scenario2"
+DEMO_PIPELINE = "capermoma"
 #: How much faster than real time the demo's live view runs (the patrol takes about a minute of sim time).
 DEMO_SPEED = 4.0
 
@@ -77,8 +80,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _add_run_args(run)
     run.set_defaults(func=cmd_run)
 
-    demo = subparsers.add_parser("demo", help="run the demonstration tree on the stand-in robot")
+    demo = subparsers.add_parser("demo", help="run one trial of the whole pipeline in scenario 2 with the live view",
+                                 description="Run trees/capermoma.xml on the simulated HSR in scenario 2 (pose 0) "
+                                             "and say where the outputs are; --standin runs the framework's "
+                                             "demonstration tree on the kinematic stand-in robot instead.")
     _add_run_args(demo)
+    demo.add_argument("--standin", action="store_true",
+                      help="run trees/demo.xml on the stand-in robot (no simulator)")
     demo.set_defaults(func=cmd_demo, tree=None)
 
     rep = subparsers.add_parser("replay", help="play a tick log again in the terminal view")
@@ -202,13 +210,23 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    if not DEMO_TREE.is_file():
-        raise UserError(f"{DEMO_TREE}: the demonstration tree is missing; reinstall from the repository")
-    if args.world:
-        raise UserError("demo runs on the stand-in robot; use 'capermoma run TREE --world W' for the simulator")
+    """One trial of the whole pipeline in scenario 2 with the live view; ``--standin``: the framework demo."""
+    if args.standin:
+        if not DEMO_TREE.is_file():
+            raise UserError(f"{DEMO_TREE}: the demonstration tree is missing; reinstall from the repository")
+        if not args.watch:
+            args.watch = "mode,pose,grip_width"
+        return run_file(args, DEMO_TREE, live_speed=DEMO_SPEED)
+    from capermoma_bt.experiments.trial import resolve_tree
+
+    args.world = args.world or DEMO_WORLD
     if not args.watch:
-        args.watch = "mode,pose,grip_width"
-    return run_file(args, DEMO_TREE, live_speed=DEMO_SPEED)
+        args.watch = "target_point,base_goal,failure"
+    if args.max_sim_time == 600.0:
+        args.max_sim_time = 900.0
+    tree = resolve_tree(DEMO_PIPELINE)
+    print(f"demo: {tree.name} in {args.world}, pose {args.pose}, seed {args.seed}; outputs go to {args.out}/")
+    return run_world_trial(args, tree, live_speed=DEMO_SPEED)
 
 
 def cmd_replay(args: argparse.Namespace) -> int:

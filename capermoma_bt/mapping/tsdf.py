@@ -91,13 +91,22 @@ def _new_grid(voxel: float, block_count: int) -> o3d.t.geometry.VoxelBlockGrid:
 
 
 def _integrate(grid: o3d.t.geometry.VoxelBlockGrid, depth: np.ndarray, rgb: np.ndarray, K: np.ndarray,
-               extrinsic: np.ndarray, max_depth: float, trunc_multiplier: float) -> None:
+               extrinsic: np.ndarray, max_depth: float, trunc_multiplier: float) -> bool:
     d = o3d.t.geometry.Image(o3c.Tensor(np.ascontiguousarray(depth, dtype=np.float32)))
     c = o3d.t.geometry.Image(o3c.Tensor(np.ascontiguousarray(rgb[..., :3], dtype=np.float32) / 255.0))
     Kt = o3c.Tensor(K, o3c.float64)
     Et = o3c.Tensor(np.ascontiguousarray(extrinsic), o3c.float64)
-    blocks = grid.compute_unique_block_coordinates(d, Kt, Et, 1.0, max_depth, trunc_voxel_multiplier=trunc_multiplier)
-    grid.integrate(blocks, d, c, Kt, Kt, Et, 1.0, max_depth, trunc_multiplier)
+    try:
+        blocks = grid.compute_unique_block_coordinates(d, Kt, Et, 1.0, max_depth,
+                                                       trunc_voxel_multiplier=trunc_multiplier)
+        grid.integrate(blocks, d, c, Kt, Kt, Et, 1.0, max_depth, trunc_multiplier)
+    except RuntimeError as err:
+        # open3d refuses a frame none of whose pixels touches a block (e.g. all depth nearer than a
+        # voxel): such a frame adds nothing, so it is skipped rather than failing the mapping skill
+        if "No block is touched" not in str(err):
+            raise
+        return False
+    return True
 
 
 def _extract(grid: o3d.t.geometry.VoxelBlockGrid, weight_threshold: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -174,9 +183,9 @@ class TargetMapper:
         if mask is not None:
             tdepth = self.target_depth(frame, mask)
             n_target = int(np.count_nonzero(tdepth))
-            if n_target >= self.min_mask_pixels:
-                _integrate(self._target, tdepth, frame.rgb, frame.intrinsics.matrix(), extrinsic,
-                           self.target_max_depth, self.target_trunc / self.target_voxel)
+            if n_target >= self.min_mask_pixels and _integrate(
+                    self._target, tdepth, frame.rgb, frame.intrinsics.matrix(), extrinsic,
+                    self.target_max_depth, self.target_trunc / self.target_voxel):
                 self._record_view(frame, tdepth)
                 self.target_pixels_total += n_target
                 self._target_cache = None

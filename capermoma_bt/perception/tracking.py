@@ -99,13 +99,16 @@ class TargetTracker:
         region: Optional predicate on map-frame points; candidates outside it are ignored.
         visibility_margin_px: A point this close to the image's border does not count as visible.
         occlusion_tol_m: A point is hidden when the depth image is this much nearer than it.
+        locked_gate_scale: Once locked, the gate shrinks by this factor: the target's position is
+            known well by then, and a neighbour on the same table (a false positive on it) must not
+            pull the estimate, or the map, toward itself.
     """
 
     def __init__(self, label: str, gate_m: float = 0.15, gate_per_m: float = 0.05,
                  min_score: float = 0.0, lock_after: int | None = None, lock_min_score: float = 0.5,
                  smoothing: float = 0.3, max_hypotheses: int = 8, max_misses: int = 3,
                  region: Callable[[np.ndarray], bool] | None = None, visibility_margin_px: float = 4.0,
-                 occlusion_tol_m: float = 0.10) -> None:
+                 occlusion_tol_m: float = 0.10, locked_gate_scale: float = 0.5) -> None:
         self.label = label
         self.gate_m, self.gate_per_m = gate_m, gate_per_m
         self.min_score = min_score
@@ -113,6 +116,7 @@ class TargetTracker:
         self.smoothing = smoothing
         self.max_hypotheses, self.max_misses = max_hypotheses, max_misses
         self.region = region
+        self.locked_gate_scale = locked_gate_scale
         self.visibility_margin_px, self.occlusion_tol_m = visibility_margin_px, occlusion_tol_m
         self.hypotheses: list[Hypothesis] = []
         self.locked_id: int | None = None
@@ -156,7 +160,8 @@ class TargetTracker:
         self.hypotheses, self.locked_id, self.last_update = [], None, None
 
     def gate(self, point: np.ndarray, camera_position: np.ndarray) -> float:
-        return self.gate_m + self.gate_per_m * float(np.linalg.norm(point - camera_position))
+        gate = self.gate_m + self.gate_per_m * float(np.linalg.norm(point - camera_position))
+        return gate * self.locked_gate_scale if self.locked else gate
 
     def expected_visible(self, position: np.ndarray, frame: CameraFrame) -> bool:
         """Whether a point should appear in ``frame``: in view, in range and not occluded."""

@@ -58,7 +58,8 @@ class WorldModel:
         self.target_label = target_label
         self.detector = detector
         self.grid = grid or OccupancyGrid()
-        self.tracker = tracker or TargetTracker(target_label, min_score=0.3)
+        # objects on one table stand ~10 cm apart: a tight gate keeps neighbours apart
+        self.tracker = tracker or TargetTracker(target_label, min_score=0.3, gate_m=0.08, gate_per_m=0.03)
         self.mapper = mapper or TargetMapper()
         self.self_filter = self_filter
         self.depth_stride = depth_stride

@@ -210,7 +210,7 @@ def test_cli_exit_codes(tmp_path, capsys):
 
 
 def test_cli_demo_writes_a_log_and_says_where(tmp_path, capsys):
-    assert cli.main(["demo", "--viz", "changes", "--out", str(tmp_path)]) == 0
+    assert cli.main(["demo", "--standin", "--viz", "changes", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     logs = list(tmp_path.glob("demo-seed0-*.ticklog.jsonl"))
     assert len(logs) == 1 and f"tick log: {logs[0]}" in out

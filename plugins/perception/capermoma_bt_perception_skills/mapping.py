@@ -20,6 +20,10 @@ class MapObject(Skill):
         InputPort("min_spread_deg", float, default=12.0, description="angle between the most different views, degrees"),
         InputPort("settle_s", float, default=3.0,
                   description="once the base stands still this long, the view-spread requirement is waived"),
+        InputPort("stall_s", float, default=2.0,
+                  description="once settled, a map that has not grown for this long is taken as all there is to see"),
+        InputPort("min_points_stalled", int, default=60,
+                  description="surface points a stalled map needs (an object seen from one side only)"),
         InputPort("reset", bool, default=False, description="forget the target's map first (it may have moved)"),
         OutputPort("target_cloud", object, description="(points (N,3), normals (N,3)) of the target, map frame"),
         OutputPort("scene_cloud", object, description="(points, normals) of the scene around it, for collision checks"),
@@ -36,6 +40,7 @@ class MapObject(Skill):
             self.model.mapper.reset()
         self.model.mapping = True
         self.still_since: float | None = None
+        self.growth: list[tuple[float, int]] = []  # (sim time, surface points)
 
     def step(self) -> Status:
         model = sense(self, self.model)
@@ -53,7 +58,21 @@ class MapObject(Skill):
                                    min_view_angle_spread_deg=spread):
             self._publish()
             return Status.SUCCESS
+        if settled and self._stalled(now):
+            self._publish(note="the map stopped growing: taking what can be seen from here")
+            return Status.SUCCESS
         return Status.RUNNING
+
+    def _stalled(self, now: float) -> bool:
+        """True when the target's surface has not grown by 5 % within ``stall_s`` and is big enough."""
+        points = self.model.mapper.observed_surface().points
+        self.growth.append((now, points))
+        window = self.read("stall_s")
+        past = [n for t, n in self.growth if t <= now - window]
+        if not past or points < self.read("min_points_stalled"):
+            return False
+        self.growth = [(t, n) for t, n in self.growth if t > now - 2 * window]
+        return points <= 1.05 * past[-1]
 
     def _base_moving(self) -> bool:
         pose = self.robot.base_pose()
@@ -63,14 +82,14 @@ class MapObject(Skill):
             return True
         return bool(np.hypot(pose.x - last.x, pose.y - last.y) > 1e-3 or abs(pose.theta - last.theta) > 1e-3)
 
-    def _publish(self) -> None:
+    def _publish(self, note: str = "") -> None:
         mapper = self.model.mapper
         pts, nrm = mapper.target_cloud()
         self.write("target_cloud", (pts, nrm))
         self.write("scene_cloud", mapper.scene_cloud())
         stats = mapper.observed_surface()
         self.log(f"target mapped: {stats.points} surface points from {stats.views} views "
-                 f"(spread {stats.view_spread_deg:.0f} deg)")
+                 f"(spread {stats.view_spread_deg:.0f} deg){'; ' + note if note else ''}")
 
     def stop(self, new_status: Status) -> None:
         self.model.mapping = False
