@@ -7,16 +7,18 @@
     <Sequence name="Perceive">
       <Explore name="Explore" target_point="{target_point}"/>
       <SubTree ID="ApproachAndMap" name="ApproachAndMap" target_point="{target_point}"
-               target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+               target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"
+               gaze_error_px="{gaze_error_px}" surface_points="{surface_points}"/>
     </Sequence>
   </BehaviorTree>
 
   <!-- Gaze never succeeds: the Parallel ends when Approach and MapObject have both succeeded. -->
   <BehaviorTree ID="ApproachAndMap">
     <Parallel name="GazeApproachMap" success_count="2" failure_count="1">
-      <Gaze name="Gaze" target_point="{target_point}"/>
+      <Gaze name="Gaze" target_point="{target_point}" gaze_error_px="{gaze_error_px}"/>
       <Approach name="Approach" target_point="{target_point}"/>
-      <MapObject name="MapObject" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+      <MapObject name="MapObject" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"
+                 surface_points="{surface_points}"/>
     </Parallel>
   </BehaviorTree>
 </root>

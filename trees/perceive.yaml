@@ -13,6 +13,8 @@ trees:
               target_point: "{target_point}"
               target_cloud: "{target_cloud}"
               scene_cloud: "{scene_cloud}"
+              gaze_error_px: "{gaze_error_px}"
+              surface_points: "{surface_points}"
   ApproachAndMap:
     root:
       Parallel:
@@ -20,6 +22,10 @@ trees:
         success_count: 2
         failure_count: 1
         children:
-          - Gaze: {name: Gaze, target_point: "{target_point}"}
+          - Gaze: {name: Gaze, target_point: "{target_point}", gaze_error_px: "{gaze_error_px}"}
           - Approach: {name: Approach, target_point: "{target_point}"}
-          - MapObject: {name: MapObject, target_cloud: "{target_cloud}", scene_cloud: "{scene_cloud}"}
+          - MapObject:
+              name: MapObject
+              target_cloud: "{target_cloud}"
+              scene_cloud: "{scene_cloud}"
+              surface_points: "{surface_points}"

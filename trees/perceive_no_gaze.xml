@@ -7,7 +7,8 @@
     <Sequence name="Perceive">
       <Explore name="Explore" target_point="{target_point}"/>
       <SubTree ID="ApproachAndMap" name="ApproachAndMap" target_point="{target_point}"
-               target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+               target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"
+               surface_points="{surface_points}"/>
     </Sequence>
   </BehaviorTree>
 
@@ -16,7 +17,8 @@
     <Parallel name="GazeApproachMap" success_count="2" failure_count="1">
       <LookAround name="NoGaze"/>
       <Approach name="Approach" target_point="{target_point}"/>
-      <MapObject name="MapObject" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+      <MapObject name="MapObject" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"
+                 surface_points="{surface_points}"/>
     </Parallel>
   </BehaviorTree>
 </root>

@@ -58,7 +58,7 @@ from capermoma_bt.experiments.results import (
 #: The trial function of real runs (written next to this module).
 DEFAULT_TRIAL_FN = "capermoma_bt.experiments.trial:run_trial_spec"
 
-CAMPAIGNS: tuple[str, ...] = ("exp1", "exp2", "exp3", "random", "perceive")
+CAMPAIGNS: tuple[str, ...] = ("exp1", "exp2", "exp3", "random", "perceive", "perceive_gaze")
 SCENARIOS: tuple[str, ...] = ("scenario1", "scenario2", "scenario3", "scenario4")
 #: Target poses per scenario world (thesis Fig. 5.2); indices 0..4.
 POSES_PER_SCENARIO = 5
@@ -179,7 +179,8 @@ def build_campaign(
 
     Args:
         name: ``exp1``, ``exp2``, ``exp3``, ``random`` or ``perceive`` (the perception half of the
-            pipeline, trees/perceive.xml, on exp1's 20 combinations).
+            pipeline, trees/perceive.xml, on exp1's 20 combinations) or ``perceive_gaze`` (that half
+            with and without gaze on scenario 2: thesis Experiment 2(a) without the grasp).
         trials: repetitions of each configuration (exp1-3, default 1) or the number of layouts
             (``random``, default :data:`DEFAULT_RANDOM_TRIALS`).
         seed: the campaign's seed; every trial's seed derives from it (:func:`trial_seed`).
@@ -203,6 +204,11 @@ def build_campaign(
         # issue 4: the perception half alone (explore, gaze, approach, map) on exp1's 20 combinations
         return [_spec("perceive", "perceive", world, pose, "apple", rep, seed, resolve, opts)
                 for world in SCENARIOS for pose in range(POSES_PER_SCENARIO) for rep in reps]
+    if name == "perceive_gaze":
+        # issue 4 item 8: thesis Experiment 2(a) on the perception half alone, with and without gaze
+        return [_spec("perceive_gaze", variant, "scenario2", pose, "apple", rep, seed, resolve, opts)
+                for variant in ("perceive", "perceive_no_gaze") for pose in range(POSES_PER_SCENARIO)
+                for rep in reps]
     if name == "exp2":
         variants = ["no_gaze", "no_reachability"] + (["full"] if include_reference else [])
         return [_spec("exp2", variant, "scenario2", pose, "apple", rep, seed, resolve, opts)

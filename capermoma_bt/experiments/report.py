@@ -43,7 +43,8 @@ CAMPAIGN_TITLES = {
     "exp3": "Experiment 3: other objects (scenario 2, thesis pose 3 = our pose index 2)",
     "random": "Random layouts",
 }
-VARIANT_TITLES = {"full": "full", "no_gaze": "no gaze", "no_reachability": "no reachability"}
+VARIANT_TITLES = {"full": "full", "no_gaze": "no gaze", "no_reachability": "no reachability",
+                  "perceive": "perceive", "perceive_no_gaze": "perceive, no gaze"}
 RESULTS_BEGIN = "<!-- capermoma-results:begin (written by `capermoma report --results-md`; do not edit) -->"
 RESULTS_END = "<!-- capermoma-results:end -->"
 
@@ -103,7 +104,7 @@ def _campaign_rank(name: str) -> tuple[int, str]:
 
 
 def _variant_rank(name: str) -> int:
-    order = ("full", "no_gaze", "no_reachability")
+    order = ("full", "no_gaze", "no_reachability", "perceive", "perceive_no_gaze")
     return order.index(name) if name in order else len(order)
 
 
@@ -366,13 +367,24 @@ def render_report(results: Sequence[TrialResult], fig_dir: Path, fig_link: str, 
     full = full_exp2 or full
     no_gaze = [r for r in pool if r.spec.variant == "no_gaze"]
     no_reach = [r for r in pool if r.spec.variant == "no_reachability"]
-    if no_gaze or no_reach:
+    # the perception half alone (campaign perceive_gaze) compares the same way
+    perceive_gaze = [r for r in pool if r.spec.variant == "perceive"]
+    perceive_no_gaze = [r for r in pool if r.spec.variant == "perceive_no_gaze"]
+    gaze_pairs = []
+    if no_gaze:
+        gaze_pairs.append((full, no_gaze, "gaze_ablation.png", ""))
+    if perceive_no_gaze:
+        gaze_pairs.append((perceive_gaze, perceive_no_gaze, "gaze_ablation_perceive.png", " (perception half only)"))
+    if gaze_pairs or no_reach:
         lines += ["## Ablations (scenario 2)", ""]
-        if no_gaze:
-            lines += _gaze_ablation_lines(full, no_gaze)
-            plots.gaze_ablation(full, no_gaze, fig_dir / "gaze_ablation.png")
-            caption = "Mapping time with and without gaze control, per pose, ours beside the thesis (cf. Fig. 5.18)"
-            lines += [f"![{caption}]({fig_link}/gaze_ablation.png)", "", f"*{caption}*", ""]
+        for with_gaze, without_gaze, png, note in gaze_pairs:
+            if note:
+                lines += [f"Trees perceive.xml and perceive_no_gaze.xml{note}.", ""]
+            lines += _gaze_ablation_lines(with_gaze, without_gaze)
+            plots.gaze_ablation(with_gaze, without_gaze, fig_dir / png)
+            caption = (f"Mapping time with and without gaze control{note}, per pose, ours beside the thesis "
+                       "(cf. Fig. 5.18)")
+            lines += [f"![{caption}]({fig_link}/{png})", "", f"*{caption}*", ""]
         if no_reach:
             lines += _reachability_lines(full, no_reach)
 

@@ -328,6 +328,10 @@ def summarize_value(value: Any, max_len: int = 80) -> Any:
     if shape is not None and dtype is not None:
         if len(shape) == 0:
             return summarize_value(value.item())
+        if len(shape) == 1 and shape[0] <= 6 and getattr(dtype, "kind", "") in "fiub":
+            # a point or a pose: its values say more than its shape
+            return [round(float(v), 4) if getattr(dtype, "kind", "") == "f" else summarize_value(v.item())
+                    for v in value]
         return {"shape": list(shape), "dtype": str(dtype)}
     if isinstance(value, (list, tuple)):
         if len(value) <= 6 and all(isinstance(v, (int, float, bool, str)) or v is None for v in value):

@@ -27,6 +27,7 @@ class MapObject(Skill):
         InputPort("reset", bool, default=False, description="forget the target's map first (it may have moved)"),
         OutputPort("target_cloud", object, description="(points (N,3), normals (N,3)) of the target, map frame"),
         OutputPort("scene_cloud", object, description="(points, normals) of the scene around it, for collision checks"),
+        OutputPort("surface_points", int, description="surface points of the target's map so far (every tick)"),
     )
     budget_s = 120.0
 
@@ -53,6 +54,7 @@ class MapObject(Skill):
         elif self.still_since is None:
             self.still_since = now
         settled = self.still_since is not None and now - self.still_since >= self.read("settle_s")
+        self.write("surface_points", int(model.mapper.observed_surface().points))
         spread = 0.0 if settled else self.read("min_spread_deg")
         if model.mapper.sufficient(min_points=self.read("min_points"), min_views=self.read("min_views"),
                                    min_view_angle_spread_deg=spread):
