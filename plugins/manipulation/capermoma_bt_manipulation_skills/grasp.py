@@ -1,0 +1,242 @@
+"""Grasp execution (thesis §4.2.9 and the fault tolerance it left as future work), and stowing the arm."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.planning.arm_motion import cartesian_approach, plan_joint_path
+from capermoma_bt.planning.ik import solve_ik
+from capermoma_bt.robot import hsrb_model
+
+from capermoma_bt_perception_skills.support import kinematics, sense, world_model
+
+from capermoma_bt_manipulation_skills.common import ARM, BASE, TrajectoryExecutor, scene_checker, whole_body_q
+
+#: Fingertip separation below which the fingers met each other: nothing is held (m).
+EMPTY_WIDTH = 0.008
+#: The arm's folded pose for driving: arm up, hand forward and down (the HSR's "go" pose).
+STOW_POSE: dict[str, float] = {"arm_lift_joint": 0.0, "arm_flex_joint": 0.0, "arm_roll_joint": -math.pi / 2,
+                               "wrist_flex_joint": -math.pi / 2, "wrist_roll_joint": 0.0}
+#: How far the tracked target may be from the planned grasp before the grasp is called off (m).
+MOVED_DISTANCE = 0.06
+
+
+def holding(state: Any) -> bool:
+    """Both fingers touch something and they did not close onto each other."""
+    return bool(state.both_fingers_in_contact) and state.width > EMPTY_WIDTH
+
+
+def _contacts(check: Any) -> str:
+    """What the collision checker found last, when it says (the simulator's checker does)."""
+    hits = check.last_contacts() if hasattr(check, "last_contacts") else None
+    return ", ".join(f"{a}-{b}" for a, b in hits[:3]) if hits else "contacts not reported"
+
+
+class GraspObject(Skill):
+    """Pre-grasp (whole-body IK + OMPL), approach along the palm's +z, close with limited force, lift, verify."""
+
+    stage = "grasp"
+    ports = (
+        InputPort("grasp", object, description="the GraspCandidate to execute (map frame)"),
+        InputPort("arm_seed", object, required=False, description="arm joints to start the IK from"),
+        InputPort("pregrasp_distance", float, default=0.10, description="pre-grasp offset back along the approach, m"),
+        InputPort("base_motion", float, default=0.12,
+                  description="how far the IK may move the base from where it stands, m (0: arm only)"),
+        InputPort("approach_speed", float, default=0.2, description="approach speed as a fraction of the limits"),
+        InputPort("force", float, default=12.0, description="closing force, newtons"),
+        InputPort("lift", float, default=0.08, description="lift height after closing, m (>= 0.05)"),
+        InputPort("plan_time", float, default=1.0, description="OMPL budget for the pre-grasp motion, s of compute"),
+        OutputPort("failure", str, description="why the grasp failed: ik_failed, plan_failed, collision, missed, "
+                                               "slipped, object_moved ('' on success)"),
+    )
+    budget_s = 60.0
+
+    def start(self) -> None:
+        self.phase = "open"
+        self.executor: TrajectoryExecutor | None = None
+        self.phase_t = self.now()
+        self.write("failure", "")
+        self.robot.open_gripper(hsrb_model.GRIPPER_MAX_OPENING)
+
+    def _failed(self, reason: str, detail: str) -> Status:
+        self.write("failure", reason)
+        return self.fail(f"{reason}: {detail}")
+
+    def step(self) -> Status:
+        robot = self.robot
+        if self.phase == "open":
+            if robot.gripper_state().moving and self.now() - self.phase_t < 3.0:
+                return Status.RUNNING
+            return self._plan()
+        if self.phase in ("pregrasp", "approach"):
+            assert self.executor is not None
+            if not self.executor.tick():
+                return Status.RUNNING
+            self.executor.stop()
+            if self.phase == "pregrasp":
+                self.executor = TrajectoryExecutor(self, self.approach_path, speed_scale=self.read("approach_speed"))
+                self.phase = "approach"
+                return Status.RUNNING
+            robot.close_gripper(self.read("force"))
+            self.phase, self.phase_t = "close", self.now()
+            return Status.RUNNING
+        if self.phase == "close":
+            state = robot.gripper_state()
+            if state.moving and self.now() - self.phase_t < 4.0:
+                return Status.RUNNING
+            if not holding(state):
+                return self._failed("missed", f"nothing between the fingers after closing (width {state.width:.3f} m)")
+            q = robot.joint_positions()
+            lo, hi = hsrb_model.joint_limits("arm_lift_joint")
+            lift = max(self.read("lift"), 0.05)
+            robot.command_joints({"arm_lift_joint": min(q["arm_lift_joint"] + lift, hi)}, speed_scale=0.5)
+            self.phase, self.phase_t = "lift", self.now()
+            return Status.RUNNING
+        if self.phase == "lift":
+            if robot.joints_moving() and self.now() - self.phase_t < 5.0:
+                return Status.RUNNING
+            if self.now() - self.phase_t < 1.0:  # let a slipping object show itself
+                return Status.RUNNING
+            state = robot.gripper_state()
+            if not holding(state):
+                return self._failed("slipped", f"the object slipped while lifting (width {state.width:.3f} m)")
+            world_model(self).held_object = True
+            self.services["held_grasp"] = {"grasp": self.read("grasp"), "width": state.width,
+                                           "bodies": tuple(state.contact_bodies)}
+            self.log(f"holding the object, {state.width:.3f} m between the fingers")
+            return Status.SUCCESS
+        return self._failed("plan_failed", f"unknown phase {self.phase}")
+
+    # ---------------------------------------------------------------------------------- planning
+    def _plan(self) -> Status:
+        grasp = self.read("grasp")
+        model = sense(self, world_model(self))
+        est = model.target_estimate
+        if est is not None and model.target_in_view and np.linalg.norm(np.asarray(est)[:2] - grasp.center[:2]) > MOVED_DISTANCE:
+            return self._failed("object_moved", f"the target is {np.linalg.norm(np.asarray(est)[:2] - grasp.center[:2]):.2f} m "
+                                                "from where its grasp was planned")
+        kin = kinematics(self)
+        robot = self.robot
+        q_now = whole_body_q(robot)
+        seed_arm = dict(self.read("arm_seed", None) or {})
+        dist = self.read("pregrasp_distance")
+        b = max(self.read("base_motion"), 0.0)
+        pose = robot.base_pose()
+        check = scene_checker(robot)
+        reasons: list[str] = []
+        for g in (grasp, grasp.flipped()):
+            q0 = dict(q_now)
+            q0.update({k: v for k, v in seed_arm.items() if k in ARM})
+            use_base = b > 0.0
+            bounds = ((pose.x - b, pose.x + b), (pose.y - b, pose.y + b), (pose.theta - 3 * b, pose.theta + 3 * b))
+            ik = solve_ik(kin, g.pregrasp_pose(dist), q0=q0, use_base=use_base, base_bounds=bounds if use_base else None,
+                          seed=int(self.rng.integers(1 << 30)), restarts=6)
+            if not ik.success:
+                reasons.append(f"ik_failed: no pre-grasp IK ({ik.pos_err * 100:.1f} cm, {math.degrees(ik.rot_err):.0f} deg off)")
+                continue
+            approach = cartesian_approach(kin, ik.q, 1.0, dist, steps=10, use_base=use_base)
+            if approach is None:
+                reasons.append("ik_failed: the straight approach has no IK")
+                continue
+            if not check(ik.q):
+                reasons.append(f"collision: the pre-grasp configuration collides ({_contacts(check)})")
+                continue
+            # the last centimetres put the open fingers around the object: its perceived surface may be off by
+            # that much, so only the way there is checked against it
+            if not all(check(q) for q in approach[:-3]):
+                reasons.append(f"collision: the approach collides ({_contacts(check)})")
+                continue
+            moved = max(abs(ik.q[n] - q_now[n]) for n in BASE)
+            joints = list(ARM) + (list(BASE) if moved > 0.005 else [])
+            path = plan_joint_path(kin, q_now, ik.q, joints, check, time_limit=self.read("plan_time"),
+                                   seed=int(self.rng.integers(1 << 30)))
+            if path is None:
+                reasons.append("plan_failed: no collision-free path to the pre-grasp")
+                continue
+            self.approach_path = approach
+            self.executor = TrajectoryExecutor(self, path)
+            self.phase = "pregrasp"
+            self.log(f"pre-grasp planned: {len(path)} waypoints, {self.executor.duration:.1f} s; base moves "
+                     f"{moved * 100:.1f} cm")
+            return Status.RUNNING
+        # the most advanced failure is the one to report (a collision says more than an IK failure)
+        order = {"ik_failed": 0, "collision": 1, "plan_failed": 2}
+        worst = max(reasons, key=lambda r: order[r.split(":")[0]]).split(":")[0]
+        return self._failed(worst, "; ".join(r[len(worst) + 2:] if r.startswith(worst + ":") else r for r in reasons))
+
+    def stop(self, new_status: Status) -> None:
+        if self.executor is not None:
+            self.executor.stop()
+
+
+class StowArm(Skill):
+    """Back the hand out along the palm's -z, then fold the arm for driving (collision-checked)."""
+
+    stage = "grasp"
+    ports = (
+        InputPort("retreat", float, default=0.10, description="how far to back out first, m (0: not at all)"),
+        InputPort("open", bool, default=True, description="open the gripper (drop what it holds) before backing out"),
+    )
+    budget_s = 30.0
+
+    def start(self) -> None:
+        self.phase = "open" if self.read("open") else "retreat"
+        self.phase_t = self.now()
+        self.executor: TrajectoryExecutor | None = None
+        if self.read("open"):
+            self.robot.open_gripper(hsrb_model.GRIPPER_MAX_OPENING)
+            world_model(self).held_object = False
+
+    def step(self) -> Status:
+        robot = self.robot
+        if self.phase == "open":
+            if robot.gripper_state().moving and self.now() - self.phase_t < 3.0:
+                return Status.RUNNING
+            self.phase = "retreat"
+        if self.phase == "retreat":
+            kin = kinematics(self)
+            q = whole_body_q(robot)
+            path = None
+            if self.read("retreat") > 0:
+                path = cartesian_approach(kin, q, -1.0, self.read("retreat"), steps=5, use_base=False,
+                                          tol_pos=0.01, tol_rot=0.1)
+                if path is None:  # straight up instead
+                    q_up = dict(q)
+                    q_up["arm_lift_joint"] = min(q["arm_lift_joint"] + self.read("retreat"), 0.69)
+                    path = [q, q_up]
+            self.executor = TrajectoryExecutor(self, path or [q])
+            self.phase = "retreating"
+        if self.phase == "retreating":
+            assert self.executor is not None
+            if not self.executor.tick():
+                return Status.RUNNING
+            kin = kinematics(self)
+            q = whole_body_q(robot)
+            goal = dict(q)
+            goal.update(STOW_POSE)
+            goal["arm_lift_joint"] = max(q["arm_lift_joint"], 0.0) if q["arm_flex_joint"] < -0.3 else 0.0
+            path = None
+            try:
+                path = plan_joint_path(kin, q, goal, ARM, scene_checker(robot), time_limit=0.5,
+                                       seed=int(self.rng.integers(1 << 30)))
+            except Exception as err:  # noqa: BLE001 - a checker problem must not keep the arm out
+                self.log(f"stow planning raised {type(err).__name__}: {err}")
+            if path is None:
+                self.log("no collision-free stow path: folding directly")
+                path = [q, goal]
+            path.append({**goal, **STOW_POSE})
+            self.executor = TrajectoryExecutor(self, path)
+            self.phase = "folding"
+            return Status.RUNNING
+        if self.phase == "folding":
+            assert self.executor is not None
+            return Status.SUCCESS if self.executor.tick() else Status.RUNNING
+        return self.fail(f"unknown phase {self.phase}")
+
+    def stop(self, new_status: Status) -> None:
+        if self.executor is not None:
+            self.executor.stop()

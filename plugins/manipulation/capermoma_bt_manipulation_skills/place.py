@@ -1,0 +1,280 @@
+"""Placing the held object on a region of another surface, upright, and checking that it rests there."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.grasping import GraspCandidate
+from capermoma_bt.planning.arm_motion import cartesian_approach, plan_joint_path
+from capermoma_bt.planning.head import solve_head
+from capermoma_bt.planning.ik import solve_ik
+from capermoma_bt.planning.navigator import NavStatus
+from capermoma_bt.reachability import place_base
+from capermoma_bt.robot import hsrb_model
+from capermoma_bt.robot.interface import Pose2D
+
+from capermoma_bt_perception_skills.support import kinematics, sense, world_model
+
+from capermoma_bt_manipulation_skills.common import (ARM, BASE, PLACEMENT_FOOTPRINT, BaseMover, TrajectoryExecutor,
+                                                     reachability_map, scene_checker, whole_body_q)
+from capermoma_bt_manipulation_skills.grasp import STOW_POSE, holding
+
+#: Yaw rotations of the held grasp tried for the put-down (a rotation about the vertical keeps it upright).
+PLACE_YAWS = tuple(np.linspace(-math.pi, math.pi, 16, endpoint=False))
+#: Height above the surface at which the object is released (m).
+RELEASE_CLEARANCE = 0.01
+#: The pre-place pose lies this far above the place pose (m).
+PREPLACE_HEIGHT = 0.06
+
+
+def _rot_z(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def place_poses(grasp: GraspCandidate, support: float, region_center: np.ndarray, surface_height: float,
+                yaws=PLACE_YAWS) -> list[np.ndarray]:
+    """Palm poses that put the held object, as grasped, on the region's centre, one per yaw.
+
+    The object's centre is taken at the grasp's closing centre and its bottom at the support height
+    it was picked from, so the palm keeps that height above the new surface (plus the release
+    clearance) and the grasp's orientation turned about the vertical.
+    """
+    palm = grasp.pose
+    offset = palm[:3, 3] - grasp.center           # palm relative to the object's centre
+    above = palm[2, 3] - support                   # palm above the object's bottom
+    out = []
+    for a in yaws:
+        R = _rot_z(a)
+        T = np.eye(4)
+        T[:3, :3] = R @ palm[:3, :3]
+        T[:2, 3] = np.asarray(region_center, float)[:2] + (R @ offset)[:2]
+        T[2, 3] = surface_height + above + RELEASE_CLEARANCE
+        out.append(T)
+    return out
+
+
+class PlaceObject(Skill):
+    """Carry the held object to the run's place target, put it down upright, open, retreat, verify."""
+
+    stage = "place"
+    ports = (
+        InputPort("grasp", object, description="the GraspCandidate the object is held with"),
+        InputPort("support_height", float, description="height of the surface it was picked from (m)"),
+        InputPort("approach_distance", float, default=0.9, description="first stop this far from the region, m"),
+        OutputPort("placed_at", object, description="where the camera saw the object after retreating (x, y, z)"),
+    )
+    budget_s = 200.0
+
+    def start(self) -> None:
+        self.model = world_model(self)
+        self.phase = "check"
+        self.phase_t = self.now()
+        self.mover: BaseMover | None = None
+        self.executor: TrajectoryExecutor | None = None
+        self.base_goal: Pose2D | None = None
+
+    def _phase(self, name: str) -> None:
+        state = self.robot.gripper_state()
+        self.log(f"{self.phase} -> {name} (gripper {state.width:.3f} m, holding {holding(state)})")
+        self.phase, self.phase_t = name, self.now()
+
+    def _look_at(self, xyz: np.ndarray) -> None:
+        q = self.robot.joint_positions()
+        pan, tilt = solve_head(np.asarray(xyz, float), self.robot.base_pose(), q["arm_lift_joint"],
+                               current=(q["head_pan_joint"], q["head_tilt_joint"]), kin=kinematics(self))
+        self.robot.command_joints({"head_pan_joint": pan, "head_tilt_joint": tilt})
+
+    def step(self) -> Status:
+        robot = self.robot
+        model = sense(self, self.model)
+        target = self.context.params.get("place_target")
+        if not target:
+            return self.fail("no_place_target: the run names no place target (params['place_target'])")
+        center = np.array([*target["center"][:2], target["height"]], float)
+        if self.phase == "check":
+            state = robot.gripper_state()
+            if not holding(state):
+                return self.fail("not_holding: nothing between the fingers")
+            self.attached = state.contact_bodies[0] if state.contact_bodies else None
+            self.model.held_object = True
+            pose = robot.base_pose()
+            away = np.array([pose.x, pose.y]) - center[:2]
+            away /= max(float(np.linalg.norm(away)), 1e-9)
+            stop = center[:2] + away * self.read("approach_distance")
+            heading = math.atan2(-away[1], -away[0])
+            self.mover = BaseMover(self, Pose2D(float(stop[0]), float(stop[1]), heading), near_m=0.0,
+                                   seed=int(self.rng.integers(1 << 30)))
+            # fold the arm, object in hand, before driving
+            q = whole_body_q(robot)
+            goal = {**q, **STOW_POSE, "arm_lift_joint": max(q["arm_lift_joint"], 0.1)}
+            check = scene_checker(robot, attached_body=self.attached)
+            path = plan_joint_path(kinematics(self), q, goal, ARM, check, time_limit=1.0,
+                                   seed=int(self.rng.integers(1 << 30)))
+            if path is None:
+                self.log("no collision-free carry motion: folding directly")
+                path = [q, goal]
+            self.executor = TrajectoryExecutor(self, path)
+            self._phase("carry_pose")
+        if self.phase == "carry_pose":
+            if not self.executor.tick():
+                return Status.RUNNING
+            self._phase("go_near")
+        if self.phase == "go_near":
+            self._look_at(center)
+            status, reason = self.mover.tick(model)
+            if status is NavStatus.FAILED:
+                return self.fail(f"unreachable: the place target's surroundings ({reason})")
+            if status is NavStatus.RUNNING and not (self.mover.tight and self._near(center, 1.1)):
+                return Status.RUNNING
+            robot.stop_base()
+            self._phase("plan_base")
+            return Status.RUNNING
+        if self.phase == "plan_base":
+            if self.now() - self.phase_t < 1.0:  # a second of looking at the surface fills the map
+                return Status.RUNNING
+            grasp = self.read("grasp")
+            poses = place_poses(grasp, self.read("support_height"), center[:2], float(target["height"]))
+            cands = [GraspCandidate(pose=T, width=grasp.width, score=1.0, approach=T[:3, 2].copy(),
+                                    antipodal_quality=1.0, details=dict(grasp.details)) for T in poses]
+            pose = robot.base_pose()
+            result = place_base(cands, reachability_map(self), model.grid.occupied(), model.resolution, model.origin,
+                                (pose.x, pose.y), target_xyz=center, footprint_radius=PLACEMENT_FOOTPRINT,
+                                consider_flipped=False, max_ranked=10)
+            if result.best is None:
+                return self.fail(f"no_placement: no base pose reaches the place target ({result.reason})")
+            self.ranked = list(result.ranked)
+            self._next_base()
+            return Status.RUNNING
+        if self.phase in ("go_near", "drive") and not holding(robot.gripper_state()):
+            robot.stop_base()
+            return self.fail("dropped: the object fell out of the hand while carrying it")
+        if self.phase == "drive":
+            status, reason = self.mover.tick(model)
+            if status is NavStatus.RUNNING:
+                return Status.RUNNING
+            if status is NavStatus.FAILED:
+                return self._next_base(f"drive failed ({reason})")
+            return self._plan_arm()
+        if self.phase in ("to_preplace", "descend", "retreat", "stow"):
+            if not self.executor.tick():
+                return Status.RUNNING
+            self.executor.stop()
+            if self.phase == "to_preplace":
+                self.executor = TrajectoryExecutor(self, self.descend_path, speed_scale=0.2)
+                self._phase("descend")
+            elif self.phase == "descend":
+                robot.open_gripper(hsrb_model.GRIPPER_MAX_OPENING)
+                self.model.held_object = False
+                self._phase("release")
+            elif self.phase == "retreat":
+                q = whole_body_q(robot)
+                goal = {**q, **STOW_POSE, "arm_lift_joint": q["arm_lift_joint"]}
+                path = plan_joint_path(kinematics(self), q, goal, ARM, scene_checker(robot), time_limit=0.5,
+                                       seed=int(self.rng.integers(1 << 30))) or [q, goal]
+                self.executor = TrajectoryExecutor(self, [*path, {**goal, **STOW_POSE}])
+                self._phase("stow")
+            else:
+                self._phase("verify")
+            return Status.RUNNING
+        if self.phase == "release":
+            if robot.gripper_state().moving and self.now() - self.phase_t < 3.0:
+                return Status.RUNNING
+            q = whole_body_q(robot)
+            up = dict(q)
+            up["arm_lift_joint"] = min(q["arm_lift_joint"] + 0.10, 0.69)
+            back = cartesian_approach(kinematics(self), q, -1.0, 0.08, steps=4, use_base=False, tol_pos=0.01, tol_rot=0.1)
+            self.executor = TrajectoryExecutor(self, back or [q, up], speed_scale=0.5)
+            self._phase("retreat")
+            return Status.RUNNING
+        if self.phase == "verify":
+            self._look_at(center)
+            if self.now() - self.phase_t < 1.5:
+                return Status.RUNNING
+            state = robot.gripper_state()
+            if state.both_fingers_in_contact:
+                return self.fail("still_held: the object did not leave the hand")
+            seen = self._seen_target()
+            if seen is None:
+                return self.fail("not_seen: the camera does not see the object on the place target")
+            half = np.asarray(target["size"][:2], float) / 2 + 0.03
+            inside = bool(np.all(np.abs(seen[:2] - center[:2]) <= half)) and seen[2] > center[2]
+            if not inside:
+                return self.fail(f"misplaced: the object rests at {np.round(seen, 3).tolist()}, outside the region")
+            self.write("placed_at", seen)
+            self.log(f"placed: the object rests at {np.round(seen, 3).tolist()}")
+            return Status.SUCCESS
+        return self.fail(f"unknown phase {self.phase}")
+
+    def _near(self, center: np.ndarray, dist: float) -> bool:
+        pose = self.robot.base_pose()
+        return math.hypot(pose.x - center[0], pose.y - center[1]) <= dist
+
+    def _next_base(self, why: str | None = None) -> Status:
+        if why:
+            self.log(f"place base failed: {why}; trying the next")
+        if not self.ranked:
+            return self.fail(f"no_placement: every base pose for the place target failed ({why})")
+        choice = self.ranked.pop(0)
+        self.choice = choice
+        self.mover = BaseMover(self, choice.base, seed=int(self.rng.integers(1 << 30)))
+        self._phase("drive")
+        return Status.RUNNING
+
+    def _plan_arm(self) -> Status:
+        robot = self.robot
+        kin = kinematics(self)
+        q_now = whole_body_q(robot)
+        T = self.choice.grasp.pose
+        pre = T.copy()
+        pre[2, 3] += PREPLACE_HEIGHT
+        pose = robot.base_pose()
+        b = 0.1
+        q0 = {**q_now, **{k: v for k, v in self.choice.arm_seed.items() if k in ARM}}
+        ik = solve_ik(kin, pre, q0=q0, use_base=True, base_bounds=((pose.x - b, pose.x + b), (pose.y - b, pose.y + b),
+                                                                     (pose.theta - 0.3, pose.theta + 0.3)),
+                      seed=int(self.rng.integers(1 << 30)), restarts=6)
+        if not ik.success:
+            return self._next_base("no pre-place IK")
+        down = cartesian_approach(kin, ik.q, (0.0, 0.0, -1.0), PREPLACE_HEIGHT, steps=6, direction_frame="map")
+        if down is None:
+            return self._next_base("no IK for the put-down")
+        check = scene_checker(robot, attached_body=self.attached)
+        moved = max(abs(ik.q[n] - q_now[n]) for n in BASE)
+        joints = list(ARM) + (list(BASE) if moved > 0.005 else [])
+        path = plan_joint_path(kin, q_now, ik.q, joints, check, time_limit=1.0, seed=int(self.rng.integers(1 << 30)))
+        if path is None:
+            return self._next_base("no collision-free path to the pre-place pose")
+        self.descend_path = down
+        self.executor = TrajectoryExecutor(self, path)
+        self._phase("to_preplace")
+        return Status.RUNNING
+
+    def _seen_target(self) -> np.ndarray | None:
+        """The target's position from the present frame's detection and depth (map frame), or None."""
+        model = self.model
+        frame = model.frame
+        for det in model.detections:
+            if det.label != model.target_label:
+                continue
+            depth = frame.depth
+            mask = det.mask & np.isfinite(depth)
+            if mask.sum() < 10:
+                continue
+            v, u = np.nonzero(mask)
+            z = depth[v, u]
+            k = frame.intrinsics
+            pts = np.stack([(u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z, np.ones_like(z)])
+            world = (frame.T_map_camera @ pts)[:3].T
+            return np.median(world, axis=0)
+        return None
+
+    def stop(self, new_status: Status) -> None:
+        robot = self.robot
+        robot.stop_base()
+        if self.executor is not None:
+            self.executor.stop()

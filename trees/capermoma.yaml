@@ -1,0 +1,142 @@
+# capermoma_bt tree file; the format is described in docs/tree-files.md
+# The same tree as trees/capermoma.xml (made with: capermoma tree convert trees/capermoma.xml trees/capermoma.yaml):
+# the whole pipeline, explore to place, with the recovery described there and in docs/manipulation.md.
+main_tree: CaPerMoMa
+trees:
+  CaPerMoMa:
+    root:
+      Sequence:
+        name: CaPerMoMa
+        children:
+          - Explore: {name: Explore, target_point: "{target_point}"}
+          - SubTree:
+              ID: ApproachAndMap
+              name: ApproachAndMap
+              target_point: "{target_point}"
+              reset: false
+              target_cloud: "{target_cloud}"
+              scene_cloud: "{scene_cloud}"
+          - SubTree:
+              ID: GraspWithRecovery
+              name: Grasp
+              target_point: "{target_point}"
+              mode: reachability
+              target_cloud: "{target_cloud}"
+              scene_cloud: "{scene_cloud}"
+              grasp: "{grasp}"
+              support_height: "{support_height}"
+          - PlaceObject: {name: PlaceObject, grasp: "{grasp}", support_height: "{support_height}"}
+  ApproachAndMap:
+    root:
+      Parallel:
+        name: GazeApproachMap
+        success_count: 2
+        failure_count: 1
+        children:
+          - Gaze: {name: Gaze, target_point: "{target_point}"}
+          - Approach: {name: Approach, target_point: "{target_point}"}
+          - MapObject:
+              name: MapObject
+              reset: "{reset}"
+              min_points: 150
+              target_cloud: "{target_cloud}"
+              scene_cloud: "{scene_cloud}"
+  GraspWithRecovery:
+    root:
+      Sequence:
+        name: GraspWithRecovery
+        children:
+          - SynthesizeGrasps:
+              name: SynthesizeGrasps
+              target_cloud: "{target_cloud}"
+              scene_cloud: "{scene_cloud}"
+              grasps: "{grasps}"
+              support_height: "{support_height}"
+          - ClearGraspFailures: {name: ClearFailures, failures: "{failures}"}
+          - RecoveryNode:
+              name: RemapWhenExhausted
+              number_of_retries: 1
+              children:
+                - RetryUntilSuccessful:
+                    name: Attempts
+                    num_attempts: 4
+                    children:
+                      - Sequence:
+                          name: Attempt
+                          children:
+                            - PlanBasePlacement:
+                                name: PlanBasePlacement
+                                grasps: "{grasps}"
+                                failures: "{failures}"
+                                mode: "{mode}"
+                                base_goal: "{base_goal}"
+                                grasp: "{grasp}"
+                                grasp_index: "{grasp_index}"
+                                arm_seed: "{arm_seed}"
+                            - MoveToPlacement: {name: MoveToPlacement, goal: "{base_goal}"}
+                            - Fallback:
+                                name: GraspOrRecover
+                                children:
+                                  - GraspObject:
+                                      name: GraspObject
+                                      grasp: "{grasp}"
+                                      arm_seed: "{arm_seed}"
+                                      failure: "{failure}"
+                                  - ForceFailure:
+                                      name: ThenRetry
+                                      children:
+                                        - Sequence:
+                                            name: Recover
+                                            children:
+                                              - StowArm: {name: StowArm}
+                                              - NoteGraspFailure:
+                                                  name: NoteFailure
+                                                  failure: "{failure}"
+                                                  grasp_index: "{grasp_index}"
+                                                  base_goal: "{base_goal}"
+                                                  failures: "{failures}"
+                                              - Fallback:
+                                                  name: ByCause
+                                                  children:
+                                                    - FailureIs:
+                                                        name: WrongPlacement
+                                                        failure: "{failure}"
+                                                        one_of: "ik_failed,plan_failed,collision"
+                                                    - SubTree:
+                                                        ID: Remap
+                                                        name: Remap
+                                                        target_point: "{target_point}"
+                                                        target_cloud: "{target_cloud}"
+                                                        scene_cloud: "{scene_cloud}"
+                                                        grasps: "{grasps}"
+                                                        failures: "{failures}"
+                                                        support_height: "{support_height}"
+                - SubTree:
+                    ID: Remap
+                    name: RemapAll
+                    target_point: "{target_point}"
+                    target_cloud: "{target_cloud}"
+                    scene_cloud: "{scene_cloud}"
+                    grasps: "{grasps}"
+                    failures: "{failures}"
+                    support_height: "{support_height}"
+  Remap:
+    root:
+      Sequence:
+        name: Remap
+        children:
+          - StowArm: {name: Stow, retreat: 0.0}
+          - SubTree:
+              ID: ApproachAndMap
+              name: RemapObject
+              target_point: "{target_point}"
+              reset: true
+              target_cloud: "{target_cloud}"
+              scene_cloud: "{scene_cloud}"
+          - SynthesizeGrasps:
+              name: Resynthesize
+              target_cloud: "{target_cloud}"
+              scene_cloud: "{scene_cloud}"
+              grasps: "{grasps}"
+              support_height: "{support_height}"
+          - ClearGraspFailures: {name: ClearFailures, failures: "{failures}"}
