@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Thesis Experiment 2(a), no gaze control: trees/capermoma.xml with the head moving by image entropy
-     (LookAround) instead of gazing at the target while approaching and mapping; everything else the same. -->
+     (LookAround) instead of gazing at the target, and the base facing its way of travel (turning to the
+     target only at the approach goal) while approaching and mapping; everything else the same. -->
 <root BTCPP_format="4" main_tree_to_execute="CaPerMoMa">
   <BehaviorTree ID="CaPerMoMa">
     <Sequence name="CaPerMoMa">
@@ -18,7 +19,7 @@
   <BehaviorTree ID="ApproachAndMap">
     <Parallel name="GazeApproachMap" success_count="2" failure_count="1">
       <LookAround name="NoGaze"/>
-      <Approach name="Approach" target_point="{target_point}"/>
+      <Approach name="Approach" target_point="{target_point}" face_target="false"/>
       <MapObject name="MapObject" reset="{reset}" min_points="150" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
     </Parallel>
   </BehaviorTree>

@@ -16,7 +16,7 @@
   <BehaviorTree ID="ApproachAndMap">
     <Parallel name="GazeApproachMap" success_count="2" failure_count="1">
       <LookAround name="NoGaze"/>
-      <Approach name="Approach" target_point="{target_point}"/>
+      <Approach name="Approach" target_point="{target_point}" face_target="false"/>
       <MapObject name="MapObject" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"
                  surface_points="{surface_points}"/>
     </Parallel>

@@ -145,13 +145,25 @@ class GroupStats:
     over_oracle: tuple[float, float] | None  # per-trial total / oracle bound
     oracle: tuple[float, float] | None
     reasons: Counter
+    placed: int | None = None  # trials whose tree places: how many put the object down in the region
+
+
+#: Key of the time up to the grasp: the total without the place stage, which the thesis did not have
+#: (its total ends with the lift) and the oracle's bound does not include either.
+TO_GRASP = "to_grasp"
+
+
+def to_grasp_s(result: TrialResult) -> float:
+    """The trial's total time without the place stage (sim + compute seconds)."""
+    return result.total.total_s - result.stages["place"].total_s
 
 
 def group_stats(results: Sequence[TrialResult]) -> GroupStats:
     ran = timed(results)
     stage = {name: mean_std([r.stage(name).total_s for r in ran]) for name in (*STAGES, TOTAL)}
+    stage[TO_GRASP] = mean_std([to_grasp_s(r) for r in ran])
     bounded = [r for r in ran if r.metrics.get("oracle_lower_bound_s")]
-    ratios = [r.total.total_s / float(r.metrics["oracle_lower_bound_s"]) for r in bounded]
+    ratios = [to_grasp_s(r) / float(r.metrics["oracle_lower_bound_s"]) for r in bounded]
     return GroupStats(
         n=len(results), n_timed=len(ran), successes=sum(r.succeeded for r in results), stage=stage,
         sim_total=mean_std([r.total.sim_s for r in ran]), compute_total=mean_std([r.total.compute_s for r in ran]),
@@ -159,6 +171,8 @@ def group_stats(results: Sequence[TrialResult]) -> GroupStats:
         over_oracle=mean_std(ratios) if ratios else None,
         oracle=mean_std([float(r.metrics["oracle_lower_bound_s"]) for r in bounded]) if bounded else None,
         reasons=Counter(r.failure_reason or "(no reason given)" for r in results if not r.succeeded),
+        placed=(sum(bool(r.metrics.get("placed")) for r in results)
+                if any("placed" in r.metrics for r in results) else None),
     )
 
 
@@ -241,21 +255,26 @@ def _section(title: str, groups: dict[GroupKey, list[TrialResult]], figures: lis
         ref = refs[key]
         thesis_success = (f"{ref.successes}/{ref.trials}" if ref is not None and ref.successes is not None
                           else ("not reported" if ref is not None else "–"))
-        rows.append([key.label, f"{st.successes}/{st.n}", _reasons(st.reasons), thesis_success,
+        rows.append([key.label, f"{st.successes}/{st.n}", _reasons(st.reasons),
+                     f"{st.placed}/{st.n}" if st.placed is not None else "–", thesis_success,
                      _thesis_reasons(ref) if ref is not None else "–"])
-    lines += _table(["group", "successes (ours)", "failure reasons (ours)", "successes (thesis)",
+    lines += ["Success is the thesis' criterion: the object held and lifted at least 5 cm off the table (ground "
+              "truth). Placed: it then rests in the place region (our addition; the thesis did not place).", ""]
+    lines += _table(["group", "successes (ours)", "failure reasons (ours)", "placed (ours)", "successes (thesis)",
                      "failure reasons (thesis)"], rows)
 
     lines += ["### Against the thesis and the oracle", ""]
     rows = []
     for key, st in stats.items():
         ref = refs[key]
-        ours = st.stage[TOTAL][0]
+        ours = st.stage[TO_GRASP][0]
         theirs = ref.mean.get(TOTAL) if ref is not None and ref.mean else None
         rows.append([key.label, _num(ours), _num(theirs) if theirs else "–",
                      _num(ours / theirs) if theirs and math.isfinite(ours) else "–",
                      _ms(st.oracle), _ms(st.over_oracle)])
-    lines += _table(["group", "total ours (s)", "total thesis (s)", "ours / thesis", "oracle bound (s)",
+    lines += ["Totals up to the lift (the thesis' total ends there, and so does the oracle's bound); our place "
+              "stage, which the thesis did not have, is left out here.", ""]
+    lines += _table(["group", "total to the lift, ours (s)", "total thesis (s)", "ours / thesis", "oracle bound (s)",
                      "ours / oracle"], rows)
     for caption, rel in figures:
         lines += [f"![{caption}]({rel})", "", f"*{caption}*", ""]

@@ -5,9 +5,10 @@ the skills a :class:`~capermoma_bt.framework.context.SkillContext` over it, runs
 framework's runner, and turns what happened into a :class:`~capermoma_bt.experiments.results.TrialResult`:
 
 * the outcome, judged against the simulator's ground truth, never the tree's word alone: a grasping
-  tree succeeds only when the target was really lifted at least 5 cm and held between the fingers; a
-  placing tree only when the target came to rest in the place region; a perceiving tree only when the
-  map it made is of the target (not of a decoy);
+  tree succeeds when the target was really lifted at least 5 cm and held between the fingers (the
+  thesis' criterion); whether it then came to rest in the place region is recorded beside it
+  (``placed``), since the thesis did not place; a perceiving tree succeeds only when the map it made
+  is of the target (not of a decoy);
 * the time of each stage, attributed by which skill was running (each skill class declares its
   ``stage``), as sim seconds plus compute seconds;
 * the files: the result JSON, the tick log, a top-down PNG of the map and the robot's path, and one
@@ -219,15 +220,23 @@ def judge(built, result, observer: _Observer, context) -> tuple[str, str, dict[s
                 pass
     failures = result.failures
     reason = failures[-1]["reason"] if failures else ""
-    if result.outcome != "SUCCESS":
-        if result.outcome == "TIMEOUT":
-            reason = f"timeout: sim-time budget spent ({reason})" if reason else "timeout: sim-time budget spent"
+    if result.outcome == "TIMEOUT":
+        reason = f"timeout: sim-time budget spent ({reason})" if reason else "timeout: sim-time budget spent"
+    if grasps:
+        # The thesis' criterion: the robot holds the object, lifted off the table. Placing is our
+        # addition and is judged on its own (metrics placed / place_failure), so that the grasp
+        # outcomes compare with the thesis'.
+        if observer.lifted_ever:
+            if places and not metrics["placed"]:
+                metrics["place_failure"] = (reason or "the tree succeeded but the target does not rest in the "
+                                            "place region") if result.outcome == "SUCCESS" else (reason or result.outcome.lower())
+            return "success", "", metrics
+        if result.outcome == "SUCCESS":
+            return "failure", "false_success: the tree succeeded but the target was never lifted", metrics
         return "failure", reason or result.outcome.lower(), metrics
-    if grasps and not observer.lifted_ever:
-        return "failure", "false_success: the tree succeeded but the target was never lifted", metrics
-    if places and not metrics["placed"]:
-        return "failure", "false_success: the tree succeeded but the target does not rest in the place region", metrics
-    if not grasps and mapped is not None and mapped != gt.target_name:
+    if result.outcome != "SUCCESS":
+        return "failure", reason or result.outcome.lower(), metrics
+    if mapped is not None and mapped != gt.target_name:
         return "failure", f"wrong_object: the map is of {mapped}, not the target {gt.target_name}", metrics
     return "success", "", metrics
 

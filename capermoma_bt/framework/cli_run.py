@@ -195,7 +195,11 @@ def run_world_trial(args: argparse.Namespace, tree: Path, *, live_speed: float =
             print(f"  {stage:<12} {st.total_s:7.2f} s  ({st.sim_s:.2f} sim + {st.compute_s:.2f} compute)")
     for name, path in sorted(result.artefacts.items()):
         print(f"  {name}: {path}")
-    return 0 if result.succeeded else 1
+    if "placed" in result.metrics:
+        print(f"  placed: {'yes' if result.metrics['placed'] else 'no'}"
+              + (f" ({result.metrics['place_failure']})" if result.metrics.get("place_failure") else ""))
+    # the task: the grasp (the thesis' criterion) and, for a tree that places, the placing too
+    return 0 if result.succeeded and result.metrics.get("placed", True) else 1
 
 
 def cmd_run(args: argparse.Namespace) -> int:

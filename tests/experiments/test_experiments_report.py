@@ -66,10 +66,10 @@ def test_report_tables_and_figures_from_fake_campaigns(tmp_path):
     assert re.search(rf"\| Scenario 1: ours \| 5 \|.*\| {mean:.2f} ± {std:.2f} \|", text)
     assert "| Scenario 1: thesis | 5 | 1.03 ± 0.04 | 16.79 ± 6.32 | 5.81 ± 3.07 | 23.53 ± 11.98 | 50.25 ± 13.78 | " \
            "97.42 ± 21.89 |" in text
-    assert "| Scenario 1 | 5/6 | crash: ValueError: boom | 5/5 | none |" in text
-    assert "| Scenario 4 | 5/5 | none | 2/5 | Instance ID problem and mapping fail (×2); Wrong pose and grasp " \
+    assert "| Scenario 1 | 5/6 | crash: ValueError: boom | – | 5/5 | none |" in text
+    assert "| Scenario 4 | 5/5 | none | – | 2/5 | Instance ID problem and mapping fail (×2); Wrong pose and grasp " \
            "planning failed |" in text
-    assert "| Scenario 2, no reachability | 1/5 | base hit the table (×4) | 1/5 | Target object unreachable (×2); " \
+    assert "| Scenario 2, no reachability | 1/5 | base hit the table (×4) | – | 1/5 | Target object unreachable (×2); " \
            "Base hitting the table (×2) |" in text
     assert "| Scenario 2, mustard bottle | 1/1 |" in text
     ratio = report.mean_std([r.total.total_s / r.metrics["oracle_lower_bound_s"] for r in s1])

@@ -34,6 +34,8 @@ class Approach(Skill):
         InputPort("clearance", float, default=0.42,
                   description="distance kept from the table's edge, metres (robot radius 0.30 + inflation 0.10 + margin)"),
         InputPort("radius", float, default=0.0, description="fixed circle radius, metres (0: from the table's extent)"),
+        InputPort("face_target", bool, default=True,
+                  description="keep the base turned to the target while driving (false: face the way, turn at the goal)"),
         OutputPort("approach_pose", Pose2D, description="the goal reached"),
     )
     budget_s = 240.0
@@ -89,7 +91,8 @@ class Approach(Skill):
             self.tried.add(choice)
             goal = self.goals[choice]
             target = self._target()
-            self.driver = Driver(self, Navigator(Pose2D(*goal), face_point=target[:2],
+            face = target[:2] if self.read("face_target") else None
+            self.driver = Driver(self, Navigator(Pose2D(*goal), face_point=face,
                                                  seed=int(self.rng.integers(1 << 30))))
         step = self.driver.tick(model)
         if step.status is NavStatus.ARRIVED:
