@@ -251,7 +251,7 @@ def run_trial(tree: str | Path, world: str | Path, *, pose: int = 0, seed: int =
               watch: Iterable[str] = (), gui: bool = False, detector: str = "oracle",
               detector_params: dict | None = None, max_sim_time: float = 900.0, tick_rate_hz: float = 10.0,
               camera_size: tuple[int, int] = (320, 240), speed: float = 0.0, write_csv: bool = True,
-              oracle_bound: bool = True, console=None) -> TrialResult:
+              oracle_bound: bool = True, console=None, spec: TrialSpec | None = None) -> TrialResult:
     """Run ``tree`` in ``world`` once and return (and, with ``out_dir``, write) its result."""
     from capermoma_bt.framework.builder import build_tree
     from capermoma_bt.framework.registry import load_plugins
@@ -264,8 +264,9 @@ def run_trial(tree: str | Path, world: str | Path, *, pose: int = 0, seed: int =
     doc = load_tree(tree_path)
     plugins = load_plugins()
     trial_id = trial_id or f"{Path(str(world)).stem}-pose{pose}-{object_label or 'target'}-{variant}-s{seed}"
-    spec = TrialSpec(campaign=campaign, trial_id=trial_id, tree=str(tree_path), world=str(world), pose=pose,
-                     object_label=object_label, seed=seed, variant=variant)
+    if spec is None:  # a campaign hands its own spec (with its options); a single run makes one
+        spec = TrialSpec(campaign=campaign, trial_id=trial_id, tree=str(tree_path), world=str(world), pose=pose,
+                         object_label=object_label, seed=seed, variant=variant)
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -318,7 +319,8 @@ def run_trial_spec(spec: TrialSpec, artefact_dir: str | Path) -> TrialResult:
         return run_trial(spec.tree, spec.world, pose=spec.pose, seed=spec.seed, object_label=spec.object_label,
                          variant=spec.variant, campaign=spec.campaign, trial_id=spec.trial_id, out_dir=artefact_dir,
                          viz="none", detector=options.get("detector", "oracle"),
-                         max_sim_time=float(options.get("sim_budget_s", 900.0)), write_csv=False)
+                         max_sim_time=float(options.get("sim_budget_s", 900.0)), write_csv=False, spec=spec,
+                         detector_params=options.get("detector_params"))
     except Exception as exc:  # noqa: BLE001 - a crash is the trial's result, the campaign goes on
         return TrialResult(spec=spec, outcome="error", failure_reason=f"crash: {type(exc).__name__}: {exc}",
                            traceback=traceback.format_exc())
