@@ -587,7 +587,10 @@ class SimRobot:
     # ------------------------------------------------------------------ events
     def _event(self, kind: str, message: str) -> None:
         self.events.append(RobotEvent(self.now(), kind, message))
-        if kind == "clipped":
+        if kind == "clipped" and message.startswith("base velocity"):
+            # controllers ask for a hair over the limit all the time; the events list keeps them
+            log.debug("%s", message)
+        elif kind == "clipped":
             log.warning("%s", message)
         else:
             log.info("%s", message)
