@@ -346,56 +346,63 @@ class KeepRunningUntilFailure(_Decorator):
         return Status.FAILURE if status == Status.FAILURE else Status.RUNNING
 
 
-class RetryUntilSuccessful(_Decorator):
+class _CountedLoop(_Decorator):
+    """Runs the child again, in the same tick, each time it ends with ``repeat_on``, until that has
+    happened ``count`` times (then ``repeat_on`` is the result); the other ending passes through at once.
+    A count of -1 loops forever, one run per tick. RetryUntilSuccessful and Repeat are the two cases."""
+
+    repeat_on: Status
+
+    def __init__(self, name: str, child: Behaviour, *, count: Any, blackboard: TreeBlackboard | None = None) -> None:
+        super().__init__(name=name, child=child)
+        self._raw = count
+        self._params = _Params(blackboard)
+        self.limit = 0
+        self.done = 0
+
+    def initialise(self) -> None:
+        self.limit = self._params.value(self._raw, int)
+        self.done = 0
+
+    def decide(self) -> ChildTicks:
+        while self.limit < 0 or self.done < self.limit:
+            status = yield from self.tick_child()
+            if status != self.repeat_on:
+                return status
+            self.done += 1
+            if self.limit < 0:
+                return Status.RUNNING
+        return self.repeat_on
+
+
+class RetryUntilSuccessful(_CountedLoop):
     """Up to ``num_attempts`` attempts, retried in the same tick (-1: forever, one attempt per tick)."""
+
+    repeat_on = Status.FAILURE
 
     def __init__(self, name: str, child: Behaviour, *, num_attempts: Any,
                  blackboard: TreeBlackboard | None = None) -> None:
-        super().__init__(name=name, child=child)
-        self._raw = num_attempts
-        self._params = _Params(blackboard)
-        self.num_attempts = 0
-        self.attempts = 0
+        super().__init__(name, child, count=num_attempts, blackboard=blackboard)
 
-    def initialise(self) -> None:
-        self.num_attempts = self._params.value(self._raw, int)
-        self.attempts = 0
-
-    def decide(self) -> ChildTicks:
-        while self.num_attempts < 0 or self.attempts < self.num_attempts:
-            status = yield from self.tick_child()
-            if status != Status.FAILURE:
-                return status
-            self.attempts += 1
-            if self.num_attempts < 0:
-                return Status.RUNNING
-        return Status.FAILURE
+    @property
+    def attempts(self) -> int:
+        """Failed attempts so far in this run."""
+        return self.done
 
 
-class Repeat(_Decorator):
+class Repeat(_CountedLoop):
     """``num_cycles`` successful runs of the child, repeated in the same tick (-1: forever, one per tick)."""
+
+    repeat_on = Status.SUCCESS
 
     def __init__(self, name: str, child: Behaviour, *, num_cycles: Any,
                  blackboard: TreeBlackboard | None = None) -> None:
-        super().__init__(name=name, child=child)
-        self._raw = num_cycles
-        self._params = _Params(blackboard)
-        self.num_cycles = 0
-        self.cycles = 0
+        super().__init__(name, child, count=num_cycles, blackboard=blackboard)
 
-    def initialise(self) -> None:
-        self.num_cycles = self._params.value(self._raw, int)
-        self.cycles = 0
-
-    def decide(self) -> ChildTicks:
-        while self.num_cycles < 0 or self.cycles < self.num_cycles:
-            status = yield from self.tick_child()
-            if status != Status.SUCCESS:
-                return status
-            self.cycles += 1
-            if self.num_cycles < 0:
-                return Status.RUNNING
-        return Status.SUCCESS
+    @property
+    def cycles(self) -> int:
+        """Successful runs so far in this run."""
+        return self.done
 
 
 class Timeout(_Decorator):
