@@ -186,7 +186,7 @@ def _mapped_object(session, context) -> tuple[str | None, float | None]:
     gt = session.world.ground_truth
     best, best_d = None, math.inf
     for name in session.world.built.objects:
-        pos, _ = gt.pose(name)
+        pos, _ = gt.start_poses[name]  # where the objects stood while they were being mapped
         d = float(np.linalg.norm(pos - centre))
         if d < best_d:
             best, best_d = name, d

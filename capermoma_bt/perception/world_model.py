@@ -141,6 +141,20 @@ class WorldModel:
         seen = self._align_seen()
         return self.grid.unknown() | (self.grid.occupied() & ~seen)
 
+    def reacquire(self, radius: float = 0.6, confirmations: int = 3) -> None:
+        """Forget the target's lock (it may have rolled away) and take it again near where it was.
+
+        The tracker starts afresh, but only detections within ``radius`` (metres, on the floor plane)
+        of the last estimate count, and it locks by itself after ``confirmations`` frames: the
+        target is found again where it can have gone, and a decoy elsewhere cannot take its place.
+        """
+        last = self.target_estimate
+        self.tracker.reset()
+        self.tracker.lock_after = confirmations
+        if last is not None:
+            centre = np.asarray(last, float)[:2].copy()
+            self.tracker.region = lambda p, c=centre, r=radius: bool(np.hypot(*(np.asarray(p)[:2] - c)) <= r)
+
     # ------------------------------------------------------------------------------- queries
     @property
     def target_estimate(self) -> np.ndarray | None:

@@ -24,7 +24,10 @@ class MapObject(Skill):
                   description="once settled, a map that has not grown for this long is taken as all there is to see"),
         InputPort("min_points_stalled", int, default=60,
                   description="surface points a stalled map needs (an object seen from one side only)"),
-        InputPort("reset", bool, default=False, description="forget the target's map first (it may have moved)"),
+        InputPort("reset", bool, default=False,
+                  description="forget the target's map and lock first, and find it again nearby (it may have moved)"),
+        InputPort("lost_s", float, default=10.0,
+                  description="fail with target_lost when no frame has shown the target for this long (sim s)"),
         OutputPort("target_cloud", object, description="(points (N,3), normals (N,3)) of the target, map frame"),
         OutputPort("scene_cloud", object, description="(points, normals) of the scene around it, for collision checks"),
         OutputPort("surface_points", int, description="surface points of the target's map so far (every tick)"),
@@ -39,16 +42,22 @@ class MapObject(Skill):
         self.model = world_model(self)
         if self.read("reset"):
             self.model.mapper.reset()
+            self.model.reacquire()
         self.model.mapping = True
         self.still_since: float | None = None
         self.growth: list[tuple[float, int]] = []  # (sim time, surface points)
+        self.last_seen = self.now()
 
     def step(self) -> Status:
         model = sense(self, self.model)
+        now = self.now()
+        if model.target_in_view and model.tracker.locked:
+            self.last_seen = now
+        elif now - self.last_seen > self.read("lost_s"):
+            return self.fail(f"target_lost: the target has not been seen for {self.read('lost_s'):.0f} s")
         if not model.tracker.locked:
             return Status.RUNNING
         moving = self._base_moving()
-        now = self.now()
         if moving:
             self.still_since = None
         elif self.still_since is None:

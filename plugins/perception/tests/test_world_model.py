@@ -122,3 +122,20 @@ def test_blocked_grid_is_cached_per_version(hard):
     assert model.blocked(hard=hard) is a
     soft, hardg = model.blocked(), model.blocked(hard=True)
     assert soft.sum() > hardg.sum()  # the inflation is wider than the robot radius alone
+
+
+def test_reacquire_finds_the_target_where_it_rolled_not_a_decoy():
+    model = WorldModel("apple", OracleDetector(labels=["apple"]))
+    model.update(frame_at(scene(), (0.7, 0.0, 1.0), APPLE.center, 0.1), None, Pose2D(0.7, 0.0, 0.0))
+    model.tracker.lock()
+    rolled = Sphere((2.05, -0.25, 0.5375), 0.0375, (0.85, 0.1, 0.1), ident=1, label="apple")
+    near_decoy = Sphere((2.0, 0.9, 0.5375), 0.0375, (0.85, 0.1, 0.1), ident=3, label="apple")
+    moved = SyntheticScene(spheres=[rolled, near_decoy], boxes=[TABLE], room=ROOM)
+    model.reacquire(radius=0.6, confirmations=3)
+    assert not model.tracker.locked
+    for i in range(4):  # both the rolled apple and a second apple 0.9 m away are in view
+        frame = frame_at(moved, (0.6, 0.3, 1.0), (2.0, 0.3, 0.5), 0.2 + 0.1 * i)
+        assert len(model.detector.detect(frame)) == 2
+        model.update(frame, None, Pose2D(0.6, 0.3, 0.0))
+    assert model.tracker.locked
+    assert np.linalg.norm(model.target_estimate[:2] - np.array(rolled.center[:2])) < 0.05
