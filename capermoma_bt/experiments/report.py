@@ -258,8 +258,10 @@ def _section(title: str, groups: dict[GroupKey, list[TrialResult]], figures: lis
         rows.append([key.label, f"{st.successes}/{st.n}", _reasons(st.reasons),
                      f"{st.placed}/{st.n}" if st.placed is not None else "–", thesis_success,
                      _thesis_reasons(ref) if ref is not None else "–"])
-    lines += ["Success is the thesis' criterion: the object held and lifted at least 5 cm off the table (ground "
-              "truth). Placed: it then rests in the place region (our addition; the thesis did not place).", ""]
+    if any("grasped" in r.metrics for rs in groups.values() for r in rs):
+        lines += ["Success is the thesis' criterion: the object held and lifted at least 5 cm off the table "
+                  "(ground truth). Placed: it then rests in the place region (our addition; the thesis did "
+                  "not place).", ""]
     lines += _table(["group", "successes (ours)", "failure reasons (ours)", "placed (ours)", "successes (thesis)",
                      "failure reasons (thesis)"], rows)
 

@@ -202,7 +202,8 @@ def judge(built, result, observer: _Observer, context) -> tuple[str, str, dict[s
                                "sim_time_s": round(result.sim_time, 3)}
     grasps = "GraspObject" in ids
     places = "PlaceObject" in ids
-    metrics["grasped"] = observer.lifted_ever
+    if grasps:
+        metrics["grasped"] = observer.lifted_ever
     if observer.lifted_at is not None:
         metrics["lifted_at_s"] = round(observer.lifted_at, 3)
     if places:

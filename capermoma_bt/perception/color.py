@@ -31,11 +31,14 @@ from capermoma_bt.robot.interface import CameraFrame
 #: a yellow mustard bottle, a dark blue mug). ``hsv``: list of (low, high) HSV triples (red wraps
 #: around H = 0, so it has two ranges). Shape limits: ``min_area_px``, ``max_area_frac`` (of the
 #: image), ``solidity_min``, ``circularity_min``, ``circle_fill_min``, ``aspect_min``/``aspect_max``.
+#: The apple's circle fill limit, 0.77, was set from the simulator's scenario 4: over views at 1-2.5 m
+#: from six directions the apple fills 0.79-0.89 of its enclosing circle (0.68-0.72 in two partial views), the red decoy
+#: cube 0.63-0.75 (scripts/measure_color_shapes.py).
 DEFAULT_COLOR_TABLE: dict[str, dict[str, Any]] = {
     "apple": {
         "hsv": [((0, 110, 40), (9, 255, 255)), ((170, 110, 40), (179, 255, 255))],
         "min_area_px": 30, "max_area_frac": 0.5,
-        "solidity_min": 0.85, "circularity_min": 0.55, "circle_fill_min": 0.72,
+        "solidity_min": 0.85, "circularity_min": 0.55, "circle_fill_min": 0.77,
         "aspect_min": 1.0, "aspect_max": 1.6,
     },
     "mustard_bottle": {

@@ -33,8 +33,12 @@ FINGER_PROXIMAL_LENGTH = 0.073
 FINGER_DISTAL_LENGTH = 0.0385
 #: Pad size: along palm x (width), along palm y (thickness), along palm z (length).
 PAD_SIZE = (0.028, 0.010, 0.045)
-#: Pads' friction: high, so that grasps hold (rubber on plastic/fruit).
-PAD_LATERAL_FRICTION = 1.6
+#: Pads' friction, as a rubber pad has: Coulomb mu ~1.0 (Bullet multiplies it with the object's, so
+#: 0.9 on the apple), torsional friction from the ~2 cm contact patch (spinning, m: torque per newton of
+#: squeeze, ~2/3 mu times the patch radius) and a little rolling resistance of the soft rubber (m).
+PAD_LATERAL_FRICTION = 1.0
+PAD_SPINNING_FRICTION = 0.01
+PAD_ROLLING_FRICTION = 0.002
 FINGER_LINK_MASS = 0.06
 
 #: The base laser scanner in base_link: at the base's front, 0.24 m above the floor.

@@ -12,7 +12,8 @@ before each ``stepSimulation``):
 * head, arm: synchronised straight lines in joint space at the velocity limits (times a
   speed scale), tracked by position motors; torso = 0.5 x arm_lift;
 * gripper: both fingers driven in code (PyBullet ignores mimic tags) toward the commanded
-  opening at 1 rad/s; closing squeezes with a limited force.
+  opening at 1 rad/s, coupled by a gear constraint so that they stay symmetric (one motor drives
+  both on the real hand); closing squeezes with a limited force.
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ _BASE_FORCE = 3000.0
 _BASE_TORQUE = 1000.0
 _OPEN_TORQUE = 1.5  # Nm per finger when opening
 _DISTAL_TORQUE = 3.0  # Nm: keeps the pads parallel
+_FINGER_GEAR_TORQUE = 100.0  # Nm: the linkage that keeps the fingers symmetric is far stiffer than the squeeze
 _CLOSED_TARGET = -0.05  # rad: a little beyond touching, so that the pads press on each other or the object
 
 
@@ -112,8 +114,20 @@ class SimRobot:
         self._finger_links = ((self._link["hand_l_proximal_link"], self._link["hand_l_distal_link"]),
                               (self._link["hand_r_proximal_link"], self._link["hand_r_distal_link"]))
         for link in (self._link["hand_l_distal_link"], self._link["hand_r_distal_link"]):
-            p.changeDynamics(self.body, link, lateralFriction=hsrb.PAD_LATERAL_FRICTION, spinningFriction=0.02,
-                             rollingFriction=0.001, physicsClientId=client)
+            p.changeDynamics(self.body, link, lateralFriction=hsrb.PAD_LATERAL_FRICTION,
+                             spinningFriction=hsrb.PAD_SPINNING_FRICTION, rollingFriction=hsrb.PAD_ROLLING_FRICTION,
+                             physicsClientId=client)
+        # The real hand drives both fingers from one motor through a linkage: they stay symmetric about
+        # the palm. Two independently torque-limited fingers would not; an object between them would
+        # drift sideways to wherever the two equal squeezes happen to balance, off the palm's centre
+        # line, and work its way out while the base drives. A gear constraint couples the proximal
+        # joints (ratio -1: the same angle on both; the axes are mirrored in the URDF).
+        self._finger_gear = p.createConstraint(
+            self.body, self._link["hand_l_proximal_link"], self.body, self._link["hand_r_proximal_link"],
+            jointType=p.JOINT_GEAR, jointAxis=[1, 0, 0], parentFramePosition=[0, 0, 0],
+            childFramePosition=[0, 0, 0], physicsClientId=client)
+        p.changeConstraint(self._finger_gear, gearRatio=-1.0, maxForce=_FINGER_GEAR_TORQUE, erp=0.2,
+                           physicsClientId=client)
 
         # ---- state of the controllers
         self._base_pose = np.array([start.x, start.y, start.theta], float)  # integrated setpoint (map)
