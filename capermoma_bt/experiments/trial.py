@@ -354,8 +354,11 @@ def draw_trial_map(path: Path, context, observer: _Observer, title: str = "") ->
         ax.plot(pts[:, 0], pts[:, 1], "-", color="tab:blue", lw=1.5, label="robot path")
         ax.plot(pts[0, 0], pts[0, 1], "o", color="tab:blue", ms=7, label="start")
     gt = observer.session.world.ground_truth
-    pos, _ = gt.pose(gt.target_name)
-    ax.plot(pos[0], pos[1], "*", color="tab:red", ms=14, label=f"target ({gt.target_label}, truth)")
+    pos, _ = gt.target_start_pose()
+    ax.plot(pos[0], pos[1], "*", color="tab:red", ms=14, label=f"target at the start ({gt.target_label}, truth)")
+    end, _ = gt.pose(gt.target_name)
+    if np.linalg.norm(np.asarray(end[:2]) - np.asarray(pos[:2])) > 0.05:
+        ax.plot(end[0], end[1], "o", mfc="none", mec="tab:red", ms=12, mew=2, label="target at the end (truth)")
     if model is not None and model.target_estimate is not None:
         est = model.target_estimate
         ax.plot(est[0], est[1], "x", color="tab:orange", ms=10, mew=2, label="target estimate")

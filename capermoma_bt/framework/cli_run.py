@@ -225,7 +225,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     args.world = args.world or DEMO_WORLD
     if not args.watch:
-        args.watch = "target_point,base_goal,failure"
+        args.watch = "target_point,support_height,grasp"
     if args.max_sim_time == 600.0:
         args.max_sim_time = 900.0
     tree = resolve_tree(DEMO_PIPELINE)
