@@ -1,6 +1,4 @@
 # capermoma_bt tree file; the format is described in docs/tree-files.md
-# The same tree as trees/capermoma.xml (made with: capermoma tree convert trees/capermoma.xml trees/capermoma.yaml):
-# the whole pipeline, explore to place, with the recovery described there and in docs/manipulation.md.
 main_tree: CaPerMoMa
 trees:
   CaPerMoMa:
@@ -25,7 +23,8 @@ trees:
               scene_cloud: "{scene_cloud}"
               grasp: "{grasp}"
               support_height: "{support_height}"
-          - PlaceObject: {name: PlaceObject, grasp: "{grasp}", support_height: "{support_height}"}
+              held_grasp: "{held_grasp}"
+          - PlaceObject: {name: PlaceObject, grasp: "{held_grasp}", support_height: "{support_height}"}
   ApproachAndMap:
     root:
       Parallel:
@@ -81,6 +80,8 @@ trees:
                                       name: GraspObject
                                       grasp: "{grasp}"
                                       arm_seed: "{arm_seed}"
+                                      support_height: "{support_height}"
+                                      held_grasp: "{held_grasp}"
                                       failure: "{failure}"
                                   - ForceFailure:
                                       name: ThenRetry

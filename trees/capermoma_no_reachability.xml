@@ -9,8 +9,8 @@
                target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
       <SubTree ID="GraspWithRecovery" name="Grasp" target_point="{target_point}" mode="none"
                target_cloud="{target_cloud}" scene_cloud="{scene_cloud}" grasp="{grasp}"
-               support_height="{support_height}"/>
-      <PlaceObject name="PlaceObject" grasp="{grasp}" support_height="{support_height}"/>
+               support_height="{support_height}" held_grasp="{held_grasp}"/>
+      <PlaceObject name="PlaceObject" grasp="{held_grasp}" support_height="{support_height}"/>
     </Sequence>
   </BehaviorTree>
 
@@ -41,7 +41,8 @@
                                arm_seed="{arm_seed}"/>
             <MoveToPlacement name="MoveToPlacement" goal="{base_goal}"/>
             <Fallback name="GraspOrRecover">
-              <GraspObject name="GraspObject" grasp="{grasp}" arm_seed="{arm_seed}" failure="{failure}"/>
+              <GraspObject name="GraspObject" grasp="{grasp}" arm_seed="{arm_seed}" support_height="{support_height}"
+                           held_grasp="{held_grasp}" failure="{failure}"/>
               <ForceFailure name="ThenRetry">
                 <Sequence name="Recover">
                   <StowArm name="StowArm"/>

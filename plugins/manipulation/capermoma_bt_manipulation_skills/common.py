@@ -10,7 +10,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from capermoma_bt.grasping import GraspCandidate
+from capermoma_bt.grasping.hand import HSR_HAND
 from capermoma_bt.planning.arm_motion import sample_trajectory, time_parameterize
+from capermoma_bt.planning.navigation import FollowerConfig
 from capermoma_bt.planning.navigator import Navigator, NavigatorConfig, NavStatus
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.robot.interface import Pose2D
@@ -18,6 +21,8 @@ from capermoma_bt.robot.interface import Pose2D
 from capermoma_bt_perception_skills.support import kinematics, wrap
 
 REACHABILITY_MAP = "reachability_map"
+#: Extent of a finger pad across the fingers (palm x) and its thickness behind the contact face (m).
+PAD_SIZE_X, PAD_THICKNESS = 0.028, 0.010
 #: Clearance kept between the base's body and obstacles when driving the last metre (m).
 TIGHT_CLEARANCE = 0.02
 #: Clearance kept between the base's body and obstacles on the way there (m).
@@ -28,6 +33,84 @@ PLACEMENT_FOOTPRINT = hsrb_model.BASE_RADIUS + 0.045
 #: The joints a skill commands on the arm.
 ARM = hsrb_model.ARM_JOINTS
 BASE = hsrb_model.BASE_JOINTS
+
+
+#: The HSR hand as a parallel linkage (hsrb_facts.md): the pads are ``FINGER_LINK`` from their pivots
+#: (fitted to "0.137 m apart at hand_motor 1.24, 0.072 m at 0.5"), and the fingertips sit
+#: ``PAD_DEPTH_CLOSED`` in front of the palm when closed (0.046 m when fully open). Closing swings the
+#: pads forward along palm +z: an object is held at the pads' depth *for its width*, not at the
+#: depth where the open pads were.
+FINGER_LINK = 0.073
+PAD_DEPTH_CLOSED = 0.094
+#: Length of a pad along palm z (m): its far edge reaches half of it beyond the pad's centre.
+PAD_LENGTH = 0.045
+#: How much deeper than the grasp's closing centre the pads' centre is put (m). The closing centre
+#: comes from the seen surface, and its error lies mostly toward the viewer: seen from one side, an
+#: object's map is a cap, centred centimetres in front of the object's true centre (3 cm in our
+#: trials). Flat pads hold wherever the object's widest section lies between their edges, so the
+#: planned centre goes 5 mm inside the pads' near edge and the true one may lie up to 4 cm beyond it.
+PAD_DEPTH_BIAS = PAD_LENGTH / 2.0 - 0.005
+#: Base accelerations while carrying an object (m/s^2, rad/s^2): a third and a fifth of the HSR's
+#: limits (3.0, 15.0), as a real robot carries a loose object; braking stays the follower's gentle 0.6.
+CARRY_ACC_XY, CARRY_ACC_THETA = 1.0, 3.0
+CARRY_FOLLOWER = FollowerConfig(max_acc_xy=CARRY_ACC_XY, max_acc_theta=CARRY_ACC_THETA)
+
+
+def pad_center_depth(width: float) -> float:
+    """Depth of the pads' centre in front of the palm (along palm +z) with the pads ``width`` apart."""
+    half = min(max(float(width), 0.0) / 2.0, FINGER_LINK)
+    return PAD_DEPTH_CLOSED - FINGER_LINK * (1.0 - math.sqrt(1.0 - (half / FINGER_LINK) ** 2))
+
+
+def centred_on_pads(grasp: GraspCandidate, support: float | None = None, clearance: float = 0.005,
+                    width_margin: float = HSR_HAND.width_margin, depth_bias: float = PAD_DEPTH_BIAS) -> GraspCandidate:
+    """The grasp with the palm moved along its approach so that the closed pads meet the closing centre.
+
+    A grasp candidate puts the object's closing centre (where the contacts face the fingers
+    squarely: a sphere's equator) at ``details["center_depth"]`` in front of the palm, where the
+    open pads are. The fingers swing forward as they close, and at the object's width their pads sit
+    ``pad_center_depth(width)`` deep: up to 4 cm further. Left as it is, the pads close beyond the
+    equator, on a chord, and the squeeze wedges the object out of the hand (or the fingertips strike
+    the table first). So the palm is backed off by the difference, less ``depth_bias`` (the pads'
+    centre goes that much deeper than the closing centre: see :data:`PAD_DEPTH_BIAS`), keeping the
+    closing centre and the hand's orientation. With ``support`` (the height of the surface the object
+    stands on), it is backed off further where needed so that the closed pads' lowest corner stays
+    ``clearance`` above it.
+
+    Args:
+        grasp: the candidate (map frame).
+        support: the supporting surface's height, m, or None.
+        clearance: the least height of the closed pads above the support, m.
+        width_margin: the margin the synthesis added to each side of the measured width, m.
+        depth_bias: how much deeper than the closing centre the pads' centre goes, m.
+
+    Returns:
+        A new candidate with the same centre and axes; ``details["center_depth"]`` is the closing
+        centre's new depth in front of the palm (the pads' depth, or more where the support is near).
+    """
+    width = max(grasp.width - 2.0 * width_margin, 0.0)
+    depth = pad_center_depth(width) - depth_bias
+    old = float(grasp.details.get("center_depth", HSR_HAND.closing_center_z))
+    R = grasp.pose[:3, :3]
+    center = grasp.center
+    if support is not None:
+        # the closed pads' corners, relative to the closing centre
+        corners = [R @ np.array([sx * PAD_SIZE_X / 2.0, sy * (width / 2.0 + PAD_THICKNESS),
+                                 depth_bias + sz * PAD_LENGTH / 2.0])
+                   for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+        low = center[2] + min(float(c[2]) for c in corners)
+        approach_z = float(R[2, 2])
+        if low < support + clearance and approach_z < -1e-3:
+            # backing the palm off by e along -approach raises the pads by -approach_z * e; at most
+            # until the closing centre lies 5 mm inside the pads' far edge
+            e = min((support + clearance - low) / -approach_z, depth_bias + PAD_LENGTH / 2.0 - 0.005)
+            depth += e
+    pose = grasp.pose.copy()
+    pose[:3, 3] = center - R[:, 2] * depth
+    details = dict(grasp.details)
+    details["center_depth"] = depth
+    details["planned_center_depth"] = old
+    return GraspCandidate(pose, grasp.width, grasp.score, grasp.approach.copy(), grasp.antipodal_quality, details)
 
 
 def reachability_map(skill: Any):
@@ -79,9 +162,11 @@ def complete_by_symmetry(points: np.ndarray, normals: np.ndarray, viewpoint_xy: 
 def support_height(object_points: np.ndarray, scene_points: np.ndarray, radius: float = 0.25) -> float:
     """Height of the surface the object stands on, from the scene cloud around and below it.
 
-    The 90th percentile of the scene points within ``radius`` (xy) of the object's centroid that lie
-    below the object's lowest point plus 2 cm (the table's top face dominates them); the object's
-    lowest point minus 1 cm when there are none.
+    Among the scene points within ``radius`` (xy) of the object's centroid and below the object's
+    lowest point plus 2 cm, the densest 1 cm layer is the supporting face (a table top dominates
+    them; the sides of the neighbours do not); its 90th percentile is the height. Not capped at the
+    object's lowest seen point: seen from above, that is the side of the object, centimetres above
+    the table. The lowest point minus 1 cm when there are too few scene points.
     """
     obj = np.asarray(object_points, float)
     scene = np.asarray(scene_points, float).reshape(-1, 3)
@@ -90,16 +175,47 @@ def support_height(object_points: np.ndarray, scene_points: np.ndarray, radius: 
     if len(scene):
         near = scene[(np.hypot(scene[:, 0] - c[0], scene[:, 1] - c[1]) < radius) & (scene[:, 2] < low + 0.02)]
         if len(near) >= 10:
-            return float(min(np.percentile(near[:, 2], 90), low))
+            z = near[:, 2]
+            bins = np.floor(z / 0.01).astype(int)
+            values, counts = np.unique(bins, return_counts=True)
+            # the densest layer with its upper neighbour (a face's points straddle a bin edge)
+            score = counts + np.array([counts[values == v + 1].sum() for v in values])
+            top = values[int(np.argmax(score))]
+            layer = z[(bins >= top) & (bins <= top + 1)]
+            return float(np.percentile(layer, 90))
     return low - 0.01
 
 
 # ------------------------------------------------------------------------------------------ motion
 
 def whole_body_q(robot: Any) -> dict[str, float]:
-    """The robot's joints as the kinematics and the collision checker name them (base included)."""
+    """The robot's joints as the kinematics and the collision checker name them (base included).
+
+    The arm and head joints are clipped to their limits: a joint held at a limit reads a hair past
+    it (the position motor's tracking error), and a planner refuses a start outside its bounds.
+    """
     q = robot.joint_positions()
-    return {n: float(q[n]) for n in (*BASE, "torso_lift_joint", *ARM, *hsrb_model.HEAD_JOINTS) if n in q}
+    out = {n: float(q[n]) for n in (*BASE, "torso_lift_joint", *ARM, *hsrb_model.HEAD_JOINTS) if n in q}
+    if any(n not in out for n in BASE):  # a robot that reports its base only as a pose
+        pose = robot.base_pose()
+        out.update(zip(BASE, (float(pose.x), float(pose.y), float(pose.theta))))
+    for n in (*ARM, *hsrb_model.HEAD_JOINTS, "torso_lift_joint"):
+        if n in out:
+            lo, hi = hsrb_model.joint_limits(n)
+            out[n] = min(max(out[n], lo), hi)
+    return out
+
+
+def unwrap_heading(q: dict[str, float], near: Mapping[str, float]) -> dict[str, float]:
+    """Put ``q``'s base heading within half a turn of ``near``'s (in place; returns ``q``).
+
+    IK reports the heading wrapped to [-pi, pi]; a robot standing at -3.14 rad whose solution reads
+    +3.12 must turn 0.02 rad, not drive the long way round.
+    """
+    name = "odom_t_joint"
+    if name in q and name in near:
+        q[name] = float(near[name]) + wrap(float(q[name]) - float(near[name]))
+    return q
 
 
 def scene_checker(robot: Any, **kwargs: Any):
@@ -184,9 +300,13 @@ class BaseMover:
     lies closer to the table than that. The first leg (when the goal is more than ``near_m`` away)
     goes to the nearest pose on the line from the goal to the robot that the inflated grid allows;
     the last leg plans on a grid inflated only by the body radius plus :data:`TIGHT_CLEARANCE`.
+    ``follower`` sets the path follower's limits (:data:`CARRY_FOLLOWER`: gentler accelerations
+    while an object is in the hand).
     """
 
-    def __init__(self, skill: Any, goal: Pose2D, *, near_m: float = 1.2, seed: int = 0) -> None:
+    def __init__(self, skill: Any, goal: Pose2D, *, near_m: float = 1.2, seed: int = 0,
+                 follower: FollowerConfig | None = None) -> None:
+        self.follower = follower or FollowerConfig()
         self.skill = skill
         self.goal = goal
         self.near_m = near_m
@@ -219,10 +339,11 @@ class BaseMover:
                 # lies in it too and must not count as blocked
                 self.nav = Navigator(goal, face_point=None, final_heading=self.goal.theta, seed=self.seed,
                                      position_tolerance=0.10, heading_tolerance=0.3,
-                                     config=NavigatorConfig(ignore_within=0.3, max_replans=30))
+                                     config=NavigatorConfig(ignore_within=0.3, max_replans=30,
+                                                            follower=self.follower))
             else:
                 self.nav = Navigator(self.goal, seed=self.seed, position_tolerance=0.01, heading_tolerance=0.02,
-                                     config=NavigatorConfig(ignore_within=0.05))
+                                     config=NavigatorConfig(ignore_within=0.05, follower=self.follower))
         grid = self._tight_grid(model) if self.tight else self._far_grid(model)
         contact = bool(robot.base_in_contact())
         if contact:
@@ -235,7 +356,7 @@ class BaseMover:
         if step.status is NavStatus.ARRIVED and not self.tight:
             self.tight = True
             self.nav = Navigator(self.goal, seed=self.seed + 1000, position_tolerance=0.01, heading_tolerance=0.02,
-                                 config=NavigatorConfig(ignore_within=0.05))
+                                 config=NavigatorConfig(ignore_within=0.05, follower=self.follower))
             return NavStatus.RUNNING, None
         return step.status, step.reason
 

@@ -8,13 +8,15 @@ from typing import Any
 import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.grasping import GraspCandidate
 from capermoma_bt.planning.arm_motion import cartesian_approach, plan_joint_path
 from capermoma_bt.planning.ik import solve_ik
 from capermoma_bt.robot import hsrb_model
 
 from capermoma_bt_perception_skills.support import kinematics, sense, world_model
 
-from capermoma_bt_manipulation_skills.common import ARM, BASE, TrajectoryExecutor, scene_checker, whole_body_q
+from capermoma_bt_manipulation_skills.common import (ARM, BASE, TrajectoryExecutor, centred_on_pads, pad_center_depth,
+                                                     scene_checker, unwrap_heading, whole_body_q)
 
 #: Fingertip separation below which the fingers met each other: nothing is held (m).
 EMPTY_WIDTH = 0.008
@@ -50,6 +52,12 @@ class GraspObject(Skill):
         InputPort("force", float, default=12.0, description="closing force, newtons"),
         InputPort("lift", float, default=0.08, description="lift height after closing, m (>= 0.05)"),
         InputPort("plan_time", float, default=1.0, description="OMPL budget for the pre-grasp motion, s of compute"),
+        InputPort("support_height", float, required=False,
+                  description="height of the surface the object stands on (m): the closed fingertips stay above it"),
+        InputPort("centre_on_pads", bool, default=True,
+                  description="back the palm off so that the closed pads meet the grasp's closing centre"),
+        OutputPort("held_grasp", object, description="the grasp as executed: palm pose at closing, object centre, "
+                                                     "width between the fingers (for placing)"),
         OutputPort("failure", str, description="why the grasp failed: ik_failed, plan_failed, collision, missed, "
                                                "slipped, object_moved ('' on success)"),
     )
@@ -90,6 +98,9 @@ class GraspObject(Skill):
                 return Status.RUNNING
             if not holding(state):
                 return self._failed("missed", f"nothing between the fingers after closing (width {state.width:.3f} m)")
+            # where the hand holds it, from the arm's own pose (proprioception) and the closed width
+            self.palm_at_close = robot.link_pose("hand_palm_link")
+            self.width_at_close = float(state.width)
             q = robot.joint_positions()
             lo, hi = hsrb_model.joint_limits("arm_lift_joint")
             lift = max(self.read("lift"), 0.05)
@@ -105,11 +116,25 @@ class GraspObject(Skill):
             if not holding(state):
                 return self._failed("slipped", f"the object slipped while lifting (width {state.width:.3f} m)")
             world_model(self).held_object = True
-            self.services["held_grasp"] = {"grasp": self.read("grasp"), "width": state.width,
-                                           "bodies": tuple(state.contact_bodies)}
+            held = self._held_grasp()
+            self.write("held_grasp", held)
+            self.services["held_grasp"] = {"grasp": held, "width": state.width, "bodies": tuple(state.contact_bodies)}
             self.log(f"holding the object, {state.width:.3f} m between the fingers")
             return Status.SUCCESS
         return self._failed("plan_failed", f"unknown phase {self.phase}")
+
+    def _held_grasp(self) -> GraspCandidate:
+        """The grasp as the hand closed it: the palm's pose then, the object's centre where it was planned.
+
+        Flat pads squeeze without moving the object along the palm's z, and the coupled fingers centre
+        it on the palm's y = 0: so its centre is the planned closing centre, seen from the palm.
+        """
+        g = self.executed
+        details = dict(g.details)
+        details["width_at_close"] = self.width_at_close
+        details["pad_depth_at_close"] = pad_center_depth(self.width_at_close)
+        return GraspCandidate(self.palm_at_close.copy(), self.width_at_close, g.score, self.palm_at_close[:3, 2].copy(),
+                              g.antipodal_quality, details)
 
     # ---------------------------------------------------------------------------------- planning
     def _plan(self) -> Status:
@@ -128,13 +153,18 @@ class GraspObject(Skill):
         pose = robot.base_pose()
         check = scene_checker(robot)
         reasons: list[str] = []
-        for g in (grasp, grasp.flipped()):
+        planned = grasp
+        if self.read("centre_on_pads"):
+            planned = centred_on_pads(grasp, self.read("support_height", None))
+        for g in (planned, planned.flipped()):
             q0 = dict(q_now)
             q0.update({k: v for k, v in seed_arm.items() if k in ARM})
             use_base = b > 0.0
             bounds = ((pose.x - b, pose.x + b), (pose.y - b, pose.y + b), (pose.theta - 3 * b, pose.theta + 3 * b))
             ik = solve_ik(kin, g.pregrasp_pose(dist), q0=q0, use_base=use_base, base_bounds=bounds if use_base else None,
                           seed=int(self.rng.integers(1 << 30)), restarts=6)
+            if ik.success:
+                unwrap_heading(ik.q, q_now)
             if not ik.success:
                 reasons.append(f"ik_failed: no pre-grasp IK ({ik.pos_err * 100:.1f} cm, {math.degrees(ik.rot_err):.0f} deg off)")
                 continue
@@ -158,6 +188,7 @@ class GraspObject(Skill):
                 reasons.append("plan_failed: no collision-free path to the pre-grasp")
                 continue
             self.approach_path = approach
+            self.executed = g
             self.executor = TrajectoryExecutor(self, path)
             self.phase = "pregrasp"
             self.log(f"pre-grasp planned: {len(path)} waypoints, {self.executor.duration:.1f} s; base moves "

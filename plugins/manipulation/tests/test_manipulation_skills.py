@@ -11,11 +11,15 @@ from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.registry import load_plugins
 from capermoma_bt.framework.runner import run_built
 from capermoma_bt.framework.treefile import load_tree
+from capermoma_bt.framework.xml_io import load_xml
 from capermoma_bt.grasping import GraspCandidate
-from capermoma_bt.robot.interface import Pose2D
-from capermoma_bt.robot.standin import standin_context
+from capermoma_bt.framework.context import SkillContext
+from capermoma_bt.robot.interface import GripperState, Pose2D
+from capermoma_bt.robot.standin import StandinRobot, standin_context
 
-from capermoma_bt_manipulation_skills.common import complete_by_symmetry, support_height
+from capermoma_bt_manipulation_skills.common import (PAD_DEPTH_BIAS, centred_on_pads, complete_by_symmetry,
+                                                     pad_center_depth, support_height)
+from capermoma_bt_manipulation_skills.place import carry_posture, in_region
 from capermoma_bt_manipulation_skills.placement import excluded
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -130,15 +134,132 @@ def test_support_height_from_the_table_under_the_object():
 
 
 @pytest.mark.slow
-def test_grasps_the_apple_in_scenario1_pose0():
-    from capermoma_bt.framework.context import SkillContext
-    from capermoma_bt.framework.runner import run_tree
-    from capermoma_bt.sim.session import open_session
+def test_grasps_carries_and_places_the_apple_in_scenario1_pose0():
+    from capermoma_bt.experiments.trial import run_trial
 
-    with open_session("scenario1", pose=0, seed=0, camera_size=(320, 240)) as s:
-        ctx = SkillContext(robot=s.robot, clock=s, rng=np.random.default_rng(0), world=s.world,
-                           params={"target_label": s.world.target_label, "detector": "oracle"})
-        result = run_tree(load_tree(ROOT / "trees" / "grasp_only.xml"), ctx, s, viz="none", max_sim_time=240)
-        assert result.outcome == "SUCCESS"
-        assert s.world.ground_truth.lifted()
-        assert s.world.ground_truth.base_table_contacts() == 0
+    trial = run_trial(ROOT / "trees" / "capermoma.xml", "scenario1", pose=0, seed=0, max_sim_time=240.0,
+                      oracle_bound=False, write_csv=False)
+    assert trial.outcome == "success", trial.failure_reason
+    assert trial.metrics["grasped"] and trial.metrics["placed"]          # ground truth: lifted, then at rest
+    assert trial.stage("place").sim_s < 60.0                             # in the region, off the hand
+    assert not [c for c in trial.metrics.get("base_contacts", []) if "table" in str(c)]
+
+
+# ------------------------------------------------------------------------------------ holding and placing
+
+def test_pad_depth_follows_the_hands_linkage():
+    # hsrb_facts.md: fingertips 0.094 m in front of the palm closed, 0.046 m fully open (0.137 m apart)
+    assert pad_center_depth(0.0) == pytest.approx(0.094)
+    assert pad_center_depth(0.137) == pytest.approx(0.046, abs=0.0015)
+    assert pad_center_depth(0.075) == pytest.approx(0.0836, abs=0.0005)  # the apple
+
+
+def test_centred_grasp_backs_the_palm_off_to_the_closed_pads():
+    g = top_grasp([1.0, 0.0, 0.6])                   # closing centre 4.5 cm below the palm
+    c = centred_on_pads(g)                           # width 0.08 - 2 x 5 mm margin: 0.07 m between the pads
+    assert np.allclose(c.center, g.center)
+    assert np.allclose(c.pose[:3, :3], g.pose[:3, :3])
+    depth = pad_center_depth(0.07) - PAD_DEPTH_BIAS  # the pads' centre a little beyond the closing centre
+    assert c.details["center_depth"] == pytest.approx(depth)
+    assert c.position[2] - g.position[2] == pytest.approx(depth - 0.045)
+
+
+def test_centred_grasp_keeps_the_closed_pads_above_the_support():
+    g = top_grasp([1.0, 0.0, 0.52])                  # a flat object 2 cm above the table at 0.5 m
+    c = centred_on_pads(g, support=0.50, clearance=0.005)
+    # the palm points down: backing it off raises the pads by the extra depth
+    pad_bottom = c.center[2] + (c.details["center_depth"] - pad_center_depth(0.07)) - 0.045 / 2.0
+    assert pad_bottom == pytest.approx(0.505)
+    free = centred_on_pads(top_grasp([1.0, 0.0, 0.6]), support=0.50)   # far above: no change
+    assert free.details["center_depth"] == pytest.approx(pad_center_depth(0.07) - PAD_DEPTH_BIAS)
+
+
+def test_place_region_respects_its_yaw_and_surface():
+    target = {"center": (2.0, 1.0), "size": (0.3, 0.1), "yaw": np.pi / 2, "height": 0.45}
+    assert in_region(np.array([2.0, 1.14, 0.47]), target, margin=0.0)       # along the region's long side
+    assert not in_region(np.array([2.14, 1.0, 0.47]), target, margin=0.0)   # across it: outside
+    assert not in_region(np.array([2.0, 1.0, 0.30]), target)                # under the surface
+
+
+def test_carry_posture_closes_the_fingers_vertically():
+    from capermoma_bt.planning.kinematics import HsrKinematics
+
+    kin = HsrKinematics()
+    q = {"odom_x_joint": 0.0, "odom_y_joint": 0.0, "odom_t_joint": 0.0, "arm_lift_joint": 0.2,
+         "arm_flex_joint": -1.0, "arm_roll_joint": 0.0, "wrist_flex_joint": -0.5, "wrist_roll_joint": 1.0}
+    goal = carry_posture(kin, q)
+    T = kin.fk(goal, "hand_palm_link")
+    assert abs(T[2, 1]) == pytest.approx(1.0, abs=1e-6)    # closing axis vertical: one finger under the object
+    assert goal["arm_lift_joint"] == 0.0 and goal["arm_flex_joint"] == 0.0
+    assert np.hypot(*T[:2, 3]) < 0.215                     # the hand over the base
+
+
+class HoldingStandin(StandinRobot):
+    """The stand-in robot with an object in the hand until it opens, or until ``drop_at`` (sim s)."""
+
+    def __init__(self, drop_at: float | None = None, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.drop_at = drop_at
+        self.holding = True
+
+    def open_gripper(self, width: float = 0.135) -> None:
+        self.holding = False
+        super().open_gripper(width)
+
+    def gripper_state(self) -> GripperState:
+        if self.drop_at is not None and self.now() >= self.drop_at:
+            self.holding = False
+        if self.holding:
+            return GripperState(width=0.074, moving=False, contact_bodies=(7,), both_fingers_in_contact=True)
+        return super().gripper_state()
+
+
+def run_place(robot, place_target, max_sim_time: float = 150.0):
+    """PlaceObject alone on ``robot``, holding the apple as grasped from above at (0.8, 0, 0.54)."""
+    context = SkillContext(robot=robot, clock=robot, rng=np.random.default_rng(0),
+                           params={"seed": 0, "target_label": "apple", "detector": "oracle",
+                                   "place_target": place_target})
+    plugins = load_plugins()
+    doc = load_xml('<root BTCPP_format="4" main_tree_to_execute="Main"><BehaviorTree ID="Main">'
+                   '<PlaceObject grasp="{g}" support_height="{h}" placed_at="{p}"/></BehaviorTree></root>')
+    built = build_tree(doc, plugins.catalog(), plugins.skill_classes(), context, validate=False)
+    grasp = centred_on_pads(top_grasp([0.8, 0.0, 0.5375]))
+    built.blackboard.set("/g", grasp, record=False)
+    built.blackboard.set("/h", 0.5, record=False)
+    return run_built(built, robot, max_sim_time=max_sim_time)
+
+
+PLACE = {"center": (1.5, 1.0), "size": (0.3, 0.3), "yaw": 0.0, "height": 0.45}
+
+
+def test_place_without_a_target_fails():
+    result = run_place(HoldingStandin(), None, max_sim_time=5.0)
+    assert result.outcome == "FAILURE"
+    assert result.failures[-1]["reason"].startswith("no_place_target")
+
+
+def test_place_with_an_empty_hand_fails_not_holding():
+    result = run_place(StandinRobot(), PLACE, max_sim_time=5.0)
+    assert result.outcome == "FAILURE" and result.failures[-1]["reason"] == "not_holding: nothing between the fingers"
+
+
+def test_an_object_lost_on_the_way_fails_dropped():
+    result = run_place(HoldingStandin(drop_at=4.0), PLACE, max_sim_time=30.0)
+    assert result.outcome == "FAILURE"
+    assert result.failures[-1]["reason"].startswith("dropped: the object fell out of the hand")
+    assert result.sim_time == pytest.approx(4.0, abs=0.15)
+
+
+def test_a_place_target_out_of_reach_fails_place_unreachable():
+    result = run_place(HoldingStandin(), {**PLACE, "height": 2.5}, max_sim_time=60.0)
+    assert result.outcome == "FAILURE"
+    assert result.failures[-1]["reason"].startswith("place_unreachable: no base pose reaches the place target")
+
+
+def test_an_object_the_camera_does_not_find_after_release_fails_not_placed():
+    # the stand-in's room is empty: the whole put-down runs, then nothing is seen where the hand let go
+    robot = HoldingStandin()
+    result = run_place(robot, PLACE)
+    assert result.outcome == "FAILURE"
+    assert result.failures[-1]["reason"].startswith("not_placed: the camera does not see the object")
+    assert not robot.holding and result.sim_time < 60.0
