@@ -33,7 +33,7 @@ trees:
         failure_count: 1
         children:
           - Gaze: {name: Gaze, target_point: "{target_point}"}
-          - Approach: {name: Approach, target_point: "{target_point}"}
+          - Approach: {name: Approach, target_point: "{target_point}", new_view: "{reset}"}
           - MapObject:
               name: MapObject
               reset: "{reset}"
@@ -45,12 +45,24 @@ trees:
       Sequence:
         name: GraspWithRecovery
         children:
-          - SynthesizeGrasps:
-              name: SynthesizeGrasps
-              target_cloud: "{target_cloud}"
-              scene_cloud: "{scene_cloud}"
-              grasps: "{grasps}"
-              support_height: "{support_height}"
+          - Fallback:
+              name: GraspsOrRemap
+              children:
+                - SynthesizeGrasps:
+                    name: SynthesizeGrasps
+                    target_cloud: "{target_cloud}"
+                    scene_cloud: "{scene_cloud}"
+                    grasps: "{grasps}"
+                    support_height: "{support_height}"
+                - SubTree:
+                    ID: Remap
+                    name: RemapForGrasps
+                    target_point: "{target_point}"
+                    target_cloud: "{target_cloud}"
+                    scene_cloud: "{scene_cloud}"
+                    grasps: "{grasps}"
+                    failures: "{failures}"
+                    support_height: "{support_height}"
           - ClearGraspFailures: {name: ClearFailures, failures: "{failures}"}
           - RecoveryNode:
               name: RemapWhenExhausted

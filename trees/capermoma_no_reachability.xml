@@ -18,7 +18,7 @@
   <BehaviorTree ID="ApproachAndMap">
     <Parallel name="GazeApproachMap" success_count="2" failure_count="1">
       <Gaze name="Gaze" target_point="{target_point}"/>
-      <Approach name="Approach" target_point="{target_point}"/>
+      <Approach name="Approach" target_point="{target_point}" new_view="{reset}"/>
       <MapObject name="MapObject" reset="{reset}" min_points="150" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
     </Parallel>
   </BehaviorTree>
@@ -30,8 +30,14 @@
        first. When all attempts fail, the RecoveryNode re-maps and re-synthesises once and tries again. -->
   <BehaviorTree ID="GraspWithRecovery">
     <Sequence name="GraspWithRecovery">
-      <SynthesizeGrasps name="SynthesizeGrasps" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"
-                        grasps="{grasps}" support_height="{support_height}"/>
+      <!-- no grasp from this view: look again from another approach goal, then synthesise anew -->
+      <Fallback name="GraspsOrRemap">
+        <SynthesizeGrasps name="SynthesizeGrasps" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"
+                          grasps="{grasps}" support_height="{support_height}"/>
+        <SubTree ID="Remap" name="RemapForGrasps" target_point="{target_point}" target_cloud="{target_cloud}"
+                 scene_cloud="{scene_cloud}" grasps="{grasps}" failures="{failures}"
+                 support_height="{support_height}"/>
+      </Fallback>
       <ClearGraspFailures name="ClearFailures" failures="{failures}"/>
       <RecoveryNode name="RemapWhenExhausted" number_of_retries="1">
         <RetryUntilSuccessful name="Attempts" num_attempts="4">

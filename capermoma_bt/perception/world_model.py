@@ -72,6 +72,8 @@ class WorldModel:
         self.track: TrackUpdate | None = None
         self._blocked_cache: dict | None = None
         self.held_object = False
+        #: where approaches to the target ended (a re-map may ask for another view)
+        self.approach_poses: list[np.ndarray] = []
         self.search_range = search_range
         self._seen = np.zeros(self.grid.shape, bool)
         self._seen_origin = self.grid.origin.copy()

@@ -34,6 +34,8 @@ class Approach(Skill):
         InputPort("clearance", float, default=0.42,
                   description="distance kept from the table's edge, metres (robot radius 0.30 + inflation 0.10 + margin)"),
         InputPort("radius", float, default=0.0, description="fixed circle radius, metres (0: from the table's extent)"),
+        InputPort("new_view", bool, default=False,
+                  description="skip goals within 0.4 m of earlier approach poses (a re-map wants another view)"),
         InputPort("face_target", bool, default=True,
                   description="keep the base turned to the target while driving (false: face the way, turn at the goal)"),
         OutputPort("approach_pose", Pose2D, description="the goal reached"),
@@ -76,6 +78,8 @@ class Approach(Skill):
         for i, (r, c) in enumerate(rc):
             if i in self.tried or not (0 <= r < h and 0 <= c < w) or blocked[r, c]:
                 continue
+            if self.read("new_view") and any(np.hypot(*(self.goals[i, :2] - q)) < 0.4 for q in model.approach_poses):
+                continue
             costs[i] = dist[r, c]
         if not np.isfinite(costs).any():
             return None
@@ -96,7 +100,9 @@ class Approach(Skill):
                                                  seed=int(self.rng.integers(1 << 30))))
         step = self.driver.tick(model)
         if step.status is NavStatus.ARRIVED:
-            self.write("approach_pose", self.robot.base_pose())
+            pose = self.robot.base_pose()
+            model.approach_poses.append(np.array([pose.x, pose.y]))
+            self.write("approach_pose", pose)
             return Status.SUCCESS
         if step.status is NavStatus.FAILED:
             self.log(f"approach goal {self.current} failed ({step.reason}); trying the next")
