@@ -73,9 +73,10 @@ def stage_bars(groups: dict, path: Path, *, title: str) -> Path:
         else:
             ax.text(0.98, 0.95, "no thesis times for this group", transform=ax.transAxes, ha="right", va="top",
                     fontsize=9, color="dimgray")
-        ours_total = _ms([r.total.total_s for r in ran])[0]
+        # up to the lift, as the thesis counted (our place stage is not in its bars either)
+        ours_total = _ms([r.total.total_s - r.stages["place"].total_s for r in ran])[0]
         theirs = f", thesis {ref.mean['total']:.0f} s" if ref is not None and ref.mean else ""
-        ax.set_title(f"{key.label} (n={len(ran)}): total {ours_total:.0f} s{theirs}", fontsize=10)
+        ax.set_title(f"{key.label} (n={len(ran)}): to the lift {ours_total:.0f} s{theirs}", fontsize=10)
         ax.set_xticks(x, [s.capitalize() for s in THESIS_STAGES], fontsize=9)
         ax.set_ylabel("time (s)")
         ax.set_ylim(bottom=0)
