@@ -280,7 +280,7 @@ class _Builder:
         try:
             if node_id in nodes.COMPOSITES:
                 cls = nodes.COMPOSITES[node_id]
-                if node_id in ("Parallel", "RecoveryNode"):
+                if node_id in ("Parallel", "RecoveryNode", "UtilitySelector"):
                     return cls(name, children, blackboard=self.blackboard, **params)
                 return cls(name, children)
             if node_id in nodes.DECORATORS:

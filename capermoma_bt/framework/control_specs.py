@@ -87,6 +87,14 @@ CONTROL_NODES: tuple[NodeSpec, ...] = (
              min_children=2, max_children=2,
              description="Nav2: run the first child; on FAILURE run the second (the recovery) and, "
                          "if it succeeds, the first again, at most number_of_retries times."),
+    NodeSpec(id="UtilitySelector", kind="Control",
+             ports=_ports(PortSpec("hysteresis", "input", float, default=0.1,
+                                   description="how much better another child must score to halt the running one"),
+                          PortSpec("min_utility", "input", float, default=0.0,
+                                   description="children scoring this or less are not run (unscored ones score this)")),
+             min_children=1, max_children=None,
+             description="Every tick, run the child with the highest utility (its skill's utility()); "
+                         "SUCCESS when the chosen child succeeds, FAILURE when none is worth running."),
     NodeSpec(id="SubTree", kind="SubTree",
              ports=_ports(PortSpec("ID", "input", str, required=True,
                                    description="the BehaviorTree to include"),
@@ -101,8 +109,8 @@ CONTROL_NODES: tuple[NodeSpec, ...] = (
 CONTROL_NODE_IDS: frozenset[str] = frozenset(spec.id for spec in CONTROL_NODES)
 
 #: Node types that BehaviorTree.CPP v4 (and so Groot2) knows without a TreeNodesModel entry.
-#: ``RecoveryNode`` is Nav2's, so an exported TreeNodesModel must describe it.
-BTCPP_BUILTIN_IDS: frozenset[str] = CONTROL_NODE_IDS - {"RecoveryNode"}
+#: ``RecoveryNode`` is Nav2's and ``UtilitySelector`` ours, so an exported TreeNodesModel must describe them.
+BTCPP_BUILTIN_IDS: frozenset[str] = CONTROL_NODE_IDS - {"RecoveryNode", "UtilitySelector"}
 
 #: The ports a SubTree element has besides its remappings.
 SUBTREE_RESERVED_ATTRS: frozenset[str] = frozenset({"ID", "_autoremap"})

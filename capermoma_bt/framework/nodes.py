@@ -55,6 +55,10 @@ RecoveryNode (Nav2)          written here after Nav2's recovery_node.cpp: tick c
                              FAILURE. Child 2 SUCCESS -> count one retry, tick child 1 again (same
                              tick); child 2 FAILURE -> FAILURE. Halting halts the running child and
                              resets the count.
+UtilitySelector (ours)       written here (the thesis' future work; no BT.CPP counterpart): every
+                             tick, the child with the highest utility (``Skill.utility()``) runs;
+                             a running child yields only to one better by ``hysteresis``; SUCCESS
+                             of the chosen child ends it; a failed child is ruled out for the run.
 SubTree                      ``SubTreeNode``: passes its child's status; the blackboard scope is the
                              builder's business (:mod:`capermoma_bt.framework.builder`).
 ===========================  ====================================================================
@@ -283,6 +287,82 @@ class RecoveryNode(_Control):
         super().stop(new_status)
         self.retry_count = 0
         self.current_index = 0
+
+
+def utility_of(node: Behaviour) -> float | None:
+    """A branch's utility: that of the first node in it (depth first, itself included) that offers one.
+
+    A skill offers one by defining ``utility()`` (see :meth:`capermoma_bt.framework.skill.Skill.utility`);
+    any other behaviour may define ``utility()`` too. ``None``: nothing in the branch is scored.
+    """
+    for behaviour in node.iterate():
+        owner = getattr(behaviour, "skill", behaviour)
+        fn = getattr(owner, "utility", None)
+        if callable(fn):
+            value = fn()
+            if value is not None:
+                return float(value)
+    return None
+
+
+class UtilitySelector(_Control):
+    """Runs, every tick, the child that is most worth running now (utility-based arbitration).
+
+    Not a BT.CPP node: the thesis' future work (a receding-horizon choice between exploring, mapping
+    and grasping, scored every tick). Each tick every child is scored (:func:`utility_of`; unscored
+    children count as ``min_utility``); the best child that has not failed in this run is ticked. A
+    RUNNING child keeps running unless another beats it by more than ``hysteresis`` (then it is halted
+    and the other started), so the choice does not chatter. The node returns the chosen child's
+    SUCCESS; a FAILURE rules that child out for the rest of the run and the next best is tried in the
+    same tick; FAILURE when no child is left whose utility exceeds ``min_utility``.
+    """
+
+    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None, *,
+                 hysteresis: Any = 0.1, min_utility: Any = 0.0, blackboard: TreeBlackboard | None = None) -> None:
+        super().__init__(name, children)
+        self._raw = (hysteresis, min_utility)
+        self._params = _Params(blackboard)
+        self.hysteresis = self.min_utility = 0.0
+        self.failed: set[int] = set()
+        self.current: int | None = None
+        self.utilities: list[float] = []
+
+    def initialise(self) -> None:
+        self.hysteresis = self._params.value(self._raw[0], float)
+        self.min_utility = self._params.value(self._raw[1], float)
+        self.failed.clear()
+        self.current = None
+
+    def _scores(self) -> list[float]:
+        scores = []
+        for child in self.children:
+            u = utility_of(child)
+            scores.append(self.min_utility if u is None else u)
+        self.utilities = scores
+        return scores
+
+    def decide(self) -> ChildTicks:
+        scores = self._scores()
+        while True:
+            open_ = [i for i in range(len(self.children)) if i not in self.failed and scores[i] > self.min_utility]
+            if not open_:
+                return Status.FAILURE
+            best = max(open_, key=lambda i: (scores[i], -i))
+            if self.current is not None and self.current in open_ and self.current != best \
+                    and scores[best] <= scores[self.current] + self.hysteresis:
+                best = self.current  # not better by enough: keep what is running
+            if self.current is not None and self.current != best:
+                _halt(self.children[self.current])
+            self.current = best
+            status = yield from self.tick_child(self.children[best])
+            if status != Status.FAILURE:
+                return status
+            self.failed.add(best)
+            self.current = None
+
+    def stop(self, new_status: Status = Status.INVALID) -> None:
+        super().stop(new_status)
+        self.current = None
 
 
 # ------------------------------------------------------------------------------------------------
@@ -517,7 +597,7 @@ class SetBlackboard(Behaviour):
 COMPOSITES: dict[str, type] = {
     "Sequence": Sequence, "ReactiveSequence": ReactiveSequence, "SequenceWithMemory": SequenceWithMemory,
     "Fallback": Fallback, "ReactiveFallback": ReactiveFallback, "Parallel": Parallel,
-    "RecoveryNode": RecoveryNode,
+    "RecoveryNode": RecoveryNode, "UtilitySelector": UtilitySelector,
 }
 #: The decorator node IDs (one child), by BT.CPP ID.
 DECORATORS: dict[str, type] = {

@@ -417,6 +417,15 @@ class Skill:
     def stop(self, new_status: Status) -> None:
         """When the run ends: ``new_status`` is SUCCESS or FAILURE, or INVALID when halted while RUNNING."""
 
+    def utility(self) -> float | None:
+        """How worthwhile running this skill is right now, for a ``UtilitySelector`` above it.
+
+        Called every tick whether or not the skill is running (after :meth:`setup`, perhaps before any
+        :meth:`start`); it must be cheap and have no side effects. ``None`` (the default): not scored.
+        Scores are usually in [0, 1].
+        """
+        return None
+
     # ---- helpers for skill authors --------------------------------------------------------------
     def read(self, port: str, default: Any = _MISSING) -> Any:
         """The value of an input port (literal, blackboard entry or declared default).

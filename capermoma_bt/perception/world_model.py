@@ -59,7 +59,10 @@ class WorldModel:
         self.detector = detector
         self.grid = grid or OccupancyGrid()
         # objects on one table stand ~10 cm apart: a tight gate keeps neighbours apart
-        self.tracker = tracker or TargetTracker(target_label, min_score=0.3, gate_m=0.08, gate_per_m=0.03)
+        # It locks by itself after three confirmations (Explore's default), whichever skill is
+        # ticking: under a UtilitySelector the approach may already be under way by then.
+        self.tracker = tracker or TargetTracker(target_label, min_score=0.3, gate_m=0.08, gate_per_m=0.03,
+                                                lock_after=3, lock_min_score=0.3)
         self.mapper = mapper or TargetMapper()
         self.self_filter = self_filter
         self.depth_stride = depth_stride
@@ -72,6 +75,8 @@ class WorldModel:
         self.track: TrackUpdate | None = None
         self._blocked_cache: dict | None = None
         self.held_object = False
+        #: whether MapObject has published a map of the target (cleared when it starts a new one)
+        self.map_published = False
         #: where approaches to the target ended (a re-map may ask for another view)
         self.approach_poses: list[np.ndarray] = []
         self.search_range = search_range
@@ -156,6 +161,16 @@ class WorldModel:
         if last is not None:
             centre = np.asarray(last, float)[:2].copy()
             self.tracker.region = lambda p, c=centre, r=radius: bool(np.hypot(*(np.asarray(p)[:2] - c)) <= r)
+
+    def confidence(self, confirmations: int = 3) -> float:
+        """How sure the model is that it has found the target: 1 once locked, else the best
+        hypothesis' streak of confirmations over ``confirmations`` (0 with no hypothesis)."""
+        if self.tracker.locked:
+            return 1.0
+        best = self.tracker.best()
+        if best is None:
+            return 0.0
+        return min(1.0, len(best.streak) / max(1, confirmations))
 
     # ------------------------------------------------------------------------------- queries
     @property

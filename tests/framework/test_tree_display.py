@@ -88,7 +88,7 @@ def test_groot_export_parses_and_lists_ports():
     assert root.tag == "root" and root.get("BTCPP_format") == "4"
     entries = {e.get("ID"): e for e in root.find("TreeNodesModel")}
     assert sorted(entries) == ["Approach", "Explore", "GraspObject", "IsDetected", "Lift", "LookAround",
-                               "RecoveryNode"]
+                               "RecoveryNode", "UtilitySelector"]
     assert entries["IsDetected"].tag == "Condition" and entries["RecoveryNode"].tag == "Control"
     ports = [(p.tag, p.get("name"), p.get("type"), p.get("default"), p.text) for p in entries["Explore"]]
     assert ports == [("input_port", "target_label", "str", None, "object class to look for"),

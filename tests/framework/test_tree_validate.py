@@ -272,7 +272,7 @@ def test_control_specs_follow_btcpp_names_and_ports():
     assert set(specs) == {
         "Sequence", "ReactiveSequence", "SequenceWithMemory", "Fallback", "ReactiveFallback", "Parallel",
         "RetryUntilSuccessful", "Repeat", "Timeout", "Delay", "Inverter", "ForceSuccess", "ForceFailure",
-        "KeepRunningUntilFailure", "AlwaysSuccess", "AlwaysFailure", "SetBlackboard", "RecoveryNode", "SubTree"}
+        "KeepRunningUntilFailure", "AlwaysSuccess", "AlwaysFailure", "SetBlackboard", "RecoveryNode", "UtilitySelector", "SubTree"}
     assert specs["Parallel"].ports["success_count"].default == -1
     assert specs["Parallel"].ports["failure_count"].default == 1
     assert specs["RecoveryNode"].ports["number_of_retries"].default == 1

@@ -29,7 +29,8 @@ class Approach(Skill):
     stage = "mapping"
 
     ports = (
-        InputPort("target_point", object, description="the target's 3-D point (map frame)"),
+        InputPort("target_point", object, required=False,
+                  description="the target's 3-D point (map frame); default: the tracker's estimate"),
         InputPort("num_goals", int, default=10, description="goals sampled on the circle (thesis: N = 10)"),
         InputPort("clearance", float, default=0.42,
                   description="distance kept from the table's edge, metres (robot radius 0.30 + inflation 0.10 + margin)"),
@@ -45,6 +46,10 @@ class Approach(Skill):
     def setup(self, context) -> None:
         # the perception stack starts with the run, as on a real robot: not inside a stage's time
         world_model(self)
+
+    def utility(self) -> float:
+        """Worth approaching as much as the target is believed found (the world model's confidence)."""
+        return world_model(self).confidence()
 
     def start(self) -> None:
         self.model = world_model(self)

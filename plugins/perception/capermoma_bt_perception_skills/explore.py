@@ -31,6 +31,10 @@ class Explore(Skill):
         # the perception stack starts with the run, as on a real robot: not inside a stage's time
         world_model(self, self.read("target_label") or None)
 
+    def utility(self) -> float:
+        """Worth exploring as long as the target is not found: 1 - the world model's confidence."""
+        return 1.0 - world_model(self).confidence(self.read("confirmations"))
+
     def start(self) -> None:
         self.model = world_model(self, self.read("target_label") or None)
         self.policy = EntropyHeadPolicy()

@@ -43,6 +43,7 @@ class MapObject(Skill):
         if self.read("reset"):
             self.model.mapper.reset()
             self.model.reacquire()
+            self.model.map_published = False
         self.model.mapping = True
         self.still_since: float | None = None
         self.growth: list[tuple[float, int]] = []  # (sim time, surface points)
@@ -95,6 +96,7 @@ class MapObject(Skill):
 
     def _publish(self, note: str = "") -> None:
         mapper = self.model.mapper
+        self.model.map_published = True
         pts, nrm = mapper.target_cloud()
         self.write("target_cloud", (pts, nrm))
         self.write("scene_cloud", mapper.scene_cloud())
@@ -104,6 +106,16 @@ class MapObject(Skill):
 
     def stop(self, new_status: Status) -> None:
         self.model.mapping = False
+
+
+class TargetMapped(Skill):
+    """Condition: MapObject has published a map of the target in this run (and no re-map began since)."""
+
+    kind = "Condition"
+    ports = ()
+
+    def step(self) -> Status:
+        return Status.SUCCESS if world_model(self).map_published else Status.FAILURE
 
 
 class TargetVisible(Skill):

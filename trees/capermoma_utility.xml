@@ -1,0 +1,101 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- The whole pipeline of trees/capermoma.xml with utility-based arbitration (the thesis' future work)
+     between exploring and approaching-and-mapping; the rest is the same. The pipeline (thesis §4.2):
+     explore until the target is seen; gaze at it while approaching and mapping it; synthesise grasps;
+     choose a base placement with the inverse reachability map, drive there, grasp and lift, recovering
+     from failed attempts (see GraspWithRecovery); then carry the object to the place target and put it down.
+     Run it with: capermoma run trees/capermoma_utility.xml, world scenario2 (see docs/tree-files.md). -->
+<root BTCPP_format="4" main_tree_to_execute="CaPerMoMa">
+  <BehaviorTree ID="CaPerMoMa">
+    <Sequence name="CaPerMoMa">
+      <!-- Every tick, the more useful of exploring (1 - confidence that the target is found) and
+           approaching-and-mapping (that confidence) runs: the approach starts on the second sighting,
+           and a candidate that fades (a false positive) sends the robot back to exploring. -->
+      <UtilitySelector name="ExploreOrApproach" hysteresis="0.1">
+        <Explore name="Explore" target_point="{target_point}"/>
+        <SubTree ID="ApproachAndMap" name="ApproachAndMap" target_point="{target_point}" reset="false"
+                 target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+      </UtilitySelector>
+      <!-- When exploring itself confirmed the target, it still has to be approached and mapped. -->
+      <Fallback name="MappedOrMap">
+        <TargetMapped name="TargetMapped"/>
+        <SubTree ID="ApproachAndMap" name="ApproachAndMapAfterExplore" target_point="{target_point}" reset="false"
+                 target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+      </Fallback>
+      <SubTree ID="GraspWithRecovery" name="Grasp" target_point="{target_point}" mode="reachability"
+               target_cloud="{target_cloud}" scene_cloud="{scene_cloud}" grasp="{grasp}"
+               support_height="{support_height}" held_grasp="{held_grasp}"/>
+      <PlaceObject name="PlaceObject" grasp="{held_grasp}" support_height="{support_height}"/>
+    </Sequence>
+  </BehaviorTree>
+
+  <!-- Gaze never succeeds: the Parallel ends when Approach and MapObject have both succeeded. -->
+  <BehaviorTree ID="ApproachAndMap">
+    <Parallel name="GazeApproachMap" success_count="2" failure_count="1">
+      <Gaze name="Gaze" target_point="{target_point}"/>
+      <Approach name="Approach" target_point="{target_point}" new_view="{reset}"/>
+      <MapObject name="MapObject" reset="{reset}" min_points="150" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+    </Parallel>
+  </BehaviorTree>
+
+  <!-- Grasp candidates, then up to 4 attempts: each plans a base placement (skipping what failed), drives
+       there and grasps. A failed attempt stows the arm and notes the failure: a wrong placement (ik_failed,
+       plan_failed, collision) makes the next attempt re-plan the placement; any other failure (missed,
+       slipped, object_moved: the object may have moved) re-maps the object and synthesises new grasps
+       first. When all attempts fail, the RecoveryNode re-maps and re-synthesises once and tries again. -->
+  <BehaviorTree ID="GraspWithRecovery">
+    <Sequence name="GraspWithRecovery">
+      <!-- no grasp from this view: look again from another approach goal, then synthesise anew -->
+      <Fallback name="GraspsOrRemap">
+        <SynthesizeGrasps name="SynthesizeGrasps" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"
+                          grasps="{grasps}" support_height="{support_height}"/>
+        <SubTree ID="Remap" name="RemapForGrasps" target_point="{target_point}" target_cloud="{target_cloud}"
+                 scene_cloud="{scene_cloud}" grasps="{grasps}" failures="{failures}"
+                 support_height="{support_height}"/>
+      </Fallback>
+      <ClearGraspFailures name="ClearFailures" failures="{failures}"/>
+      <RecoveryNode name="RemapWhenExhausted" number_of_retries="1">
+        <RetryUntilSuccessful name="Attempts" num_attempts="4">
+          <Sequence name="Attempt">
+            <PlanBasePlacement name="PlanBasePlacement" grasps="{grasps}" failures="{failures}" mode="{mode}"
+                               base_goal="{base_goal}" grasp="{grasp}" grasp_index="{grasp_index}"
+                               arm_seed="{arm_seed}"/>
+            <MoveToPlacement name="MoveToPlacement" goal="{base_goal}"/>
+            <Fallback name="GraspOrRecover">
+              <GraspObject name="GraspObject" grasp="{grasp}" arm_seed="{arm_seed}" support_height="{support_height}"
+                           held_grasp="{held_grasp}" failure="{failure}"/>
+              <ForceFailure name="ThenRetry">
+                <Sequence name="Recover">
+                  <StowArm name="StowArm"/>
+                  <NoteGraspFailure name="NoteFailure" failure="{failure}" grasp_index="{grasp_index}"
+                                    base_goal="{base_goal}" failures="{failures}"/>
+                  <Fallback name="ByCause">
+                    <FailureIs name="WrongPlacement" failure="{failure}" one_of="ik_failed,plan_failed,collision"/>
+                    <SubTree ID="Remap" name="Remap" target_point="{target_point}" target_cloud="{target_cloud}"
+                             scene_cloud="{scene_cloud}" grasps="{grasps}" failures="{failures}"
+                             support_height="{support_height}"/>
+                  </Fallback>
+                </Sequence>
+              </ForceFailure>
+            </Fallback>
+          </Sequence>
+        </RetryUntilSuccessful>
+        <SubTree ID="Remap" name="RemapAll" target_point="{target_point}" target_cloud="{target_cloud}"
+                 scene_cloud="{scene_cloud}" grasps="{grasps}" failures="{failures}"
+                             support_height="{support_height}"/>
+      </RecoveryNode>
+    </Sequence>
+  </BehaviorTree>
+
+  <!-- Forget the target's map, map it again while approaching it anew, and synthesise new grasps. -->
+  <BehaviorTree ID="Remap">
+    <Sequence name="Remap">
+      <StowArm name="Stow" retreat="0.0"/>
+      <SubTree ID="ApproachAndMap" name="RemapObject" target_point="{target_point}" reset="true"
+               target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+      <SynthesizeGrasps name="Resynthesize" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"
+                        grasps="{grasps}" support_height="{support_height}"/>
+      <ClearGraspFailures name="ClearFailures" failures="{failures}"/>
+    </Sequence>
+  </BehaviorTree>
+</root>
