@@ -58,7 +58,7 @@ from capermoma_bt.experiments.results import (
 #: The trial function of real runs (written next to this module).
 DEFAULT_TRIAL_FN = "capermoma_bt.experiments.trial:run_trial_spec"
 
-CAMPAIGNS: tuple[str, ...] = ("exp1", "exp2", "exp3", "random", "perceive", "perceive_gaze")
+CAMPAIGNS: tuple[str, ...] = ("exp1", "exp2", "exp3", "random", "perceive", "perceive_gaze", "utility")
 SCENARIOS: tuple[str, ...] = ("scenario1", "scenario2", "scenario3", "scenario4")
 #: Target poses per scenario world (thesis Fig. 5.2); indices 0..4.
 POSES_PER_SCENARIO = 5
@@ -71,6 +71,7 @@ VARIANT_TREES: dict[str, str] = {
     "no_reachability": "capermoma_no_reachability.xml",
     "perceive": "perceive.xml",
     "perceive_no_gaze": "perceive_no_gaze.xml",
+    "utility": "capermoma_utility.xml",
 }
 #: The thesis' Experiment 3 pose, counted from 0 (its "pose 3").
 EXP3_POSE = 2
@@ -180,7 +181,8 @@ def build_campaign(
     Args:
         name: ``exp1``, ``exp2``, ``exp3``, ``random`` or ``perceive`` (the perception half of the
             pipeline, trees/perceive.xml, on exp1's 20 combinations) or ``perceive_gaze`` (that half
-            with and without gaze on scenario 2: thesis Experiment 2(a) without the grasp).
+            with and without gaze on scenario 2: thesis Experiment 2(a) without the grasp) or
+            ``utility`` (exp1 with trees/capermoma_utility.xml: utility-based arbitration).
         trials: repetitions of each configuration (exp1-3, default 1) or the number of layouts
             (``random``, default :data:`DEFAULT_RANDOM_TRIALS`).
         seed: the campaign's seed; every trial's seed derives from it (:func:`trial_seed`).
@@ -203,6 +205,10 @@ def build_campaign(
     if name == "perceive":
         # issue 4: the perception half alone (explore, gaze, approach, map) on exp1's 20 combinations
         return [_spec("perceive", "perceive", world, pose, "apple", rep, seed, resolve, opts)
+                for world in SCENARIOS for pose in range(POSES_PER_SCENARIO) for rep in reps]
+    if name == "utility":
+        # exp1's 20 trials (same seeds) with utility-based arbitration between exploring and approaching
+        return [_spec("utility", "utility", world, pose, "apple", rep, seed, resolve, opts)
                 for world in SCENARIOS for pose in range(POSES_PER_SCENARIO) for rep in reps]
     if name == "perceive_gaze":
         # issue 4 item 8: thesis Experiment 2(a) on the perception half alone, with and without gaze

@@ -21,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="exp1: 4 scenarios x 5 poses; exp2: ablations on scenario 2; exp3: mustard bottle "
                             "and coffee cup on scenario 2, pose index 2; random: N seeded random layouts; perceive: the "
                             "perception half (trees/perceive.xml) on exp1's 20 combinations; perceive_gaze: that half "
-                            "with and without gaze on scenario 2")
+                            "with and without gaze on scenario 2; utility: exp1 with utility-based arbitration")
     bench.add_argument("--trials", type=int, metavar="N",
                        help="repetitions of each configuration (exp1-3, default 1) or layouts (random, default "
                             f"{campaigns.DEFAULT_RANDOM_TRIALS})")

@@ -42,9 +42,12 @@ CAMPAIGN_TITLES = {
     "exp2": "Experiment 2: ablations on scenario 2",
     "exp3": "Experiment 3: other objects (scenario 2, thesis pose 3 = our pose index 2)",
     "random": "Random layouts",
+    "perceive": "The perception half (trees/perceive.xml) on Experiment 1's combinations",
+    "perceive_gaze": "The perception half with and without gaze (scenario 2)",
+    "utility": "Experiment 1 with utility-based arbitration (trees/capermoma_utility.xml)",
 }
 VARIANT_TITLES = {"full": "full", "no_gaze": "no gaze", "no_reachability": "no reachability",
-                  "perceive": "perceive", "perceive_no_gaze": "perceive, no gaze"}
+                  "perceive": "perceive", "perceive_no_gaze": "perceive, no gaze", "utility": "utility"}
 RESULTS_BEGIN = "<!-- capermoma-results:begin (written by `capermoma report --results-md`; do not edit) -->"
 RESULTS_END = "<!-- capermoma-results:end -->"
 
@@ -104,7 +107,7 @@ def _campaign_rank(name: str) -> tuple[int, str]:
 
 
 def _variant_rank(name: str) -> int:
-    order = ("full", "no_gaze", "no_reachability", "perceive", "perceive_no_gaze")
+    order = ("full", "no_gaze", "no_reachability", "perceive", "perceive_no_gaze", "utility")
     return order.index(name) if name in order else len(order)
 
 

@@ -142,7 +142,7 @@ class ThesisReference:
 def reference_for(world: str, variant: str, object_label: str | None) -> ThesisReference | None:
     """The thesis' numbers comparable with our trials of this world, variant and object, if any."""
     obj = object_label or "apple"
-    if variant == "full" and obj == "apple" and world in EXP1:
+    if variant in ("full", "utility") and obj == "apple" and world in EXP1:
         g = EXP1[world]
         return ThesisReference(g.label, g.table, g.mean, g.std, g.successes, len(g.trials), g.trials)
     if world == "scenario2" and variant == "no_gaze" and obj == "apple":
