@@ -75,6 +75,7 @@ class WorldModel:
         self.track: TrackUpdate | None = None
         self._blocked_cache: dict | None = None
         self.held_object = False
+        self._last_known: np.ndarray | None = None
         #: whether MapObject has published a map of the target (cleared when it starts a new one)
         self.map_published = False
         #: where approaches to the target ended (a re-map may ask for another view)
@@ -156,6 +157,7 @@ class WorldModel:
         target is found again where it can have gone, and a decoy elsewhere cannot take its place.
         """
         last = self.target_estimate
+        self._last_known = None if last is None else np.asarray(last, float).copy()
         self.tracker.reset()
         self.tracker.lock_after = confirmations
         if last is not None:
@@ -175,8 +177,13 @@ class WorldModel:
     # ------------------------------------------------------------------------------- queries
     @property
     def target_estimate(self) -> np.ndarray | None:
-        """The tracked target position (map frame), or None before a detection."""
-        return self.tracker.estimate
+        """The tracked target position (map frame); while a re-acquisition has not found it yet,
+        where it was last known; None before any detection."""
+        estimate = self.tracker.estimate
+        if estimate is not None:
+            self._last_known = estimate
+            return estimate
+        return None if self._last_known is None else self._last_known.copy()
 
     @property
     def target_in_view(self) -> bool:
