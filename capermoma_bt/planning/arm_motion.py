@@ -18,7 +18,7 @@ import numpy as np
 
 from capermoma_bt.planning.ik import solve_ik
 from capermoma_bt.planning.kinematics import HsrKinematics
-from capermoma_bt.planning.navigation import seed_ompl
+from capermoma_bt.planning.navigation import seed_ompl, work_budget
 from capermoma_bt.robot import hsrb_model
 
 Config = dict[str, float]
@@ -148,6 +148,10 @@ def plan_joint_path(kin: HsrKinematics, q_start: Mapping[str, float], q_goal: Ma
     return [_full(kin, base, joints, row) for row in pts]
 
 
+#: Validity checks per second of ``time_limit`` (a collision check of the arm takes ~70 us here).
+ARM_CHECKS_PER_SECOND = 20_000
+
+
 def _ompl_joint_plan(joints: Sequence[str], start: np.ndarray, goal: np.ndarray, lo: np.ndarray,
                      hi: np.ndarray, check: Callable[[np.ndarray], bool], time_limit: float, seed: int,
                      resolution: float) -> np.ndarray | None:
@@ -165,7 +169,10 @@ def _ompl_joint_plan(joints: Sequence[str], start: np.ndarray, goal: np.ndarray,
     setup = og.SimpleSetup(space)
     buf = np.empty(dim)
 
+    counter, ptc = work_budget(time_limit, ARM_CHECKS_PER_SECOND)
+
     def valid(state) -> bool:
+        counter[0] += 1
         for k in range(dim):
             buf[k] = state[k]
         return check(buf)
@@ -180,7 +187,7 @@ def _ompl_joint_plan(joints: Sequence[str], start: np.ndarray, goal: np.ndarray,
         s[k], g[k] = float(start[k]), float(goal[k])
     setup.setStartAndGoalStates(s, g)
     setup.setPlanner(og.RRTConnect(info))
-    setup.solve(float(time_limit))
+    setup.solve(ptc)
     if not setup.haveExactSolutionPath():
         return None
     states = setup.getSolutionPath().getStates()

@@ -289,6 +289,33 @@ def seed_ompl(seed: int) -> None:
         ou.setLogLevel(level)
 
 
+#: Validity checks per second of ``time_limit``: the planners stop on work done, not on the clock.
+NAV_CHECKS_PER_SECOND = 600_000
+#: A plan is cut off after this many times its ``time_limit`` of wall time whatever the work done
+#: (a guard against a hang on a starved machine, never reached in normal runs).
+WALL_CAP_FACTOR = 10.0
+
+
+def work_budget(time_limit: float, checks_per_second: float):
+    """A counter of validity checks and an OMPL termination condition on it.
+
+    Planning stops after ``time_limit * checks_per_second`` checks, the work a plan of
+    ``time_limit`` seconds does on an unloaded machine, so that a seed gives the same plan (or the
+    same failure) however busy the machine is; ``WALL_CAP_FACTOR * time_limit`` of wall time is only
+    a guard. Returns ``(counter, ptc)``: increment ``counter[0]`` in the validity checker.
+    """
+    import time
+
+    from ompl import base as ob
+
+    counter = [0]
+    max_checks = max(1, int(time_limit * checks_per_second))
+    deadline = time.perf_counter() + WALL_CAP_FACTOR * time_limit
+    ptc = ob.PlannerTerminationCondition(
+        lambda: counter[0] >= max_checks or time.perf_counter() > deadline)
+    return counter, ptc
+
+
 def _ompl_plan(grid: _Grid, start: np.ndarray, goal: np.ndarray, time_limit: float, seed: int,
                ) -> np.ndarray | None:
     from ompl import base as ob, geometric as og, util as ou
@@ -304,7 +331,13 @@ def _ompl_plan(grid: _Grid, start: np.ndarray, goal: np.ndarray, time_limit: flo
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
     free_point = grid.free_point
-    setup.setStateValidityChecker(lambda state: free_point(state[0], state[1]))
+    counter, ptc = work_budget(time_limit, NAV_CHECKS_PER_SECOND)
+
+    def valid(state) -> bool:
+        counter[0] += 1
+        return free_point(state[0], state[1])
+
+    setup.setStateValidityChecker(valid)
     info = setup.getSpaceInformation()
     # motion checks every half cell: the resolution is a fraction of the space's extent
     info.setStateValidityCheckingResolution(0.5 * grid.res / space.getMaximumExtent())
@@ -314,7 +347,7 @@ def _ompl_plan(grid: _Grid, start: np.ndarray, goal: np.ndarray, time_limit: flo
     setup.setStartAndGoalStates(s, g)
     planner = og.RRTConnect(info)
     setup.setPlanner(planner)
-    setup.solve(float(time_limit))
+    setup.solve(ptc)
     if not setup.haveExactSolutionPath():
         return None
     path = setup.getSolutionPath()

@@ -86,3 +86,23 @@ def test_cartesian_approach_moves_straight_along_palm_z(kin: HsrKinematics) -> N
     assert {j: lift[-1][j] for j in hsrb_model.BASE_JOINTS} == pytest.approx(
         {"odom_x_joint": 0.0, "odom_y_joint": 0.0, "odom_t_joint": 0.3})
     assert cartesian_approach(kin, q0, 1.0, 3.0, 3, use_base=False) is None  # 3 m: out of reach
+
+
+def test_a_slow_machine_gets_the_same_plan(kin: HsrKinematics) -> None:
+    """The planner stops on work done (validity checks), not on the clock: a checker slowed far past
+    the time limit still gives the very plan of a fast one."""
+    import time
+
+    is_valid = _validity(kin)
+    fast = plan_joint_path(kin, START, GOAL, list(hsrb_model.ARM_JOINTS), is_valid, seed=3, time_limit=0.3)
+
+    def slow(q) -> bool:
+        end = time.perf_counter() + 4e-4  # a machine several times slower
+        while time.perf_counter() < end:
+            pass
+        return is_valid(q)
+
+    t0 = time.perf_counter()
+    slowed = plan_joint_path(kin, START, GOAL, list(hsrb_model.ARM_JOINTS), slow, seed=3, time_limit=0.3)
+    assert time.perf_counter() - t0 > 0.3  # it ran past its nominal time limit ...
+    assert slowed == fast                  # ... and planned the same path
