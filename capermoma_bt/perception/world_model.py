@@ -9,8 +9,8 @@ It holds no robot: the caller hands it each frame and scan, so it is tested on s
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -238,17 +238,4 @@ class WorldModel:
 
 
 def _with_depth(frame: CameraFrame, depth: np.ndarray) -> CameraFrame:
-    from dataclasses import replace
     return replace(frame, depth=depth)
-
-
-def describe(model: WorldModel) -> dict[str, Any]:
-    """A short summary for logs."""
-    est = model.target_estimate
-    return {
-        "frames": model.stats.frames,
-        "target": None if est is None else [round(float(v), 3) for v in est],
-        "locked": model.tracker.locked,
-        "mapping": model.mapping,
-        "detector_errors": model.stats.detector_errors,
-    }
