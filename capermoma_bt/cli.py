@@ -22,12 +22,12 @@ from capermoma_bt.errors import UserError, ValidationError
 #: Modules that contribute commands, in the order they appear in ``--help``, with the commands each
 #: adds (``tests/framework/test_lazy_imports.py`` checks the lists against what they register).
 COMMAND_MODULES: dict[str, tuple[str, ...]] = {
-    "capermoma_bt.framework.cli_run": ("run", "demo", "replay"),
-    "capermoma_bt.framework.cli_tree": ("tree",),
-    "capermoma_bt.framework.cli_plugins": ("plugins",),
+    "capermoma_bt.app.cli_run": ("run", "demo", "replay"),
+    "capermoma_bt.app.cli_tree": ("tree",),
+    "capermoma_bt.app.cli_plugins": ("plugins",),
     "capermoma_bt.sim.cli": ("world", "robot"),
-    "capermoma_bt.reachability.cli": ("reachability",),
-    "capermoma_bt.experiments.cli": ("bench", "report"),
+    "capermoma_bt.app.cli_reachability": ("reachability",),
+    "capermoma_bt.app.cli_bench": ("bench", "report"),
     "capermoma_bt.perception.cli": ("perception",),
 }
 

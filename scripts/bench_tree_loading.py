@@ -33,7 +33,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1, help="runs per file; the fastest counts (default 1)")
     args = parser.parse_args()
 
-    from capermoma_bt.framework.cli_tree import _catalog
+    from capermoma_bt.app.cli_tree import _catalog
     from capermoma_bt.framework.treefile import load_tree
     from capermoma_bt.framework.validate import validate
 

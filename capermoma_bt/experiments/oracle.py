@@ -31,7 +31,15 @@ from typing import Any
 
 import numpy as np
 
+from capermoma_bt.grasping.candidates import GraspCandidate
+from capermoma_bt.lazy_modules import lazy_module
+from capermoma_bt.mapping.occupancy import inflate_mask
+from capermoma_bt.planning import navigation
+from capermoma_bt.reachability import default_map
+from capermoma_bt.reachability.placement import place_base
 from capermoma_bt.robot import hsrb_model
+
+cv2 = lazy_module("cv2")
 
 
 def trapezoid_time(distance: float, v_max: float, a_max: float) -> float:
@@ -129,11 +137,6 @@ class OracleBound:
 PlanPath = Callable[[np.ndarray, float, tuple[float, float], tuple[float, float], tuple[float, float]], Any]
 
 
-def _default_plan_path() -> PlanPath:
-    from capermoma_bt.planning.navigation import plan_path  # noqa: PLC0415 - written by the planning package
-    return plan_path
-
-
 def oracle_lower_bound(
     *,
     blocked: np.ndarray,
@@ -164,7 +167,7 @@ def oracle_lower_bound(
     Returns:
         The bound for the fastest candidate, or None when no candidate can be reached.
     """
-    planner = plan_path or _default_plan_path()
+    planner = plan_path or navigation.plan_path
     best: OracleBound | None = None
     lift_s = lift_time(lift_m)
     for candidate in candidates:
@@ -180,3 +183,75 @@ def oracle_lower_bound(
         if best is None or bound.total_s < best.total_s:
             best = bound
     return best
+
+
+def ground_truth_grid(spec, resolution: float = 0.05, margin: float = 1.0):
+    """The world file's walls and tables rasterised: (occupied (H, W) bool, origin (x0, y0))."""
+    xmin, ymin, xmax, ymax = spec.bounds()
+    x0, y0 = xmin - margin, ymin - margin
+    w = int(math.ceil((xmax - xmin + 2 * margin) / resolution))
+    h = int(math.ceil((ymax - ymin + 2 * margin) / resolution))
+    img = np.zeros((h, w), np.uint8)
+
+    def fill(corners: np.ndarray) -> None:
+        px = np.round((corners - [x0, y0]) / resolution).astype(np.int32)
+        cv2.fillPoly(img, [px.reshape(-1, 1, 2)], 1)
+
+    for wall in spec.walls:
+        for a, b in wall.segments():
+            d = b - a
+            n = np.array([-d[1], d[0]]) / max(np.linalg.norm(d), 1e-9) * wall.thickness / 2
+            fill(np.array([a + n, b + n, b - n, a - n]))
+    for table in spec.tables:
+        hx, hy = table.size[0] / 2, table.size[1] / 2
+        corners = np.array([table.to_world(c) for c in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))])
+        fill(corners)
+    return img.astype(bool), (x0, y0)
+
+
+def oracle_bound_for(session) -> dict[str, Any]:
+    """The oracle's time for this trial: it knows the target's true pose from the start.
+
+    Its grasp candidates are top and side grasps at the target's true position; the reachability
+    map places the base for them on the true map; the path is planned on the true map inflated by
+    the robot radius, driven at the base limits (turning while driving), and the arm moves
+    at its joint limits from the start posture to the grasp, then lifts 5 cm.
+    """
+    spec = session.world.spec
+    occupied, origin = ground_truth_grid(spec)
+    gt = session.world.ground_truth
+    target, _ = gt.target_start_pose()
+    target = np.asarray(target, float)
+    grasps = []
+    for k in range(8):  # top grasps, closing axis turned in 45 degree steps
+        yaw = k * math.pi / 4
+        pose = np.eye(4)
+        closing = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        approach = np.array([0.0, 0.0, -1.0])
+        pose[:3, 1], pose[:3, 2] = closing, approach
+        pose[:3, 0] = np.cross(closing, approach)
+        pose[:3, 3] = target + np.array([0, 0, 0.06])
+        grasps.append(GraspCandidate(pose, 0.08, 1.0, approach, 1.0, {}))
+    for k in range(8):  # side grasps from eight directions
+        yaw = k * math.pi / 4
+        approach = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        closing = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
+        pose = np.eye(4)
+        pose[:3, 1], pose[:3, 2] = closing, approach
+        pose[:3, 0] = np.cross(closing, approach)
+        pose[:3, 3] = target - 0.06 * approach
+        grasps.append(GraspCandidate(pose, 0.08, 1.0, approach, 1.0, {}))
+    start = session.world.resolved.start
+    placement = place_base(grasps, default_map(), occupied, 0.05, origin, (start[0], start[1]), target_xyz=target)
+    ranked = list(placement.ranked) or ([placement.best] if placement.best is not None else [])
+    if not ranked:
+        return {"oracle_error": f"no placement: {placement.reason}"}
+    # the robot's radius is the hard limit (the inflation is a preference): a lower bound uses that
+    blocked = inflate_mask(occupied, hsrb_model.NAV_ROBOT_RADIUS + 0.02, 0.05)
+    candidates = [OracleCandidate((c.base.x, c.base.y, c.base.theta), c.arm_seed) for c in ranked[:5]]
+    stow = {j: v for j, v in session.robot.joint_positions().items() if j in hsrb_model.ARM_JOINTS}
+    bound = oracle_lower_bound(blocked=blocked, resolution=0.05, origin_xy=origin, start_pose=tuple(start),
+                               candidates=candidates, stow_q=stow, lift_m=0.05, rotate_while_driving=True)
+    if bound is None:
+        return {"oracle_error": "no candidate base pose is reachable on the true map"}
+    return {k: round(v, 3) if isinstance(v, float) else v for k, v in bound.to_metrics().items()}

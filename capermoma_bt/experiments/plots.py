@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402 - after choosing the backend
 import numpy as np  # noqa: E402
 
 from capermoma_bt.experiments import thesis  # noqa: E402
+from capermoma_bt.experiments.observer import TrialObserver  # noqa: E402
 from capermoma_bt.experiments.results import THESIS_STAGES, TrialResult  # noqa: E402
 
 _OURS = "#1f77b4"
@@ -167,3 +168,51 @@ def success_bars(groups: dict, path: Path, *, title: str) -> Path:
     fig.tight_layout()
     _save(fig, path)
     return path
+
+
+def draw_trial_map(path: Path, context, observer: TrialObserver, title: str = "") -> None:
+    """Top-down PNG: the occupancy grid the robot built, its path, the target (estimate and truth)."""
+    model = context.services.get("world_model")
+    fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
+    if model is not None:
+        grid = model.grid
+        img = np.full(grid.shape, 0.5)
+        img[grid.free()] = 1.0
+        img[grid.occupied()] = 0.0
+        x0, y0 = grid.origin
+        h, w = grid.shape
+        ax.imshow(img, origin="lower", cmap="gray", vmin=0, vmax=1,
+                  extent=(x0, x0 + w * grid.resolution, y0, y0 + h * grid.resolution), interpolation="nearest")
+    if observer.path:
+        pts = np.array(observer.path)
+        ax.plot(pts[:, 0], pts[:, 1], "-", color="tab:blue", lw=1.5, label="robot path")
+        ax.plot(pts[0, 0], pts[0, 1], "o", color="tab:blue", ms=7, label="start")
+    gt = observer.session.world.ground_truth
+    pos, _ = gt.target_start_pose()
+    ax.plot(pos[0], pos[1], "*", color="tab:red", ms=14, label=f"target at the start ({gt.target_label}, truth)")
+    end, _ = gt.pose(gt.target_name)
+    if np.linalg.norm(np.asarray(end[:2]) - np.asarray(pos[:2])) > 0.05:
+        ax.plot(end[0], end[1], "o", mfc="none", mec="tab:red", ms=12, mew=2, label="target at the end (truth)")
+    if model is not None and model.target_estimate is not None:
+        est = model.target_estimate
+        ax.plot(est[0], est[1], "x", color="tab:orange", ms=10, mew=2, label="target estimate")
+    place = observer.session.world.place_target
+    if place:
+        cx, cy = np.asarray(place["center"], float)[:2]
+        sx, sy = np.asarray(place["size"], float)[:2]
+        ax.add_patch(plt.Rectangle((cx - sx / 2, cy - sy / 2), sx, sy, fill=False, ec="tab:green", lw=1.5,
+                                   label="place region"))
+    if observer.path:
+        pts = np.array(observer.path)
+        lo = np.minimum(pts[:, :2].min(axis=0), pos[:2]) - 2.0
+        hi = np.maximum(pts[:, :2].max(axis=0), pos[:2]) + 2.0
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title, fontsize=9)
+    ax.legend(loc="upper right", fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

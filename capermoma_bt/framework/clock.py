@@ -11,6 +11,14 @@ from typing import Protocol, runtime_checkable
 
 
 @runtime_checkable
+class Clock(Protocol):
+    """What tells the time: sim time, the only clock a skill sees (a robot, a session, a SimClock)."""
+
+    def now(self) -> float:
+        """Sim time, seconds."""
+
+
+@runtime_checkable
 class Simulation(Protocol):
     """What the runner drives: it reads the time and advances the world between ticks."""
 

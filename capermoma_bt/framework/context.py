@@ -11,7 +11,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from capermoma_bt.robot.interface import Clock
+from capermoma_bt.framework.clock import Clock
 
 
 def _discard(message: str) -> None:
@@ -23,8 +23,9 @@ class SkillContext:
     """The world as a skill sees it.
 
     Attributes:
-        robot: the :class:`~capermoma_bt.robot.interface.Robot` to command and sense
-            (``None`` for trees that need no robot).
+        robot: the robot to command and sense, typically a
+            :class:`~capermoma_bt.robot.interface.Robot` (``None`` for trees that need no robot). The
+            framework never looks inside it, so it is typed ``Any`` and the framework imports no robot code.
         clock: sim time (``now()``); usually the simulator or the robot itself.
         rng: the seeded random generator every skill draws from (never the global one).
         world: the simulated world, for oracle skills and metrics only (``None`` on a real robot).

@@ -187,10 +187,5 @@ class Robot(Protocol):
         """A checker of whole-body configurations (joint names incl. odom_x/y/t) against the scene."""
 
 
-@runtime_checkable
-class Clock(Protocol):
-    def now(self) -> float: ...
-
-
 #: A callable a planner may use to check a configuration.
 ValidityFn = Callable[[Mapping[str, float]], bool]

@@ -297,13 +297,3 @@ class StandinRobot:
                                         intrinsics=K, T_map_camera=T)
         return self._frame_cache
 
-
-def standin_context(seed: int = 0, **robot_kwargs):
-    """A :class:`~capermoma_bt.framework.context.SkillContext` on a fresh stand-in robot, and the robot
-    (which is also the Simulation to step)."""
-    from capermoma_bt.framework.context import SkillContext
-
-    robot = StandinRobot(**robot_kwargs)
-    context = SkillContext(robot=robot, clock=robot, rng=np.random.default_rng(seed),
-                           params={"seed": seed})
-    return context, robot

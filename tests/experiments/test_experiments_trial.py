@@ -19,7 +19,7 @@ from capermoma_bt.errors import UserError
 from capermoma_bt.experiments import campaign as cmp
 from capermoma_bt.experiments import trial as trialmod
 from capermoma_bt.experiments.results import TrialSpec, load_result
-from capermoma_bt.framework.cli_run import trial_options
+from capermoma_bt.app.cli_run import trial_options
 
 ROOT = Path(__file__).resolve().parents[2]
 TREE = str(ROOT / "trees" / "capermoma.xml")

@@ -6,7 +6,7 @@ from capermoma_bt.experiments.trial import stage_of_skills
 from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.registry import load_plugins
 from capermoma_bt.framework.xml_io import load_xml
-from capermoma_bt.robot.standin import standin_context
+from capermoma_bt.testing import standin_context
 
 
 def test_stages_come_from_the_skills_declarations_in_the_catalogue():

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
+from capermoma_bt.errors import WallClockGuard
 from capermoma_bt.framework.catalog import NodeCatalog
-from capermoma_bt.framework.control_specs import CONTROL_NODES
 from capermoma_bt.framework.skill import InOutPort, InputPort, OutputPort, Skill, Status
-from capermoma_bt.framework.treefile import load_tree
+from capermoma_bt.testing import catalog_with, write_tree
+from capermoma_bt.testing import load_tree_text as load_xml_text
+
+__all__ = ["TEST_SKILLS", "load_xml_text", "make_catalog", "write_tree"]
 
 
 class Emit(Skill):
@@ -47,8 +48,6 @@ class Boom(Skill):
         if self.read("where") == "step":
             raise RuntimeError("boom in step")
         if self.read("where") == "guard":
-            from capermoma_bt.errors import WallClockGuard
-
             raise WallClockGuard("planning ran past 10 x its budget")
         return Status.SUCCESS
 
@@ -105,17 +104,4 @@ TEST_SKILLS: dict[str, type[Skill]] = {cls.__name__: cls for cls in (Emit, Expec
 
 
 def make_catalog() -> NodeCatalog:
-    catalog = NodeCatalog(CONTROL_NODES)
-    for name, cls in TEST_SKILLS.items():
-        catalog.add(cls.spec(name, distribution="tests", version="0"))
-    return catalog
-
-
-def write_tree(tmp_path: Path, body: str, name: str = "t.xml", main: str = "Main") -> Path:
-    path = tmp_path / name
-    path.write_text(f'<root BTCPP_format="4" main_tree_to_execute="{main}">\n{body}\n</root>\n')
-    return path
-
-
-def load_xml_text(tmp_path: Path, body: str, main: str = "Main"):
-    return load_tree(write_tree(tmp_path, body, main=main))
+    return catalog_with(TEST_SKILLS)

@@ -157,8 +157,8 @@ def test_tree_validate_imports_only_the_tree_commands():
         "from capermoma_bt.cli import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n"
         f"    rc = main(['tree', 'validate', {str(TREE)!r}])\n"
-        "out = {'rc': rc, 'others': sorted(m for m in ('capermoma_bt.framework.cli_run', 'capermoma_bt.framework.runner',\n"
-        "       'capermoma_bt.experiments.cli', 'capermoma_bt.experiments.campaign', 'capermoma_bt.sim.cli')\n"
+        "out = {'rc': rc, 'others': sorted(m for m in ('capermoma_bt.app.cli_run', 'capermoma_bt.framework.runner',\n"
+        "       'capermoma_bt.app.cli_bench', 'capermoma_bt.experiments.campaign', 'capermoma_bt.sim.cli')\n"
         "       if m in sys.modules)}\n"
     )
     out = _heavy_modules_after(code)

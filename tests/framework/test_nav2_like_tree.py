@@ -15,7 +15,7 @@ from capermoma_bt.framework import registry
 from capermoma_bt.framework.runner import run_tree
 from capermoma_bt.framework.treefile import load_tree
 from capermoma_bt.framework.validate import validate
-from capermoma_bt.robot.standin import standin_context
+from capermoma_bt.testing import standin_context
 
 
 def nav2_plugins(prefer: str = "Wait=nav2-stub"):

@@ -198,7 +198,7 @@ def test_scripts_may_write_and_and_unescaped_as_behaviortree_cpp_accepts_it():
 def test_a_pose_port_takes_x_y_theta_as_a_literal_on_the_standin(tmp_path):
     from capermoma_bt.framework.registry import load_plugins
     from capermoma_bt.framework.runner import run_tree
-    from capermoma_bt.robot.standin import standin_context
+    from capermoma_bt.testing import standin_context
 
     path = write(tmp_path / "go.xml", '<root BTCPP_format="4"><BehaviorTree ID="M">'
                                       '<MoveBase goal="0.4;-0.2;0.5"/></BehaviorTree></root>')

@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from capermoma_bt.framework.catalog import NodeCatalog, NodeSpec, PortSpec
-from capermoma_bt.framework.control_specs import CONTROL_NODES
+from capermoma_bt.testing import catalog_with
 
 DATA = Path(__file__).parent / "data"
 
@@ -44,4 +44,4 @@ FAKE_SKILLS = (
 
 def fake_catalog() -> NodeCatalog:
     """CONTROL_NODES plus FAKE_SKILLS."""
-    return NodeCatalog((*CONTROL_NODES, *FAKE_SKILLS))
+    return catalog_with(specs=FAKE_SKILLS)

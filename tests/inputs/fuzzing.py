@@ -211,7 +211,7 @@ class TreeOracle:
 
     def __init__(self) -> None:
         from capermoma_bt.framework.registry import load_plugins
-        from capermoma_bt.robot.standin import standin_context
+        from capermoma_bt.testing import standin_context
 
         plugins = load_plugins()
         self.catalog, self.skills = plugins.catalog(), plugins.skill_classes()

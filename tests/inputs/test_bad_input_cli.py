@@ -205,7 +205,7 @@ def test_argparse_errors_are_one_line_with_the_help_to_read(capsys):
 
 
 def test_a_bug_is_one_line_with_exit_70_and_a_traceback_only_with_debug(capsys, monkeypatch):
-    import capermoma_bt.framework.cli_tree as cli_tree
+    import capermoma_bt.app.cli_tree as cli_tree
 
     def boom(args):
         raise ZeroDivisionError("a bug")

@@ -163,7 +163,7 @@ STUBS = ["capermoma_bt.framework.runner.run_tree", "capermoma_bt.experiments.tri
          "capermoma_bt.experiments.campaign.run_campaign", "capermoma_bt.experiments.report.write_report",
          "capermoma_bt.experiments.report.write_results_md", "capermoma_bt.sim.draw.draw_world",
          "capermoma_bt.reachability.store.build_and_save", "capermoma_bt.reachability.store.default_map",
-         "capermoma_bt.framework.cli_tree.write_graph"]
+         "capermoma_bt.app.cli_tree.write_graph"]
 
 
 def _repo_files() -> dict[Path, bytes]:

@@ -9,7 +9,7 @@ import pytest
 from capermoma_bt.framework.registry import load_plugins
 from capermoma_bt.framework.runner import run_tree
 from capermoma_bt.framework.treefile import load_tree
-from capermoma_bt.robot.standin import standin_context
+from capermoma_bt.testing import standin_context
 
 
 def run(tmp_path: Path, body: str, **kw):

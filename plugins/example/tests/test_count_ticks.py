@@ -4,7 +4,7 @@ from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.model import NodeModel, TreeDefinition, TreeDocument
 from capermoma_bt.framework.registry import load_plugins
 from capermoma_bt.framework.skill import Status
-from capermoma_bt.robot.standin import standin_context
+from capermoma_bt.testing import standin_context
 
 
 def _doc(**params: str) -> TreeDocument:

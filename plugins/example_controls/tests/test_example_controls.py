@@ -9,7 +9,7 @@ from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.registry import load_plugins
 from capermoma_bt.framework.skill import Status
 from capermoma_bt.framework.xml_io import load_xml
-from capermoma_bt.robot.standin import standin_context
+from capermoma_bt.testing import standin_context
 
 DIST = "capermoma-bt-example-controls"
 

@@ -15,7 +15,8 @@ from capermoma_bt.framework.xml_io import load_xml
 from capermoma_bt.grasping import GraspCandidate
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.robot.interface import GripperState, Pose2D
-from capermoma_bt.robot.standin import StandinRobot, standin_context
+from capermoma_bt.robot.standin import StandinRobot
+from capermoma_bt.testing import standin_context
 
 from capermoma_bt_manipulation_skills.common import (PAD_DEPTH_BIAS, centred_on_pads, complete_by_symmetry,
                                                      pad_center_depth, support_height)

@@ -9,6 +9,11 @@ from pathlib import Path
 
 from capermoma_bt import cli_args
 from capermoma_bt.errors import UserError
+from capermoma_bt.lazy_modules import lazy_module
+
+# the map's module stands on pinocchio (building) and numpy's file format: imported when the command runs
+store = lazy_module("capermoma_bt.reachability.store")
+reachability_map = lazy_module("capermoma_bt.reachability.reachability_map")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -29,7 +34,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _build(args: argparse.Namespace) -> int:
-    from capermoma_bt.reachability import store
     samples = store.DEFAULT_SAMPLES if args.samples is None else args.samples
     if samples < 1000:
         raise UserError(f"--samples {samples}: too few for a useful map; use at least 1000 (default 1500000)")
@@ -47,8 +51,6 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from capermoma_bt.reachability import store
-    from capermoma_bt.reachability.reachability_map import ReachabilityMap
     if args.path is None:
         rmap = store.default_map(show_progress=True)
         where = "default map"
@@ -58,7 +60,7 @@ def _info(args: argparse.Namespace) -> int:
         if args.path.is_dir():
             raise UserError(f"{args.path}: is a folder; name a reachability map (.npz)")
         try:
-            rmap = ReachabilityMap.load(args.path)
+            rmap = reachability_map.ReachabilityMap.load(args.path)
         except (ValueError, OSError, KeyError, EOFError, IndexError, TypeError, zipfile.BadZipFile) as err:
             raise UserError(f"{args.path}: not a reachability map ({err}); rebuild it") from err
         where = str(args.path)

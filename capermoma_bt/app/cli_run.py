@@ -8,20 +8,32 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import importlib.metadata as metadata
+import json
 import sys
 import warnings
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 from capermoma_bt import cli_args
+from capermoma_bt.app.cli_plugins import print_plugin_warnings
+from capermoma_bt.app.cli_tree import external_entries
+from capermoma_bt.app.sessions import standin_context, world_context
 from capermoma_bt.errors import UserError, did_you_mean
-from capermoma_bt.framework.cli_plugins import print_plugin_warnings
-from capermoma_bt.framework.cli_tree import external_entries
+from capermoma_bt.experiments.results import TrialSpec
+from capermoma_bt.experiments.settings import (DEFAULT_CAMERA_SIZE, DEFAULT_DETECTOR, DEFAULT_MAX_SIM_TIME,
+                                               DEFAULT_TICK_RATE_HZ, resolve_tree)
 from capermoma_bt.framework.context import SkillContext
-from capermoma_bt.framework.registry import PluginLoadWarning, load_plugins
+from capermoma_bt.framework.registry import DETECTORS_GROUP, PluginLoadWarning, load_plugins
+from capermoma_bt.framework.replay import replay
+from capermoma_bt.framework.runner import run_tree
+from capermoma_bt.framework.treefile import load_tree
 from capermoma_bt.framework.viz import VIEWS
+from capermoma_bt.lazy_modules import lazy_module
+
+# the trial runner stands on the simulator: imported when a --world run starts, not for --help
+trial = lazy_module("capermoma_bt.experiments.trial")
 
 #: The demonstration tree, in the project's trees/ folder.
 DEMO_TREE = Path(__file__).resolve().parents[2] / "trees" / "demo.xml"
@@ -52,10 +64,7 @@ def _add_view_args(parser: argparse.ArgumentParser) -> None:
 
 
 def _add_run_args(parser: argparse.ArgumentParser) -> None:
-    # the trials' defaults, decided in one place for `run --world` and `bench` alike
-    from capermoma_bt.experiments.trial import (DEFAULT_CAMERA_SIZE, DEFAULT_DETECTOR, DEFAULT_MAX_SIM_TIME,
-                                                DEFAULT_TICK_RATE_HZ)
-
+    # the trials' defaults (experiments.settings) are decided in one place for `run --world` and `bench` alike
     _add_view_args(parser)
     parser.add_argument("--log", metavar="PATH", help="tick log to write (default: OUT/<tree>-seed<S>-<time>.jsonl)")
     parser.add_argument("--out", metavar="DIR", default="runs", help="folder for the run's files (default runs/)")
@@ -131,26 +140,12 @@ def make_context(args: argparse.Namespace) -> tuple[SkillContext, Any]:
 
     Without ``--world``: the stand-in robot (kinematic, no simulator). With ``--world W``: the
     PyBullet session of :func:`capermoma_bt.sim.session.open_session` (world W, the run's seed,
-    ``--gui``); the session is the simulation the runner steps and the context's clock. A later
-    change may make ``open_session`` return ``(context, sim)`` itself; that is accepted as it is.
+    ``--gui``); the session is the simulation the runner steps and the context's clock
+    (:mod:`capermoma_bt.app.sessions`).
     """
     world = getattr(args, "world", None)
     if world:
-        try:
-            from capermoma_bt.sim.session import open_session  # type: ignore[import-not-found]
-        except ModuleNotFoundError as err:
-            if err.name in ("capermoma_bt.sim.session", "capermoma_bt.sim"):
-                raise UserError(f"--world {world}: the simulator (capermoma_bt.sim.session) is not installed in "
-                                f"this version; run without --world to use the stand-in robot") from None
-            raise UserError(f"--world {world}: the simulator could not be imported: {err}") from None
-        opened = open_session(world, seed=args.seed, gui=bool(getattr(args, "gui", False)))
-        if isinstance(opened, tuple):
-            return opened
-        context = SkillContext(robot=opened.robot, clock=opened, world=getattr(opened, "world", None),
-                               rng=np.random.default_rng(args.seed), params={"seed": args.seed, "world": world})
-        return context, opened
-    from capermoma_bt.robot.standin import standin_context
-
+        return world_context(world, seed=args.seed, gui=bool(getattr(args, "gui", False)))
     return standin_context(seed=args.seed)
 
 
@@ -176,9 +171,6 @@ def _log_path(args: argparse.Namespace, tree: Path) -> Path:
 
 
 def run_file(args: argparse.Namespace, tree: Path, *, live_speed: float = 1.0) -> int:
-    from capermoma_bt.framework.runner import run_tree
-    from capermoma_bt.framework.treefile import load_tree
-
     doc = load_tree(tree, main_tree=getattr(args, "main_tree", None))
     external = external_entries(getattr(args, "set_entries", []) or [])
     with warnings.catch_warnings(record=True) as caught:
@@ -189,8 +181,6 @@ def run_file(args: argparse.Namespace, tree: Path, *, live_speed: float = 1.0) -
     speed = _speed(args, viz, live_speed)
     context, sim = make_context(args)
     log_path = _log_path(args, tree)
-    from capermoma_bt.experiments.trial import DEFAULT_TICK_RATE_HZ
-
     try:
         result = run_tree(doc, context, sim, plugins=plugins,
                           tick_rate_hz=args.tick_rate if args.tick_rate is not None else DEFAULT_TICK_RATE_HZ,
@@ -207,10 +197,6 @@ def run_file(args: argparse.Namespace, tree: Path, *, live_speed: float = 1.0) -
 
 def check_detector(name: str) -> None:
     """Refuse a ``--detector`` that no installed plugin provides (by entry-point name; nothing is imported)."""
-    import importlib.metadata as metadata
-
-    from capermoma_bt.framework.registry import DETECTORS_GROUP
-
     installed = {ep.name for ep in metadata.entry_points(group=DETECTORS_GROUP)}
     if name not in installed:
         raise UserError(f"--detector {name!r}: no installed detector plugin has that name; "
@@ -225,8 +211,6 @@ def trial_options(args: argparse.Namespace) -> dict[str, Any]:
     :meth:`~capermoma_bt.experiments.trial.TrialSettings.from_options`, which holds the defaults:
     so ``capermoma run --world`` and ``capermoma bench`` build one trial from one seed.
     """
-    import json
-
     options: dict[str, Any] = {}
     if args.detector is not None:
         check_detector(args.detector)
@@ -262,17 +246,14 @@ def run_world_trial(args: argparse.Namespace, tree: Path, *, live_speed: float =
 
     The trial is built from a spec exactly as a campaign's (:func:`~capermoma_bt.experiments.trial.run_spec`).
     """
-    from capermoma_bt.experiments.results import TrialSpec
-    from capermoma_bt.experiments.trial import run_spec, validate_spec
-
     object_label = args.object
     trial_id = f"{Path(str(args.world)).stem}-pose{args.pose}-{object_label or 'target'}-full-s{args.seed}"
     spec = TrialSpec(campaign="run", trial_id=trial_id, tree=str(tree), world=args.world, pose=args.pose,
                      object_label=object_label, seed=args.seed, options=trial_options(args))
-    validate_spec(spec)
+    trial.validate_spec(spec)
     viz = _view_kind(args)
     speed = _speed(args, viz, live_speed)
-    result = run_spec(spec, args.out, viz=viz, watch=_watch(args), gui=bool(args.gui), speed=speed)
+    result = trial.run_spec(spec, args.out, viz=viz, watch=_watch(args), gui=bool(args.gui), speed=speed)
     total = result.total
     print(f"{result.outcome}{': ' + result.failure_reason if result.failure_reason else ''}  "
           f"total {total.total_s:.1f} s ({total.sim_s:.1f} s sim + {total.compute_s:.1f} s compute), "
@@ -294,8 +275,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_outputs(args)
     tree = Path(args.tree)
     if not tree.is_file():
-        from capermoma_bt.experiments.trial import resolve_tree
-
         tree = resolve_tree(args.tree)
     if args.world:
         return run_world_trial(args, tree)
@@ -313,8 +292,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
         if not args.watch:
             args.watch = "mode,pose,grip_width"
         return run_file(args, DEMO_TREE, live_speed=DEMO_SPEED)
-    from capermoma_bt.experiments.trial import resolve_tree
-
     args.world = args.world or DEMO_WORLD
     if not args.watch:
         args.watch = "target_point,support_height,grasp"
@@ -324,8 +301,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from capermoma_bt.framework.replay import replay
-
     viz = _view_kind(args)
     log = replay(args.log, viz=viz, speed=_speed(args, viz), watch=_watch(args))
     return 0 if log.end is not None else 1

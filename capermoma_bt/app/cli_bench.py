@@ -9,7 +9,11 @@ from pathlib import Path
 from capermoma_bt import cli_args
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments import campaign as campaigns
-from capermoma_bt.experiments.trial import DEFAULT_DETECTOR
+from capermoma_bt.experiments.settings import DEFAULT_DETECTOR
+from capermoma_bt.lazy_modules import lazy_module
+
+# the report draws with matplotlib: imported when a report is written, not for --help
+report = lazy_module("capermoma_bt.experiments.report")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -107,15 +111,12 @@ def bench_command(args: argparse.Namespace) -> int:
                 print(f"    {result.run_command}")
     print(f"CSV: {summary.csv_path} (column run_command: the capermoma run line of each trial)")
     if not args.no_report:
-        from capermoma_bt.experiments.report import write_report  # noqa: PLC0415 - matplotlib on demand
-        print(f"report: {write_report(out_dir)}")
+        print(f"report: {report.write_report(out_dir)}")
     return 0
 
 
 def report_command(args: argparse.Namespace) -> int:
     """Write the report (and, if asked, the results section of docs/results.md)."""
-    from capermoma_bt.experiments.report import write_report, write_results_md  # noqa: PLC0415
-
     if not args.dir.exists():
         raise UserError(f"{args.dir}: no such folder; give a campaign folder such as results/exp1")
     if args.out is not None:
@@ -124,7 +125,7 @@ def report_command(args: argparse.Namespace) -> int:
         cli_args.check_out_dir(args.dir if args.dir.is_dir() else args.dir.parent, "DIR")
     if args.results_md is not None:
         cli_args.check_out_file(args.results_md, "--results-md")
-    print(f"report: {write_report(args.dir, args.out)}")
+    print(f"report: {report.write_report(args.dir, args.out)}")
     if args.results_md is not None:
-        print(f"results: {write_results_md(args.dir, args.results_md)}")
+        print(f"results: {report.write_results_md(args.dir, args.results_md)}")
     return 0
