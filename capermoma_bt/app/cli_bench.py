@@ -8,12 +8,14 @@ from pathlib import Path
 
 from capermoma_bt import cli_args
 from capermoma_bt.errors import UserError
-from capermoma_bt.experiments import campaign as campaigns
+from capermoma_bt.experiments import campaigns
+from capermoma_bt.experiments.executors import DEFAULT_TRIAL_FN
 from capermoma_bt.experiments.settings import DEFAULT_DETECTOR
 from capermoma_bt.lazy_modules import lazy_module
 
-# the report draws with matplotlib: imported when a report is written, not for --help
+# the report draws with matplotlib, the runner draws progress bars: imported when they work, not for --help
 report = lazy_module("capermoma_bt.experiments.report")
+runner = lazy_module("capermoma_bt.experiments.campaign")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -23,13 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Run a campaign of trials in parallel. Each finished trial is written at once to "
                     "OUT/CAMPAIGN/trials/<trial_id>.json; a killed campaign continues with --resume. "
                     "Writes OUT/CAMPAIGN/results.csv and OUT/CAMPAIGN/REPORT.md at the end.")
-    bench.add_argument("campaign", choices=campaigns.CAMPAIGNS,
-                       help="exp1: 4 scenarios x 5 poses; exp2: ablations on scenario 2; exp3: mustard bottle "
-                            "and coffee cup on scenario 2, pose index 2; random: N seeded random layouts; perceive: the "
-                            "perception half (trees/perceive.xml) on exp1's 20 combinations; perceive_gaze: that half "
-                            "with and without gaze on scenario 2; utility: exp1 with utility-based arbitration; "
-                            "generated: N generated worlds (world seeds S..S+N-1; S >= 100000 is the held-out "
-                            "reporting range), worlds written to OUT/generated/worlds/")
+    bench.add_argument("campaign", choices=campaigns.campaign_names(), help=campaigns.campaign_help())
     bench.add_argument("--trials", type=cli_args.number(minimum=1, integer=True), metavar="N",
                        help="repetitions of each configuration (exp1-3, default 1) or layouts (random, default "
                             f"{campaigns.DEFAULT_RANDOM_TRIALS}; generated: worlds, default 10)")
@@ -54,7 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                             "trial as options['sim_budget_s']; default: the trial function's)")
     bench.add_argument("--detector", default=None, metavar="NAME",
                        help=f"detector plugin the trials use (default {DEFAULT_DETECTOR}; also learned, color; see capermoma plugins list)")
-    bench.add_argument("--trial-fn", default=campaigns.DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
+    bench.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
                        help="the function that runs one trial (default %(default)s)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
     bench.add_argument("--no-report", action="store_true", help="do not write REPORT.md at the end")
@@ -92,14 +88,14 @@ def bench_command(args: argparse.Namespace) -> int:
                                                          resolve_tree=campaigns.default_resolve_tree,
                                                          options=options)
                      if s.world == "scenario2"]
-        include_reference = not campaigns.reference_in(args.out / "exp1", reference)
+        include_reference = not runner.reference_in(args.out / "exp1", reference)
     specs = campaigns.build_campaign(args.campaign, trials=args.trials, seed=args.seed,
                                      resolve_tree=campaigns.default_resolve_tree,
                                      include_reference=include_reference, options=options,
                                      worlds_dir=out_dir / "worlds" if args.campaign == "generated" else None)
     if args.campaign == "exp2" and not include_reference:
         print(f"exp2: the full system's scenario-2 trials are taken from {args.out / 'exp1'}", file=sys.stderr)
-    summary = campaigns.run_campaign(specs, args.trial_fn, out_dir, workers=args.workers, backend=args.backend,
+    summary = runner.run_campaign(specs, args.trial_fn, out_dir, workers=args.workers, backend=args.backend,
                                      resume=args.resume, progress=not args.no_progress,
                                      wall_budget_s=args.wall_budget, ray_address=args.ray_address,
                                      retry_errors=args.retry_errors)

@@ -22,6 +22,10 @@ from pathlib import Path
 from typing import Any
 
 from capermoma_bt.experiments.results import TrialSpec, write_atomic
+from capermoma_bt.lazy_modules import lazy_module
+
+# the generator stands on scipy and the simulator's world model: imported when worlds are generated
+worldgen = lazy_module("capermoma_bt.sim.worldgen")
 
 #: First world seed of the held-out reporting range; seeds below it are the development range.
 REPORT_SEED = 100_000
@@ -48,14 +52,12 @@ def generated_specs(*, trials: int | None, seed: int, tree: str, options: dict[s
         worlds_dir: Folder of the world files (default :data:`DEFAULT_WORLDS_DIR`).
         trial_seed: The campaign's seed function (sensor noise and sampling of each trial).
     """
-    from capermoma_bt.sim.worldgen import GenOptions, generate  # noqa: PLC0415 - scipy only when needed
-
     folder = Path(worlds_dir) if worlds_dir is not None else DEFAULT_WORLDS_DIR
     folder.mkdir(parents=True, exist_ok=True)
     specs = []
     for k in range(trials or DEFAULT_GENERATED_TRIALS):
         world_seed = seed + k
-        world = generate(GenOptions(seed=world_seed))
+        world = worldgen.generate(worldgen.GenOptions(seed=world_seed))
         path = folder / f"gen-s{world_seed}.yaml"
         if not path.is_file() or path.read_text() != world.text:
             write_atomic(path, world.text)
