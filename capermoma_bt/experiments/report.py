@@ -25,19 +25,16 @@ import re
 import subprocess
 from collections import Counter, defaultdict
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
 from typing import Any
 from datetime import datetime, timezone
 from pathlib import Path
 
-import numpy as np
-
 from capermoma_bt.errors import UserError
-from capermoma_bt.experiments import thesis
-from capermoma_bt.experiments.results import STAGES, THESIS_STAGES, TOTAL, TrialResult, load_result, write_atomic
+from capermoma_bt.experiments import plots, thesis
+from capermoma_bt.experiments.results import STAGES, THESIS_STAGES, TOTAL, TrialResult, write_atomic
+from capermoma_bt.experiments.stats import (TO_GRASP, GroupKey, campaign_rank, detector_rank, group_results,
+                                            group_stats, load_results, mean_std, result_detector, timed)
 
-#: Campaigns in the order the report shows them; others follow in name order.
-CAMPAIGN_ORDER = ("exp1", "exp2", "exp3", "random")
 CAMPAIGN_TITLES = {
     "exp1": "Experiment 1: four scenarios, five poses of the apple",
     "exp2": "Experiment 2: ablations on scenario 2",
@@ -48,159 +45,8 @@ CAMPAIGN_TITLES = {
     "utility": "Experiment 1 with utility-based arbitration (trees/capermoma_utility.xml)",
     "generated": "Generated worlds: the full pipeline on worlds nobody tuned for",
 }
-VARIANT_TITLES = {"full": "full", "no_gaze": "no gaze", "no_reachability": "no reachability",
-                  "perceive": "perceive", "perceive_no_gaze": "perceive, no gaze", "utility": "utility"}
 RESULTS_BEGIN = "<!-- capermoma-results:begin (written by `capermoma report --results-md`; do not edit) -->"
 RESULTS_END = "<!-- capermoma-results:end -->"
-
-# ---------------------------------------------------------------------------------------------
-# loading and grouping
-# ---------------------------------------------------------------------------------------------
-
-def load_results(path: Path | str) -> list[TrialResult]:
-    """All results under ``path``: a result file, a campaign directory, or a root of campaign directories.
-
-    A root may hold other roots one level down (``results/color/exp1``, as ``capermoma bench exp1
-    --detector color --out results/color`` writes), so one report puts several detectors side by side.
-
-    Raises:
-        UserError: the path does not exist, holds no results, or a result file is unreadable.
-    """
-    path = Path(path)
-    if path.is_file():
-        return [load_result(path)]
-    if not path.is_dir():
-        raise UserError("no such file or directory; give a campaign directory such as results/exp1",
-                        where=str(path))
-    if (path / "trials").is_dir():
-        files = sorted((path / "trials").glob("*.json"))
-    else:
-        files = sorted([*path.glob("*/trials/*.json"), *path.glob("*/*/trials/*.json")])
-    results = [load_result(f) for f in files if not f.name.startswith(".")]
-    if not results:
-        raise UserError("holds no trial results (trials/*.json); run `capermoma bench` first", where=str(path))
-    return results
-
-
-@dataclass(frozen=True)
-class GroupKey:
-    """Trials that are repetitions of one configuration: same campaign, world, variant, object and detector."""
-
-    campaign: str
-    world: str
-    variant: str
-    object_label: str
-    detector: str = "oracle"
-
-    @property
-    def label(self) -> str:
-        scenario = self.world.replace("scenario", "Scenario ") if self.world.startswith("scenario") else self.world
-        parts = [scenario]
-        if self.variant != "full":
-            parts.append(VARIANT_TITLES.get(self.variant, self.variant))
-        if self.object_label != "apple":
-            parts.append(self.object_label.replace("_", " "))
-        return ", ".join(parts) + f" [{self.detector}]"
-
-
-#: Detectors in report order: the learned one is the headline, the oracle (upper bound) and the
-#: colour detector (baseline) beside it.
-DETECTOR_ORDER = ("learned", "oracle", "color")
-
-
-def result_detector(result: TrialResult) -> str:
-    """The detector a trial used: recorded in its metrics; results from before that was recorded
-    ran the then default, ``oracle``, unless their options name another."""
-    return str(result.metrics.get("detector") or result.spec.options.get("detector") or "oracle")
-
-
-def group_key(result: TrialResult) -> GroupKey:
-    s = result.spec
-    if s.campaign == "generated":  # one world per trial: the features tables break it down instead
-        return GroupKey(s.campaign, "generated worlds", s.variant, "any object", result_detector(result))
-    return GroupKey(s.campaign, s.scenario, s.variant, s.object_label or "apple", result_detector(result))
-
-
-def _detector_rank(name: str) -> int:
-    return DETECTOR_ORDER.index(name) if name in DETECTOR_ORDER else len(DETECTOR_ORDER)
-
-
-def _campaign_rank(name: str) -> tuple[int, str]:
-    return (CAMPAIGN_ORDER.index(name), name) if name in CAMPAIGN_ORDER else (len(CAMPAIGN_ORDER), name)
-
-
-def _variant_rank(name: str) -> int:
-    order = ("full", "no_gaze", "no_reachability", "perceive", "perceive_no_gaze", "utility")
-    return order.index(name) if name in order else len(order)
-
-
-def group_results(results: Iterable[TrialResult]) -> dict[GroupKey, list[TrialResult]]:
-    """Results by group, groups in report order, trials by pose and id within a group."""
-    groups: dict[GroupKey, list[TrialResult]] = defaultdict(list)
-    for result in results:
-        groups[group_key(result)].append(result)
-    ordered = sorted(groups, key=lambda k: (_campaign_rank(k.campaign), k.world, _variant_rank(k.variant),
-                                            k.object_label, _detector_rank(k.detector), k.detector))
-    return {k: sorted(groups[k], key=lambda r: (r.spec.pose, r.spec.trial_id)) for k in ordered}
-
-
-def mean_std(values: Sequence[float]) -> tuple[float, float]:
-    """Mean and sample standard deviation (n - 1, as the thesis); nan where undefined."""
-    if not values:
-        return math.nan, math.nan
-    arr = np.asarray(values, dtype=float)
-    return float(arr.mean()), float(arr.std(ddof=1)) if arr.size > 1 else math.nan
-
-
-def timed(results: Sequence[TrialResult]) -> list[TrialResult]:
-    """The trials whose times count: those that ran to their end (not ``error``)."""
-    return [r for r in results if r.outcome != "error"]
-
-
-@dataclass(frozen=True)
-class GroupStats:
-    """Our numbers for one group."""
-
-    n: int
-    n_timed: int
-    successes: int
-    stage: dict[str, tuple[float, float]]  # stage or total -> (mean, std) of sim + compute seconds
-    sim_total: tuple[float, float]
-    compute_total: tuple[float, float]
-    wall: tuple[float, float]
-    over_oracle: tuple[float, float] | None  # per-trial total / oracle bound
-    oracle: tuple[float, float] | None
-    reasons: Counter
-    placed: int | None = None  # trials whose tree places: how many put the object down in the region
-
-
-#: Key of the time up to the grasp: the total without the place stage, which the thesis did not have
-#: (its total ends with the lift) and the oracle's bound does not include either.
-TO_GRASP = "to_grasp"
-
-
-def to_grasp_s(result: TrialResult) -> float:
-    """The trial's total time without the place stage (sim + compute seconds)."""
-    return result.total.total_s - result.stages["place"].total_s
-
-
-def group_stats(results: Sequence[TrialResult]) -> GroupStats:
-    ran = timed(results)
-    stage = {name: mean_std([r.stage(name).total_s for r in ran]) for name in (*STAGES, TOTAL)}
-    stage[TO_GRASP] = mean_std([to_grasp_s(r) for r in ran])
-    bounded = [r for r in ran if r.metrics.get("oracle_lower_bound_s")]
-    ratios = [to_grasp_s(r) / float(r.metrics["oracle_lower_bound_s"]) for r in bounded]
-    return GroupStats(
-        n=len(results), n_timed=len(ran), successes=sum(r.succeeded for r in results), stage=stage,
-        sim_total=mean_std([r.total.sim_s for r in ran]), compute_total=mean_std([r.total.compute_s for r in ran]),
-        wall=mean_std([r.wall_s for r in results]),
-        over_oracle=mean_std(ratios) if ratios else None,
-        oracle=mean_std([float(r.metrics["oracle_lower_bound_s"]) for r in bounded]) if bounded else None,
-        reasons=Counter(r.failure_reason or "(no reason given)" for r in results if not r.succeeded),
-        placed=(sum(bool(r.metrics.get("placed")) for r in results)
-                if any("placed" in r.metrics for r in results) else None),
-    )
-
 
 # ---------------------------------------------------------------------------------------------
 # Markdown
@@ -417,7 +263,7 @@ def _reachability_lines(full: list[TrialResult], no_reach: list[TrialResult]) ->
 def _detector_line(results: Sequence[TrialResult]) -> str:
     """Which detector each group used (the learned one with its weights' hash)."""
     parts = []
-    for name in sorted({result_detector(r) for r in results}, key=lambda n: (_detector_rank(n), n)):
+    for name in sorted({result_detector(r) for r in results}, key=lambda n: (detector_rank(n), n)):
         hashes = sorted({str(r.metrics.get("detector_weights_sha256")) for r in results
                          if result_detector(r) == name and r.metrics.get("detector_weights_sha256")})
         what = {"learned": "learned (our network, trained on our renders; the headline)",
@@ -431,7 +277,7 @@ def _detector_line(results: Sequence[TrialResult]) -> str:
 
 def _trial_table(results: Sequence[TrialResult]) -> list[str]:
     rows = []
-    for r in sorted(results, key=lambda r: (_campaign_rank(r.spec.campaign), r.spec.trial_id)):
+    for r in sorted(results, key=lambda r: (campaign_rank(r.spec.campaign), r.spec.trial_id)):
         oracle = r.metrics.get("oracle_lower_bound_s")
         rows.append([r.spec.campaign, r.spec.trial_id, result_detector(r), str(r.spec.seed), r.outcome,
                      r.failure_reason or "",
@@ -444,7 +290,7 @@ def _trial_table(results: Sequence[TrialResult]) -> list[str]:
 
 def _reproduce_lines(results: Sequence[TrialResult]) -> list[str]:
     """Each trial's ``capermoma run`` line (those whose trial function records one)."""
-    with_line = [r for r in sorted(results, key=lambda r: (_campaign_rank(r.spec.campaign), r.spec.trial_id))
+    with_line = [r for r in sorted(results, key=lambda r: (campaign_rank(r.spec.campaign), r.spec.trial_id))
                  if r.run_command]
     if not with_line:
         return []
@@ -482,13 +328,11 @@ def render_report(results: Sequence[TrialResult], fig_dir: Path, fig_link: str, 
         reference: more results used only as the ablations' full-system reference (exp1's scenario-2
             trials when exp2 did not run them itself); they get no section of their own.
     """
-    from capermoma_bt.experiments import plots  # noqa: PLC0415 - matplotlib only when a report is made
-
     fig_dir.mkdir(parents=True, exist_ok=True)
     by_campaign: dict[str, list[TrialResult]] = defaultdict(list)
     for r in results:
         by_campaign[r.spec.campaign].append(r)
-    campaigns = sorted(by_campaign, key=_campaign_rank)
+    campaigns = sorted(by_campaign, key=campaign_rank)
 
     lines = ["# capermoma_bt: experiment report", ""]
     when = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
