@@ -43,8 +43,9 @@ from capermoma_bt.framework.model import AUTOREMAP_ATTR, SUBTREE_ID_ATTR, NodeMo
 from capermoma_bt.framework.nodetype import NodeBuild, TreeNode
 from capermoma_bt.framework.prepost import attach_conditions, condition_scripts
 from capermoma_bt.framework.script import Script, ScriptError, compile_script
-from capermoma_bt.framework.skill import (Binding, Constant, EventSink, KeyRef, Ports, Skill, SkillNode,
-                                          TreeBlackboard)
+from capermoma_bt.framework.events import EventSink
+from capermoma_bt.framework.ports import Binding, Constant, KeyRef, Ports, TreeBlackboard
+from capermoma_bt.framework.skill import Skill, SkillNode
 
 
 @dataclass

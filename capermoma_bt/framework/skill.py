@@ -43,320 +43,25 @@ py_trees' own blackboard names keys.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 import traceback
-from dataclasses import dataclass, field
-from typing import Any, Callable, ClassVar, Iterable, Mapping
+from typing import Any, Callable, ClassVar, Iterable
 
 import py_trees
 from py_trees.common import Status
 
-from capermoma_bt.framework.catalog import CONVERTERS, NodeSpec, PortSpec, convert_literal, type_name
+from capermoma_bt.framework.catalog import NodeSpec, PortSpec
 from capermoma_bt.framework.context import SkillContext
+from capermoma_bt.framework.events import EventSink, summarize_value
+from capermoma_bt.framework.ports import (BUDGET_PORT, LAST_FAILURE_KEY, MISSING, Constant, InOutPort, InputPort, KeyRef,
+                                          OutputPort, PortError, Ports, TreeBlackboard)
 
+#: The names skills and the framework take from here (ports and events live in their own modules).
 __all__ = [
     "Status", "Skill", "InputPort", "OutputPort", "InOutPort", "PortError", "SkillNode",
     "TreeBlackboard", "KeyRef", "Constant", "Ports", "EventSink", "summarize_value", "check_skill_class",
     "BUDGET_PORT", "LAST_FAILURE_KEY",
 ]
-
-#: The input port every skill has: a sim-time budget in seconds (0: none).
-BUDGET_PORT = "budget_s"
-#: Root blackboard key holding the latest failure ``{"node": path, "reason": text}``.
-LAST_FAILURE_KEY = "/_last_failure"
-
-_MISSING: Any = object()
-
-
-class PortError(RuntimeError):
-    """A port read or write that cannot be carried out (unset input, wrong type, undeclared port).
-
-    Raised inside a tick, it fails the node like any other exception, with this message as reason.
-    """
-
-
-# ------------------------------------------------------------------------------------------------
-# declaring ports
-# ------------------------------------------------------------------------------------------------
-
-def InputPort(name: str, type: Any = str, default: Any = None, description: str = "",  # noqa: N802
-              required: bool | None = None) -> PortSpec:
-    """An input port: read with ``self.read(name)``.
-
-    Args:
-        name: the attribute name in tree files.
-        type: the value type (``float``, ``int``, ``bool``, ``str``, ``list[float]``, ``list[str]``
-            have literal forms; any other type must come through the blackboard as ``{key}``).
-        default: used when the tree file does not set the port (``None``: no default).
-        description: one line, shown by ``capermoma plugins list`` and in Groot2.
-        required: whether the tree file must set it; by default, when there is no default.
-    """
-    return PortSpec(name=name, direction="input", type=type, default=default,
-                    required=(default is None) if required is None else required, description=description)
-
-
-def OutputPort(name: str, type: Any = object, description: str = "") -> PortSpec:  # noqa: N802
-    """An output port: written with ``self.write(name, value)`` to the key the tree file names."""
-    return PortSpec(name=name, direction="output", type=type, default=None, required=False,
-                    description=description)
-
-
-def InOutPort(name: str, type: Any = object, description: str = "",  # noqa: N802
-              required: bool = False) -> PortSpec:
-    """A port both read and written (it must name a blackboard key)."""
-    return PortSpec(name=name, direction="inout", type=type, default=None, required=required,
-                    description=description)
-
-
-# ------------------------------------------------------------------------------------------------
-# the store and the bindings of ports to it
-# ------------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class KeyRef:
-    """A port bound to a blackboard entry (absolute key)."""
-
-    key: str
-
-
-@dataclass(frozen=True)
-class Constant:
-    """A port bound to a literal of the tree file, already converted to the port's type."""
-
-    value: Any
-
-
-Binding = KeyRef | Constant
-
-
-@dataclass(frozen=True)
-class WriteRecord:
-    """One write to the blackboard, for the tick log."""
-
-    key: str
-    value: Any
-    node: str | None
-    port: str | None
-
-
-class TreeBlackboard:
-    """The blackboard of one built tree: absolute keys to values, and a record of writes."""
-
-    def __init__(self) -> None:
-        self._values: dict[str, Any] = {}
-        self._writes: list[WriteRecord] = []
-        self._versions: dict[str, int] = {}
-
-    def get(self, key: str, default: Any = _MISSING) -> Any:
-        if key in self._values:
-            return self._values[key]
-        if default is _MISSING:
-            raise KeyError(key)
-        return default
-
-    def set(self, key: str, value: Any, *, node: str | None = None, port: str | None = None,
-            record: bool = True) -> None:
-        """Write ``key``; ``record=False`` for values seeded while the tree is built."""
-        self._values[key] = value
-        self._versions[key] = self._versions.get(key, 0) + 1
-        if record:
-            self._writes.append(WriteRecord(key, value, node, port))
-
-    def unset(self, key: str) -> bool:
-        """Remove ``key`` (BT.CPP's UnsetBlackboard); whether it was there."""
-        self._versions[key] = self._versions.get(key, 0) + 1
-        return self._values.pop(key, _MISSING) is not _MISSING
-
-    def version(self, key: str) -> int | None:
-        """How many times ``key`` was written (BT.CPP's entry sequence id); ``None`` when it holds nothing."""
-        return self._versions.get(key, 0) if key in self._values else None
-
-    def __contains__(self, key: object) -> bool:
-        return key in self._values
-
-    def keys(self) -> list[str]:
-        return list(self._values)
-
-    def items(self) -> list[tuple[str, Any]]:
-        return list(self._values.items())
-
-    def drain_writes(self) -> list[WriteRecord]:
-        """The writes since the last call (the runner calls this once per tick)."""
-        writes, self._writes = self._writes, []
-        return writes
-
-    @staticmethod
-    def resolve(key: str) -> str:
-        """A user-given key as an absolute key: ``target`` and ``/target`` are both the root's."""
-        return key if key.startswith("/") else "/" + key
-
-
-def _coerce(value: Any, spec: PortSpec, where: str) -> Any:
-    """A value read from the blackboard, in the port's type where that is cheap to ensure.
-
-    Strings are converted when the port's type has a literal form (BT.CPP stores what
-    ``SetBlackboard`` writes as a string and converts on read); ``int`` passes as ``float``;
-    any other mismatch with a plain class is an error. Generic and unknown types pass as they are.
-    """
-    tname = spec.type_name
-    if tname in ("any", "object"):
-        return value
-    if isinstance(value, str) and tname not in ("str", "any") and tname in CONVERTERS:
-        try:
-            return convert_literal(value, spec.type)
-        except ValueError as err:
-            raise PortError(f"port '{spec.name}' ({where}): {err}") from None
-    tp = spec.type
-    if isinstance(tp, type) and tp is not object and not getattr(tp, "__args__", None):
-        if tp is float and isinstance(value, int) and not isinstance(value, bool):
-            return float(value)
-        if not isinstance(value, tp):
-            raise PortError(f"port '{spec.name}' wants a {type_name(tp)} but {where} holds a "
-                            f"{type(value).__name__}")
-    return value
-
-
-class Ports:
-    """The ports of one node instance, bound to the tree's blackboard."""
-
-    def __init__(self, specs: Mapping[str, PortSpec], bindings: Mapping[str, Binding],
-                 blackboard: TreeBlackboard, node_path: str) -> None:
-        self.specs = dict(specs)
-        self.bindings = dict(bindings)
-        self.blackboard = blackboard
-        self.node_path = node_path
-
-    def _spec(self, name: str, directions: tuple[str, ...]) -> PortSpec:
-        spec = self.specs.get(name)
-        if spec is None:
-            raise PortError(f"no port '{name}' is declared (declared: {', '.join(self.specs) or 'none'})")
-        if spec.direction not in directions:
-            raise PortError(f"port '{name}' is an {spec.direction} port")
-        return spec
-
-    def is_set(self, name: str) -> bool:
-        """Whether reading ``name`` would give a value from the tree file or the blackboard."""
-        spec = self._spec(name, ("input", "inout", "output"))
-        binding = self.bindings.get(name)
-        if isinstance(binding, Constant):
-            return True
-        if isinstance(binding, KeyRef):
-            return binding.key in self.blackboard
-        return spec.default is not None
-
-    def key_of(self, name: str) -> str | None:
-        """The blackboard key a port is bound to, or ``None`` (literal or unset)."""
-        binding = self.bindings.get(name)
-        return binding.key if isinstance(binding, KeyRef) else None
-
-    def read(self, name: str, default: Any = _MISSING) -> Any:
-        spec = self._spec(name, ("input", "inout"))
-        binding = self.bindings.get(name)
-        if isinstance(binding, Constant):
-            return binding.value
-        if isinstance(binding, KeyRef):
-            if binding.key in self.blackboard:
-                return _coerce(self.blackboard.get(binding.key), spec, f"blackboard key '{binding.key}'")
-            if default is not _MISSING:
-                return default
-            raise PortError(f"input port '{name}' reads blackboard key '{binding.key}', which holds no value yet")
-        if default is not _MISSING:
-            return default
-        if spec.default is not None:
-            value = spec.default
-            if isinstance(value, str) and spec.type_name not in ("str", "any"):
-                value = convert_literal(value, spec.type)
-            return value
-        raise PortError(f"input port '{name}' is not set in the tree file and has no default")
-
-    def write(self, name: str, value: Any) -> str | None:
-        """Write an output port; returns the key written, ``None`` when the tree file left it unbound."""
-        self._spec(name, ("output", "inout"))
-        binding = self.bindings.get(name)
-        if isinstance(binding, KeyRef):
-            self.blackboard.set(binding.key, value, node=self.node_path, port=name)
-            return binding.key
-        # An unbound output: nobody reads it. Keep a record for the tick log all the same.
-        self.blackboard._writes.append(WriteRecord("", value, self.node_path, name))  # noqa: SLF001
-        return None
-
-
-# ------------------------------------------------------------------------------------------------
-# what the runner collects while a tick runs
-# ------------------------------------------------------------------------------------------------
-
-@dataclass
-class FailureRecord:
-    node: str
-    reason: str
-    exception: str | None = None  # the formatted traceback, when an exception caused it
-    sim_time: float | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"node": self.node, "reason": self.reason}
-        if self.exception:
-            out["exception"] = self.exception
-        if self.sim_time is not None:
-            out["sim_time"] = self.sim_time
-        return out
-
-
-@dataclass
-class EventSink:
-    """Failures, compute time and messages of the nodes of one tree, drained by the runner per tick."""
-
-    failures: list[FailureRecord] = field(default_factory=list)
-    compute_s: dict[str, float] = field(default_factory=dict)
-    messages: list[tuple[str, str]] = field(default_factory=list)
-
-    def failure(self, node: str, reason: str, exception: str | None = None,
-                sim_time: float | None = None) -> None:
-        self.failures.append(FailureRecord(node, reason, exception, sim_time))
-
-    def add_compute(self, node: str, seconds: float) -> None:
-        self.compute_s[node] = self.compute_s.get(node, 0.0) + seconds
-
-    def message(self, node: str, text: str) -> None:
-        self.messages.append((node, text))
-
-    def drain(self) -> tuple[list[FailureRecord], dict[str, float], list[tuple[str, str]]]:
-        out = (self.failures, self.compute_s, self.messages)
-        self.failures, self.compute_s, self.messages = [], {}, []
-        return out
-
-
-def summarize_value(value: Any, max_len: int = 80) -> Any:
-    """A short JSON-safe summary: numbers, bools and short strings as they are; arrays as shape and dtype."""
-    if value is None or isinstance(value, (bool, int)):
-        return value
-    if isinstance(value, float):
-        return value if value == value and abs(value) != float("inf") else str(value)
-    if isinstance(value, str):
-        return value if len(value) <= max_len else value[: max_len - 1] + "…"
-    shape = getattr(value, "shape", None)
-    dtype = getattr(value, "dtype", None)
-    if shape is not None and dtype is not None:
-        if len(shape) == 0:
-            return summarize_value(value.item())
-        if len(shape) == 1 and shape[0] <= 6 and getattr(dtype, "kind", "") in "fiub":
-            # a point or a pose: its values say more than its shape
-            return [round(float(v), 4) if getattr(dtype, "kind", "") == "f" else summarize_value(v.item())
-                    for v in value]
-        return {"shape": list(shape), "dtype": str(dtype)}
-    if isinstance(value, (list, tuple)):
-        if len(value) <= 6 and all(isinstance(v, (int, float, bool, str)) or v is None for v in value):
-            return [summarize_value(v) for v in value]
-        return {"type": type(value).__name__, "len": len(value)}
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        fields = {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
-        if all(isinstance(v, (int, float, str, bool)) for v in fields.values()) and len(fields) <= 8:
-            return {"type": type(value).__name__,
-                    **{k: round(v, 4) if isinstance(v, float) else v for k, v in fields.items()}}
-    if isinstance(value, dict):
-        return {"type": "dict", "keys": [str(k) for k in list(value)[:6]], "len": len(value)}
-    text = repr(value)
-    return {"type": type(value).__name__, "repr": text if len(text) <= max_len else text[: max_len - 1] + "…"}
 
 
 # ------------------------------------------------------------------------------------------------
@@ -442,7 +147,7 @@ class Skill:
         return None
 
     # ---- helpers for skill authors --------------------------------------------------------------
-    def read(self, port: str, default: Any = _MISSING) -> Any:
+    def read(self, port: str, default: Any = MISSING) -> Any:
         """The value of an input port (literal, blackboard entry or declared default).
 
         Raises :class:`PortError` (which fails the node) when there is none and no ``default`` is given.
