@@ -10,7 +10,7 @@ from __future__ import annotations
 from capermoma_bt.framework.catalog import NodeCatalog, NodeSpec
 from capermoma_bt.framework.control_specs import BTCPP_BUILTIN_IDS
 from capermoma_bt.framework.model import BTCPP_FORMAT
-from capermoma_bt.framework.xml_io import node_model_entries
+from capermoma_bt.framework.xml_dump import node_model_entries
 
 
 def exported_specs(catalog: NodeCatalog) -> list[NodeSpec]:

@@ -11,7 +11,8 @@ from capermoma_bt.errors import UserError
 from capermoma_bt.framework.catalog import NodeCatalog
 from capermoma_bt.framework.model import TreeDocument
 from capermoma_bt.framework.tree_common import EXPLICIT_KIND_TAGS, Diagnostic, TreeFileError, fail, finish
-from capermoma_bt.framework.xml_io import dump_xml, load_xml
+from capermoma_bt.framework.xml_dump import dump_xml
+from capermoma_bt.framework.xml_io import load_xml
 from capermoma_bt.framework.yaml_io import dump_yaml, load_yaml
 
 #: Folders (``os.pathsep``-separated) an ``<include>`` may reach besides the including file's own folder.

@@ -18,7 +18,8 @@ from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.control_specs import CONTROL_NODES
 from capermoma_bt.framework.treefile import convert, load_tree
 from capermoma_bt.framework.validate import validate
-from capermoma_bt.framework.xml_io import dump_xml, load_xml
+from capermoma_bt.framework.xml_dump import dump_xml
+from capermoma_bt.framework.xml_io import load_xml
 from capermoma_bt.framework.yaml_io import dump_yaml, load_yaml
 
 

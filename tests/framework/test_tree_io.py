@@ -11,7 +11,8 @@ from capermoma_bt.errors import UserError, ValidationError
 from capermoma_bt.framework.model import NodeModel, SourceLocation, TreeDefinition, TreeDocument, TreePort
 from capermoma_bt.framework.tree_common import TreeFileError
 from capermoma_bt.framework.treefile import convert, load_tree, save_tree
-from capermoma_bt.framework.xml_io import dump_xml, load_xml
+from capermoma_bt.framework.xml_dump import dump_xml
+from capermoma_bt.framework.xml_io import load_xml
 from capermoma_bt.framework.yaml_io import dump_yaml, load_yaml
 
 REMAP_XML = """<?xml version="1.0"?>
