@@ -46,6 +46,7 @@ from capermoma_bt.framework.script import Script, ScriptError, compile_script
 from capermoma_bt.framework.events import EventSink
 from capermoma_bt.framework.ports import Binding, Constant, KeyRef, Ports, TreeBlackboard
 from capermoma_bt.framework.skill import Skill, SkillNode
+from capermoma_bt.framework.validate import check
 
 
 @dataclass
@@ -152,12 +153,6 @@ CONDITION_ATTRS = frozenset({"_skipIf", "_failureIf", "_successIf", "_while", "_
 
 
 def _run_validation(doc: TreeDocument, catalog: NodeCatalog, external: Mapping[str, str] | None = None) -> None:
-    try:
-        from capermoma_bt.framework.validate import check
-    except ModuleNotFoundError as err:  # the validator is built separately; the builder checks what it needs
-        if err.name != "capermoma_bt.framework.validate":
-            raise
-        return
     result = check(doc, catalog, external_values=external) if external else check(doc, catalog)
     problems = list(result) if isinstance(result, (list, tuple)) else list(getattr(result, "errors", []) or [])
     if problems:

@@ -16,6 +16,7 @@ from capermoma_bt.errors import UserError
 from capermoma_bt.framework.catalog import NodeCatalog
 from capermoma_bt.framework.control_specs import control_catalog
 from capermoma_bt.framework.model import NodeModel, TreeDefinition, TreeDocument
+from capermoma_bt.framework.treefile import write_text_atomic
 
 #: Picture formats :func:`write_graph` renders (besides ``.dot``).
 PICTURE_SUFFIXES = (".svg", ".png", ".pdf")
@@ -340,8 +341,6 @@ def _draw(doc: TreeDocument, catalog: NodeCatalog, out_path: Path) -> None:
 
 def write_graph(doc: TreeDocument, out_path: str | os.PathLike[str], catalog: NodeCatalog | None = None) -> None:
     """Write the tree as a graph: ``.dot`` as Graphviz DOT text, ``.svg``/``.png``/``.pdf`` as a picture."""
-    from capermoma_bt.framework.treefile import write_text_atomic
-
     path = Path(out_path)
     suffix = path.suffix.lower()
     catalog = catalog or control_catalog()

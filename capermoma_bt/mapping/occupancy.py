@@ -33,14 +33,11 @@ import math
 import numpy as np
 
 from capermoma_bt.lazy_modules import lazy_module
+from capermoma_bt.robot.hsrb_model import NAV_INFLATION, NAV_ROBOT_RADIUS
 from capermoma_bt.robot.interface import CameraFrame, LaserScan
 
 cv2 = lazy_module("cv2")
 
-try:  # the shared model's navigation constants
-    from capermoma_bt.robot.hsrb_model import NAV_INFLATION, NAV_ROBOT_RADIUS
-except ImportError:  # pragma: no cover
-    NAV_ROBOT_RADIUS, NAV_INFLATION = 0.30, 0.10
 
 
 def disk_kernel(radius_cells: float) -> np.ndarray:

@@ -17,6 +17,8 @@ from typing import Sequence
 
 import numpy as np
 
+from capermoma_bt.mapping.costfield import distance_field
+
 #: Spacing of the candidate spots (m).
 SPOT_STEP = 0.05
 #: Most spots handed on (the nearest to the centre first): keeps the placement search small.
@@ -87,8 +89,6 @@ def stop_near(center: Sequence[float], robot_xy: Sequence[float], passable: np.n
     robot reaches by the shortest path through ``passable`` cells wins (row = y, col = x, cells of
     ``resolution`` from ``origin_xy``); it faces the centre. ``None`` when no point is reachable.
     """
-    from capermoma_bt.mapping.costfield import distance_field  # noqa: PLC0415
-
     c = np.asarray(center, float)[:2]
     r = np.asarray(robot_xy, float)[:2]
     toward = math.atan2(r[1] - c[1], r[0] - c[0])

@@ -27,6 +27,7 @@ from typing import Callable
 import numpy as np
 
 from capermoma_bt.reachability.binning import MapGrid, palm_rpy
+from capermoma_bt.robot.hsrb_model import kinematic_urdf_path
 
 #: Arm joints sampled, in order (= capermoma_bt.robot.hsrb_model.ARM_JOINTS).
 SAMPLED_JOINTS = ("arm_lift_joint", "arm_flex_joint", "arm_roll_joint", "wrist_flex_joint", "wrist_roll_joint")
@@ -177,8 +178,6 @@ class ReachabilityMap:
 
 def _arm_model():
     import pinocchio as pin
-
-    from capermoma_bt.robot.hsrb_model import kinematic_urdf_path
     model = pin.buildModelFromUrdf(str(kinematic_urdf_path()))
     return pin, model
 

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from capermoma_bt.reachability.reachability_map import ReachabilityMap, build_reachability_map
+from capermoma_bt.robot.hsrb_model import JOINTS
 
 DEFAULT_SAMPLES = 1_500_000
 DEFAULT_SEED = 0
@@ -32,7 +33,6 @@ def model_hash() -> str:
     Only the joints' frames, axes, types and limits enter (not the links' shapes), so a change of
     the model's primitives does not invalidate the map.
     """
-    from capermoma_bt.robot.hsrb_model import JOINTS
     text = repr([(j.name, j.type, j.parent, j.child, j.xyz, j.rpy, j.axis, j.lower, j.upper) for j in JOINTS])
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
