@@ -8,8 +8,17 @@ import sys
 import warnings
 from typing import Any
 
-from capermoma_bt.framework.registry import (DETECTORS_GROUP, ENUMS_GROUP, GRASP_SCORERS_GROUP, HOOKS_GROUP,
-                                             NODES_GROUP, SKILLS_GROUP, PluginLoadWarning, load_group, load_plugins)
+from capermoma_bt.framework.registry import (
+    DETECTORS_GROUP,
+    ENUMS_GROUP,
+    GRASP_SCORERS_GROUP,
+    HOOKS_GROUP,
+    NODES_GROUP,
+    SKILLS_GROUP,
+    PluginLoadWarning,
+    load_group,
+    load_plugins,
+)
 from capermoma_bt.lazy_modules import lazy_module
 
 # only 'plugins list' draws tables: the tree commands, which import this module for its warnings, skip rich

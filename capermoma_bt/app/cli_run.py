@@ -15,15 +15,19 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-
 from capermoma_bt import cli_args
 from capermoma_bt.app.cli_plugins import print_plugin_warnings
 from capermoma_bt.app.cli_tree import external_entries
 from capermoma_bt.app.sessions import standin_context, world_context
 from capermoma_bt.errors import UserError, did_you_mean
 from capermoma_bt.experiments.results import TrialSpec
-from capermoma_bt.experiments.settings import (DEFAULT_CAMERA_SIZE, DEFAULT_DETECTOR, DEFAULT_MAX_SIM_TIME,
-                                               DEFAULT_TICK_RATE_HZ, resolve_tree)
+from capermoma_bt.experiments.settings import (
+    DEFAULT_CAMERA_SIZE,
+    DEFAULT_DETECTOR,
+    DEFAULT_MAX_SIM_TIME,
+    DEFAULT_TICK_RATE_HZ,
+    resolve_tree,
+)
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.registry import DETECTORS_GROUP, PluginLoadWarning, load_plugins
 from capermoma_bt.framework.replay import replay

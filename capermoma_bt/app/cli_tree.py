@@ -8,9 +8,9 @@ import sys
 import warnings
 
 from capermoma_bt import cli_args
+from capermoma_bt.app.cli_plugins import print_plugin_warnings
 from capermoma_bt.errors import UserError
 from capermoma_bt.framework.catalog import NodeCatalog
-from capermoma_bt.app.cli_plugins import print_plugin_warnings
 from capermoma_bt.framework.display import render_text, to_json, write_graph
 from capermoma_bt.framework.groot import exported_specs, tree_nodes_model_xml
 from capermoma_bt.framework.registry import PluginLoadWarning, load_catalog

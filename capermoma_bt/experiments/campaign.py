@@ -25,17 +25,38 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
-from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
-                           TimeRemainingColumn)
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from capermoma_bt.errors import UserError
-from capermoma_bt.experiments.campaigns import (CAMPAIGNS, DEFAULT_RANDOM_TRIALS, REGISTRY, SCENARIOS, VARIANT_TREES,
-                                                build_campaign, campaign_help, default_resolve_tree,
-                                                default_resolve_world, default_validate_spec, register_campaign,
-                                                trial_seed)
-from capermoma_bt.experiments.executors import (DEFAULT_TRIAL_FN, Executor, Finished, LocalExecutor, RayExecutor,
-                                                TrialFn, artefact_dir_of, execute_trial, load_trial_fn,
-                                                make_executor, result_path, run_command_of, trial_module_hook)
+from capermoma_bt.experiments.campaigns import (
+    CAMPAIGNS,
+    DEFAULT_RANDOM_TRIALS,
+    REGISTRY,
+    SCENARIOS,
+    VARIANT_TREES,
+    build_campaign,
+    campaign_help,
+    default_resolve_tree,
+    default_resolve_world,
+    default_validate_spec,
+    register_campaign,
+    trial_seed,
+)
+from capermoma_bt.experiments.executors import (
+    DEFAULT_TRIAL_FN,
+    Executor,
+    Finished,
+    LocalExecutor,
+    RayExecutor,
+    TrialFn,
+    artefact_dir_of,
+    execute_trial,
+    load_trial_fn,
+    make_executor,
+    result_path,
+    run_command_of,
+    trial_module_hook,
+)
 from capermoma_bt.experiments.results import TrialResult, TrialSpec, load_result, save_result, write_atomic, write_csv
 
 #: Names of the campaigns and executors modules that callers take from here (the older, single module).

@@ -15,6 +15,7 @@ import numpy as np
 from capermoma_bt.experiments.observer import TrialObserver
 from capermoma_bt.experiments.results import STAGES, StageTime, TickRecord, stage_times_from_ticks
 
+
 def stage_of_skills(built) -> dict[str, str]:
     """Node ID -> stage, as each skill declares it (``Skill.stage``, the catalogue's ``stage``)."""
     out: dict[str, str] = {}

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+
 @dataclass
 class TrialObserver:
     """The simulation the runner steps, with the ground truth sampled after every step."""

@@ -55,7 +55,7 @@ def stage_bars(groups: dict, path: Path, *, title: str) -> Path:
     fig, axes = plt.subplots(rows, cols, figsize=(6.2 * cols, 3.9 * rows), squeeze=False)
     x = np.arange(len(THESIS_STAGES))
     width = 0.38
-    for ax, key in zip(axes.flat, keys):
+    for ax, key in zip(axes.flat, keys, strict=False):  # the grid may have more axes than groups
         ran = _timed(groups[key])
         sim = [_ms([r.stages[s].sim_s for r in ran])[0] for s in THESIS_STAGES]
         comp = [_ms([r.stages[s].compute_s for r in ran])[0] for s in THESIS_STAGES]
@@ -148,13 +148,13 @@ def success_bars(groups: dict, path: Path, *, title: str) -> Path:
     ours = [(sum(r.succeeded for r in groups[k]), len(groups[k])) for k in keys]
     refs = [thesis.reference_for(k.world, k.variant, k.object_label) for k in keys]
     ax.bar(x - width / 2, [100 * k / n for k, n in ours], width, color=_OURS, label="ours")
-    for xi, (k, n) in zip(x, ours):
+    for xi, (k, n) in zip(x, ours, strict=True):
         ax.text(xi - width / 2, 100 * k / n + 2, f"{k}/{n}", ha="center", fontsize=9)
     theirs = [(r.successes, r.trials) if r is not None and r.successes is not None else None for r in refs]
     if any(t is not None for t in theirs):
         ax.bar(x + width / 2, [100 * t[0] / t[1] if t else 0.0 for t in theirs], width, color=_THESIS,
                label="thesis")
-        for xi, t in zip(x, theirs):
+        for xi, t in zip(x, theirs, strict=True):
             ax.text(xi + width / 2, (100 * t[0] / t[1] + 2) if t else 2, f"{t[0]}/{t[1]}" if t else "not\nreported",
                     ha="center", fontsize=8 if t is None else 9, color="black" if t else "dimgray")
     ax.set_xticks(x, [k.label for k in keys], fontsize=9, rotation=15 if len(keys) > 4 else 0)

@@ -25,15 +25,25 @@ import re
 import subprocess
 from collections import Counter, defaultdict
 from collections.abc import Iterable, Sequence
-from typing import Any
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import Any
 
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments import plots, thesis
 from capermoma_bt.experiments.results import STAGES, THESIS_STAGES, TOTAL, TrialResult, write_atomic
-from capermoma_bt.experiments.stats import (TO_GRASP, GroupKey, campaign_rank, detector_rank, group_results,
-                                            group_stats, load_results, mean_std, result_detector, timed)
+from capermoma_bt.experiments.stats import (
+    TO_GRASP,
+    GroupKey,
+    campaign_rank,
+    detector_rank,
+    group_results,
+    group_stats,
+    load_results,
+    mean_std,
+    result_detector,
+    timed,
+)
 
 CAMPAIGN_TITLES = {
     "exp1": "Experiment 1: four scenarios, five poses of the apple",

@@ -10,9 +10,10 @@ import json
 import math
 import os
 import shlex
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments.results import TrialSpec
@@ -68,7 +69,7 @@ class TrialSettings:
     external: Mapping[str, str] = field(default_factory=dict)
 
     @classmethod
-    def from_options(cls, options: Mapping[str, Any], *, where: str | None = None) -> "TrialSettings":
+    def from_options(cls, options: Mapping[str, Any], *, where: str | None = None) -> TrialSettings:
         """The settings in a spec's options (missing keys take the defaults).
 
         Raises:

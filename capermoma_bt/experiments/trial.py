@@ -25,8 +25,8 @@ import os
 import time
 import traceback
 import warnings
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Iterable, Mapping
 
 import numpy as np
 
@@ -36,9 +36,17 @@ from capermoma_bt.experiments.observer import TrialObserver
 from capermoma_bt.experiments.oracle import oracle_bound_for
 from capermoma_bt.experiments.plots import draw_trial_map
 from capermoma_bt.experiments.results import TrialResult, TrialSpec, append_csv_row, save_result
-from capermoma_bt.experiments.settings import (DEFAULT_CAMERA_SIZE, DEFAULT_DETECTOR, DEFAULT_MAX_SIM_TIME,
-                                               DEFAULT_TICK_RATE_HZ, TRIAL_OPTIONS, TREES_DIR, TrialSettings,
-                                               resolve_tree, run_command)
+from capermoma_bt.experiments.settings import (
+    DEFAULT_CAMERA_SIZE,
+    DEFAULT_DETECTOR,
+    DEFAULT_MAX_SIM_TIME,
+    DEFAULT_TICK_RATE_HZ,
+    TREES_DIR,
+    TRIAL_OPTIONS,
+    TrialSettings,
+    resolve_tree,
+    run_command,
+)
 from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.registry import DETECTORS_GROUP, load_group, load_plugins

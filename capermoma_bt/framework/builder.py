@@ -27,24 +27,24 @@ shared by every tree in a process (see :mod:`capermoma_bt.framework.skill`).
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Iterator, Mapping
+from typing import Any
 
 import py_trees
 from py_trees.behaviour import Behaviour
-
 from py_trees.common import Status
 
 from capermoma_bt.errors import UserError, ValidationError
 from capermoma_bt.framework import nodes
 from capermoma_bt.framework.catalog import QUALIFIER, NodeCatalog, NodeSpec, blackboard_ref, convert_literal
 from capermoma_bt.framework.context import SkillContext
+from capermoma_bt.framework.events import EventSink
 from capermoma_bt.framework.model import AUTOREMAP_ATTR, SUBTREE_ID_ATTR, NodeModel, TreeDocument
 from capermoma_bt.framework.nodetype import NodeBuild, TreeNode
+from capermoma_bt.framework.ports import Binding, Constant, KeyRef, Ports, TreeBlackboard
 from capermoma_bt.framework.prepost import attach_conditions, condition_scripts
 from capermoma_bt.framework.script import Script, ScriptError, compile_script
-from capermoma_bt.framework.events import EventSink
-from capermoma_bt.framework.ports import Binding, Constant, KeyRef, Ports, TreeBlackboard
 from capermoma_bt.framework.skill import Skill, SkillNode
 from capermoma_bt.framework.validate import check
 
@@ -127,7 +127,7 @@ def label_of(model: NodeModel) -> str:
 class Scope:
     """Where keys of one tree instance live; see the module docstring."""
 
-    def __init__(self, namespace: str, parent: "Scope | None" = None,
+    def __init__(self, namespace: str, parent: Scope | None = None,
                  remap: Mapping[str, str] | None = None, autoremap: bool = False) -> None:
         self.namespace = namespace
         self.parent = parent

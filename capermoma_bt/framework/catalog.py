@@ -8,8 +8,9 @@ validated without building anything.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any
 
 #: Node kinds, as BehaviorTree.CPP's TreeNodesModel names them.
 KINDS = ("Action", "Condition", "Control", "Decorator", "SubTree")

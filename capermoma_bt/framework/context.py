@@ -6,8 +6,9 @@ There are no globals: the robot, the world, the clock and the random generator t
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 

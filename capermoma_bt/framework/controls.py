@@ -10,7 +10,8 @@ introspection; the next tick of that child starts a new run all the same).
 
 from __future__ import annotations
 
-from typing import Any, Sequence as SequenceT
+from collections.abc import Sequence as SequenceT
+from typing import Any
 
 import py_trees
 from py_trees.behaviour import Behaviour

@@ -11,14 +11,13 @@ writers and readers must agree on its type. :class:`DataFlow` is mixed into the 
 from __future__ import annotations
 
 import difflib
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Iterable
 
 from capermoma_bt.framework.catalog import CONVERTERS, blackboard_ref, convert_literal
 from capermoma_bt.framework.control_specs import SUBTREE_RESERVED_ATTRS
 from capermoma_bt.framework.model import NodeModel, SourceLocation, TreeDefinition, TreeDocument
 from capermoma_bt.framework.tree_common import SCRIPT_ATTRS
-
 
 _LITERAL_HINTS = {
     "int": "write a whole number, e.g. 3",
@@ -59,12 +58,12 @@ class _Scope:
 
     number: int
     tree_id: str
-    parent: "_Scope | None"
+    parent: _Scope | None
     remap: dict[str, tuple[str, str, bool]] = field(default_factory=dict)  # key -> (kind, value, at_root)
     autoremap: bool = False
     call: NodeModel | None = None  # the SubTree element that made it
 
-    def root(self) -> "_Scope":
+    def root(self) -> _Scope:
         return self if self.parent is None else self.parent.root()
 
 

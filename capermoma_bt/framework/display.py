@@ -17,6 +17,12 @@ from capermoma_bt.framework.catalog import NodeCatalog
 from capermoma_bt.framework.control_specs import control_catalog
 from capermoma_bt.framework.model import NodeModel, TreeDefinition, TreeDocument
 from capermoma_bt.framework.treefile import write_text_atomic
+from capermoma_bt.lazy_modules import lazy_module
+
+# only a picture (.svg/.png/.pdf) needs matplotlib: `tree show` and `.dot` output do not import it
+mpl_backend_agg = lazy_module("matplotlib.backends.backend_agg")
+mpl_figure = lazy_module("matplotlib.figure")
+mpl_patches = lazy_module("matplotlib.patches")
 
 #: Picture formats :func:`write_graph` renders (besides ``.dot``).
 PICTURE_SUFFIXES = (".svg", ".png", ".pdf")
@@ -33,7 +39,7 @@ class _Shown:
 
     node: NodeModel
     kind: str | None
-    children: list["_Shown"] = field(default_factory=list)
+    children: list[_Shown] = field(default_factory=list)
     includes: str | None = None  # the tree a SubTree node expands into
     note: str | None = None      # why a SubTree is not expanded
     number: int = 0
@@ -244,7 +250,7 @@ class _Box:
     x: float = 0.0  # centre
     y: float = 0.0  # top
     span: float = 0.0
-    children: list["_Box"] = field(default_factory=list)
+    children: list[_Box] = field(default_factory=list)
 
 
 def _boxes(shown: _Shown, depth: int) -> _Box:
@@ -274,10 +280,6 @@ def _all(box: _Box) -> list[_Box]:
 
 
 def _draw(doc: TreeDocument, catalog: NodeCatalog, out_path: Path) -> None:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.patches import FancyBboxPatch, Rectangle
-
     main, others = _shown_trees(doc)
     roots = [(t, _expand(doc, t, catalog)) for t in ([main] if main else []) + others]
     roots = [(t, r) for t, r in roots if r is not None]
@@ -298,8 +300,8 @@ def _draw(doc: TreeDocument, catalog: NodeCatalog, out_path: Path) -> None:
     width = left - 3 * _GAP_X + 10
     height = layer_top[-1] + heights[-1] + 16
 
-    fig = Figure(figsize=(max(width, 200) / 72, max(height, 80) / 72), dpi=110)
-    FigureCanvasAgg(fig)
+    fig = mpl_figure.Figure(figsize=(max(width, 200) / 72, max(height, 80) / 72), dpi=110)
+    mpl_backend_agg.FigureCanvasAgg(fig)
     ax = fig.add_axes((0, 0, 1, 1))
     ax.set_xlim(0, max(width, 200))
     ax.set_ylim(max(height, 80), 0)
@@ -316,7 +318,7 @@ def _draw(doc: TreeDocument, catalog: NodeCatalog, out_path: Path) -> None:
         x1 = max(b.x + b.width / 2 for b in members) + pad
         y0 = min(b.y for b in members) - pad - 10
         y1 = max(b.y + b.height for b in members) + pad
-        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, linestyle="--", edgecolor="#777777",
+        ax.add_patch(mpl_patches.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, linestyle="--", edgecolor="#777777",
                                linewidth=0.8))
         ax.text(x0 + 4, y0 + 2, f"SubTree {box.shown.includes}", fontsize=_FONT - 1, color="#555555", va="top")
         return inner + 1
@@ -329,7 +331,7 @@ def _draw(doc: TreeDocument, catalog: NodeCatalog, out_path: Path) -> None:
             for c in b.children:
                 ax.plot([b.x, c.x], [b.y + b.height, c.y], color="#444444", linewidth=0.8, zorder=1)
         for b in _all(root):
-            ax.add_patch(FancyBboxPatch((b.x - b.width / 2, b.y), b.width, b.height,
+            ax.add_patch(mpl_patches.FancyBboxPatch((b.x - b.width / 2, b.y), b.width, b.height,
                                         boxstyle="round,pad=0,rounding_size=4",
                                         facecolor=_COLOURS.get(b.shown.kind, _COLOURS[None]),
                                         edgecolor="#333333", linewidth=0.8, zorder=2))

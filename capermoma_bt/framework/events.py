@@ -6,6 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+
 @dataclass
 class FailureRecord:
     node: str

@@ -5,6 +5,7 @@ Each class declares its ports and builds itself (:mod:`capermoma_bt.framework.no
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 from py_trees.common import Status
@@ -40,7 +41,6 @@ class SetBlackboard(Leaf):
     # output_key is required in tree files although an output port
     @classmethod
     def all_ports(cls) -> dict[str, Any]:
-        from dataclasses import replace
         ports = super().all_ports()
         ports["output_key"] = replace(ports["output_key"], required=True, value_from="value")
         return ports

@@ -10,8 +10,9 @@ children, and where in which file each node was written, so that validation can 
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import Any
 
 _ENTITY = re.compile(r"&(?:#[0-9]+|#x[0-9a-fA-F]+|[A-Za-z_][\w.-]*);")
 
@@ -55,7 +56,7 @@ class NodeModel:
     id: str
     name: str | None = None
     params: dict[str, str] = field(default_factory=dict)
-    children: list["NodeModel"] = field(default_factory=list)
+    children: list[NodeModel] = field(default_factory=list)
     location: SourceLocation | None = field(default=None, compare=False, repr=False)
     param_locations: dict[str, SourceLocation] = field(default_factory=dict, compare=False, repr=False)
     #: where each attribute's value starts, and its text as written in the file (XML entities not
@@ -102,7 +103,7 @@ class NodeModel:
         """The name shown to people: the instance name, else the type."""
         return self.name or self.id
 
-    def walk(self) -> Iterator["NodeModel"]:
+    def walk(self) -> Iterator[NodeModel]:
         """This node and all below it, depth first, in order."""
         yield self
         for child in self.children:

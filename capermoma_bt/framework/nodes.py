@@ -13,17 +13,58 @@ from __future__ import annotations
 
 from typing import Any
 
-from capermoma_bt.framework.controls import (AsyncFallback, AsyncSequence, Fallback, IfThenElse, Parallel, ParallelAll,
-                                             ReactiveFallback, ReactiveSequence, RecoveryNode, Sequence,
-                                             SequenceWithMemory, Switch2, Switch3, Switch4, Switch5, Switch6, TryCatch,
-                                             UtilitySelector, WhileDoElse, utility_of)
-from capermoma_bt.framework.decorators import (Delay, ForceFailure, ForceSuccess, Inverter, KeepRunningUntilFailure,
-                                               LoopBool, LoopDouble, LoopInt, LoopString, Precondition, Repeat,
-                                               RetryUntilSuccessful, RunOnce, SkipUnlessUpdated, SubTreeNode, Timeout,
-                                               WaitValueUpdate)
+from capermoma_bt.framework.controls import (
+    AsyncFallback,
+    AsyncSequence,
+    Fallback,
+    IfThenElse,
+    Parallel,
+    ParallelAll,
+    ReactiveFallback,
+    ReactiveSequence,
+    RecoveryNode,
+    Sequence,
+    SequenceWithMemory,
+    Switch2,
+    Switch3,
+    Switch4,
+    Switch5,
+    Switch6,
+    TryCatch,
+    UtilitySelector,
+    WhileDoElse,
+    utility_of,
+)
+from capermoma_bt.framework.decorators import (
+    Delay,
+    ForceFailure,
+    ForceSuccess,
+    Inverter,
+    KeepRunningUntilFailure,
+    LoopBool,
+    LoopDouble,
+    LoopInt,
+    LoopString,
+    Precondition,
+    Repeat,
+    RetryUntilSuccessful,
+    RunOnce,
+    SkipUnlessUpdated,
+    SubTreeNode,
+    Timeout,
+    WaitValueUpdate,
+)
 from capermoma_bt.framework.hookspecs import hookimpl
-from capermoma_bt.framework.leaves import (AlwaysFailure, AlwaysSuccess, Script, ScriptCondition, SetBlackboard, Sleep,
-                                           UnsetBlackboard, WasEntryUpdated)
+from capermoma_bt.framework.leaves import (
+    AlwaysFailure,
+    AlwaysSuccess,
+    Script,
+    ScriptCondition,
+    SetBlackboard,
+    Sleep,
+    UnsetBlackboard,
+    WasEntryUpdated,
+)
 
 #: Every built-in node type by its ID, in the order docs/tree-files.md lists them.
 BUILTIN_NODES: dict[str, type] = {

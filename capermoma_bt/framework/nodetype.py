@@ -37,7 +37,9 @@ BT.CPP parent does with a skipped child.
 
 from __future__ import annotations
 
-from typing import Any, Callable, ClassVar, Generator, Iterator, Mapping, Sequence as SequenceT
+from collections.abc import Callable, Generator, Iterator, Mapping
+from collections.abc import Sequence as SequenceT
+from typing import Any, ClassVar
 
 import py_trees
 from py_trees.behaviour import Behaviour

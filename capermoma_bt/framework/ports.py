@@ -8,8 +8,9 @@ writes a node's ports on the :class:`TreeBlackboard`, converting values to the d
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 from capermoma_bt.framework.catalog import CONVERTERS, PortSpec, convert_literal, type_name
 

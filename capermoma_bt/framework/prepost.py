@@ -21,7 +21,7 @@ and ``stop`` are wrapped on the instance, so the tick log and the view show the 
 
 from __future__ import annotations
 
-from typing import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status

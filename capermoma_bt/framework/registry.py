@@ -48,8 +48,9 @@ from __future__ import annotations
 import importlib.metadata as metadata
 import os
 import warnings
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any
 
 import pluggy
 

@@ -21,9 +21,10 @@ from __future__ import annotations
 
 import datetime as _dt
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import pluggy
 import py_trees

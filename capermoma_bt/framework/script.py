@@ -32,8 +32,9 @@ ints (``/`` always gives a float, as BT.CPP's doubles do); equality of floats al
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Protocol
+from typing import Any, Protocol
 
 __all__ = ["ScriptError", "ScriptRuntimeError", "Script", "ScriptEnv", "DictEnv", "compile_script", "truthy"]
 

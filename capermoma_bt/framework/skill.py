@@ -45,7 +45,8 @@ from __future__ import annotations
 
 import time
 import traceback
-from typing import Any, Callable, ClassVar, Iterable
+from collections.abc import Callable, Iterable
+from typing import Any, ClassVar
 
 import py_trees
 from py_trees.common import Status
@@ -53,8 +54,19 @@ from py_trees.common import Status
 from capermoma_bt.framework.catalog import NodeSpec, PortSpec
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.events import EventSink, summarize_value
-from capermoma_bt.framework.ports import (BUDGET_PORT, LAST_FAILURE_KEY, MISSING, Constant, InOutPort, InputPort, KeyRef,
-                                          OutputPort, PortError, Ports, TreeBlackboard)
+from capermoma_bt.framework.ports import (
+    BUDGET_PORT,
+    LAST_FAILURE_KEY,
+    MISSING,
+    Constant,
+    InOutPort,
+    InputPort,
+    KeyRef,
+    OutputPort,
+    PortError,
+    Ports,
+    TreeBlackboard,
+)
 
 #: The names skills and the framework take from here (ports and events live in their own modules).
 __all__ = [

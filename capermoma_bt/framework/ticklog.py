@@ -63,7 +63,7 @@ class TickLogWriter:
             self._file.close()
             self._file = None
 
-    def __enter__(self) -> "TickLogWriter":
+    def __enter__(self) -> TickLogWriter:
         return self
 
     def __exit__(self, *exc: Any) -> None:

@@ -8,8 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from capermoma_bt.errors import InputError, UserError, ValidationError
-from capermoma_bt.input_files import check_text, read_text
 from capermoma_bt.framework.model import SourceLocation, TreeDefinition, TreeDocument
+from capermoma_bt.input_files import check_text, read_text
 
 #: BehaviorTree.CPP v4 pre/post conditions. They hold scripts (:mod:`capermoma_bt.framework.script`):
 #: validation compiles them, the builder attaches them (:mod:`capermoma_bt.framework.prepost`).

@@ -17,12 +17,21 @@ always names the root (main tree) blackboard.
 
 from __future__ import annotations
 
-from typing import Iterable, Mapping
+from collections.abc import Iterable, Mapping
 
 from capermoma_bt.errors import ValidationError
 from capermoma_bt.framework.catalog import NodeCatalog, NodeSpec, PortSpec, blackboard_ref, convert_literal
 from capermoma_bt.framework.control_specs import SUBTREE_RESERVED_ATTRS
-from capermoma_bt.framework.dataflow import _LITERAL_HINTS, DataFlow, _example, _is_yaml, _Read, _what, _Write, close_match
+from capermoma_bt.framework.dataflow import (
+    _LITERAL_HINTS,
+    DataFlow,
+    _example,
+    _is_yaml,
+    _Read,
+    _what,
+    _Write,
+    close_match,
+)
 from capermoma_bt.framework.model import NodeModel, SourceLocation, TreeDefinition, TreeDocument
 from capermoma_bt.framework.nodes import BUILTIN_NODES
 from capermoma_bt.framework.script import Script, ScriptError, compile_script

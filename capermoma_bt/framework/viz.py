@@ -15,7 +15,8 @@ one record per tick, the end record. So a replay shows exactly what the run show
 from __future__ import annotations
 
 import time
-from typing import Any, Iterable, Protocol
+from collections.abc import Iterable
+from typing import Any, Protocol
 
 from rich.console import Console, Group
 from rich.live import Live

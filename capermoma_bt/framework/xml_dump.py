@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Iterable
-
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 from capermoma_bt.framework.catalog import NodeCatalog, repr_default
 from capermoma_bt.framework.control_specs import BTCPP_BUILTIN_IDS
-from capermoma_bt.framework.model import (BTCPP_FORMAT, ModelEntry, NodeModel, TreeDocument)
+from capermoma_bt.framework.model import BTCPP_FORMAT, ModelEntry, NodeModel, TreeDocument
 
 if TYPE_CHECKING:
     pass
 
 from capermoma_bt.framework.xml_io import DIRECTION_TAGS
+
 
 def _attr(value: str) -> str:
     escaped = (value.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")

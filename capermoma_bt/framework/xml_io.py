@@ -27,17 +27,36 @@ from __future__ import annotations
 import os
 import re
 import xml.sax
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Iterable
+from typing import TYPE_CHECKING
 
 import defusedxml.sax
 from defusedxml.common import DefusedXmlException, EntitiesForbidden, ExternalReferenceForbidden
 
 from capermoma_bt.errors import InputError
-from capermoma_bt.framework.model import (BTCPP_FORMAT, Include, ModelEntry, ModelPort, NodeModel, SourceLocation,
-                                          TreeDefinition, TreeDocument, TreePort)
-from capermoma_bt.framework.tree_common import (EXPLICIT_KIND_TAGS, MAX_TREE_DEPTH, add_tree, fail, finish,
-                                                input_failure, keeps_attribute, read_source, several_roots)
+from capermoma_bt.framework.model import (
+    BTCPP_FORMAT,
+    Include,
+    ModelEntry,
+    ModelPort,
+    NodeModel,
+    SourceLocation,
+    TreeDefinition,
+    TreeDocument,
+    TreePort,
+)
+from capermoma_bt.framework.tree_common import (
+    EXPLICIT_KIND_TAGS,
+    MAX_TREE_DEPTH,
+    add_tree,
+    fail,
+    finish,
+    input_failure,
+    keeps_attribute,
+    read_source,
+    several_roots,
+)
 from capermoma_bt.input_files import check_xml_encoding, gc_paused
 
 if TYPE_CHECKING:
@@ -65,7 +84,7 @@ class _Element:
     attrs: dict[str, str]
     location: SourceLocation
     attr_locations: dict[str, SourceLocation]
-    children: list["_Element"] = field(default_factory=list)
+    children: list[_Element] = field(default_factory=list)
     #: where each attribute's value starts, and its raw (undecoded) text, for errors inside scripts
     value_locations: dict[str, SourceLocation] = field(default_factory=dict)
     raw_values: dict[str, str] = field(default_factory=dict)
@@ -83,7 +102,7 @@ class _Builder(xml.sax.ContentHandler):
         self.root: _Element | None = None
         self.locator: Locator | None = None
 
-    def setDocumentLocator(self, locator: "Locator") -> None:  # noqa: N802 (SAX API)
+    def setDocumentLocator(self, locator: Locator) -> None:  # noqa: N802 (SAX API)
         self.locator = locator
 
     def here(self) -> SourceLocation:
@@ -121,7 +140,7 @@ class _Builder(xml.sax.ContentHandler):
             line_no, pos = line_no + 1, 0
         return found
 
-    def startElement(self, name: str, attrs: "AttributesImpl") -> None:  # noqa: N802 (SAX API)
+    def startElement(self, name: str, attrs: AttributesImpl) -> None:  # noqa: N802 (SAX API)
         location = self.here()
         if len(self._stack) >= MAX_XML_DEPTH:
             raise fail(location, f"elements nest more than {MAX_XML_DEPTH} levels deep",

@@ -11,8 +11,9 @@ a :class:`Pose2D` is named.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Mapping, Protocol, Sequence, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -29,7 +30,7 @@ class Pose2D:
         return np.array([self.x, self.y, self.theta], dtype=float)
 
     @classmethod
-    def from_string(cls, text: str) -> "Pose2D":
+    def from_string(cls, text: str) -> Pose2D:
         """``"x;y;theta"`` (theta may be left out), BehaviorTree.CPP's convertFromString convention, so a
         tree file may write a pose port as a literal: ``<MoveBase goal="1.0;2.0;0.5"/>``."""
         parts = [p.strip() for p in text.split(";")]
@@ -63,7 +64,7 @@ class CameraIntrinsics:
     def matrix(self) -> np.ndarray:
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
-    def scaled(self, width: int, height: int) -> "CameraIntrinsics":
+    def scaled(self, width: int, height: int) -> CameraIntrinsics:
         sx, sy = width / self.width, height / self.height
         return CameraIntrinsics(width, height, self.fx * sx, self.fy * sy, self.cx * sx, self.cy * sy,
                                 self.near, self.far)

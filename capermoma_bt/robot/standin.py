@@ -21,7 +21,7 @@ runner drives.
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -38,6 +38,8 @@ LASER_FOV = math.radians(270.0)
 LASER_INCREMENT = math.radians(0.25)
 LASER_RANGE_MAX = 20.0
 WALL_HEIGHT = 2.5
+#: Where the robot starts by default: the room's centre, facing +x.
+ORIGIN = Pose2D(0.0, 0.0, 0.0)
 
 _MOVING_JOINTS = tuple(j.name for j in hsr.JOINTS if j.type != "fixed" and j.name not in hsr.BASE_JOINTS)
 
@@ -90,7 +92,7 @@ class StandinRobot:
         start_time: initial sim time.
     """
 
-    def __init__(self, room_size: float = 6.0, start: Pose2D = Pose2D(0.0, 0.0, 0.0),
+    def __init__(self, room_size: float = 6.0, start: Pose2D = ORIGIN,
                  camera_size: tuple[int, int] = (160, 120), start_time: float = 0.0) -> None:
         self.room_size = float(room_size)
         self._time = float(start_time)

@@ -15,7 +15,6 @@ Example::
         assert result.outcome == "SUCCESS"
 """
 
-from capermoma_bt.testing.trees import (catalog_with, load_tree_text, run_snippet, standin_context, tree_xml,
-                                        write_tree)
+from capermoma_bt.testing.trees import catalog_with, load_tree_text, run_snippet, standin_context, tree_xml, write_tree
 
 __all__ = ["catalog_with", "load_tree_text", "run_snippet", "standin_context", "tree_xml", "write_tree"]

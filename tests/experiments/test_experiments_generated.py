@@ -34,7 +34,7 @@ def test_report_breaks_generated_results_down_by_world_feature(tmp_path):
     outcomes = [("success", "", True, ""), ("success", "", False, "place_unreachable: no base pose reaches it"),
                 ("failure", "unreachable: none of the 10 approach goals is reachable", False, ""),
                 ("success", "", True, "")]
-    for spec, (outcome, reason, placed, place_failure) in zip(specs, outcomes):
+    for spec, (outcome, reason, placed, place_failure) in zip(specs, outcomes, strict=True):
         metrics = {"grasped": outcome == "success", "placed": placed}
         if place_failure:
             metrics["place_failure"] = place_failure

@@ -4,9 +4,9 @@ import math
 import re
 from pathlib import Path
 
+import capermoma_fake_trial
 import pytest
 
-import capermoma_fake_trial
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments import campaign as cmp
 from capermoma_bt.experiments import report, thesis
@@ -62,7 +62,7 @@ def test_report_tables_and_figures_from_fake_campaigns(tmp_path):
     assert out == root / "REPORT.md"
     s1 = [r for r in exp1 if r.spec.world == "scenario1"]
     mean, std = report.mean_std([r.total.total_s for r in s1])
-    assert f"| Scenario 1 [oracle]: ours | 5 |" in text
+    assert "| Scenario 1 [oracle]: ours | 5 |" in text
     assert re.search(rf"\| Scenario 1 \[oracle\]: ours \| 5 \|.*\| {mean:.2f} ± {std:.2f} \|", text)
     assert "| Scenario 1 [oracle]: thesis | 5 | 1.03 ± 0.04 | 16.79 ± 6.32 | 5.81 ± 3.07 | 23.53 ± 11.98 | 50.25 ± 13.78 | " \
            "97.42 ± 21.89 |" in text

@@ -14,12 +14,12 @@ from pathlib import Path
 
 import pytest
 
+from capermoma_bt.app.cli_run import trial_options
 from capermoma_bt.cli import build_parser, main
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments import campaign as cmp
 from capermoma_bt.experiments import trial as trialmod
 from capermoma_bt.experiments.results import TrialSpec, load_result
-from capermoma_bt.app.cli_run import trial_options
 
 ROOT = Path(__file__).resolve().parents[2]
 TREE = str(ROOT / "trees" / "capermoma.xml")
@@ -193,7 +193,7 @@ def test_a_trial_moves_the_same_tick_for_tick_in_fresh_processes_on_a_loaded_mac
     stages = {stage for stage in ("mapping", "placement", "grasp") if ran.stages[stage].sim_s + ran.stages[stage].compute_s > 0}
     assert stages == {"mapping", "placement", "grasp"}, ran.stages
     assert all("state" in record for record in first)
-    for a, b in zip(first, second):
+    for a, b in zip(first, second, strict=False):  # the lengths are compared below, with a message
         assert a == b, f"the trajectories part at tick {a['tick']}"
     assert len(first) == len(second)
     assert again.metrics["trajectory_sha256"] == ran.metrics["trajectory_sha256"]

@@ -12,7 +12,8 @@ RecoveryNode and ReactiveFallback are built in.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence as SequenceT
+from collections.abc import Sequence as SequenceT
+from typing import Any
 
 from py_trees.behaviour import Behaviour
 

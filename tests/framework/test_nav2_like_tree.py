@@ -6,9 +6,8 @@ from __future__ import annotations
 
 import math
 
-import pytest
-
 import nav2_stub
+import pytest
 from tree_test_catalog import DATA
 
 from capermoma_bt.framework import registry

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 from py_trees.common import Status
+from test_nodes_semantics import Scripted, tick
 
 from capermoma_bt.framework import nodes
-
-from test_nodes_semantics import Scripted, tick
 
 S, F, R = Status.SUCCESS, Status.FAILURE, Status.RUNNING
 

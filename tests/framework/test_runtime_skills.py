@@ -12,8 +12,15 @@ from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.clock import SimClock
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.model import NodeModel, TreeDefinition, TreeDocument
-from capermoma_bt.framework.skill import (LAST_FAILURE_KEY, InputPort, OutputPort, PortError, Skill,
-                                          check_skill_class, summarize_value)
+from capermoma_bt.framework.skill import (
+    LAST_FAILURE_KEY,
+    InputPort,
+    OutputPort,
+    PortError,
+    Skill,
+    check_skill_class,
+    summarize_value,
+)
 
 
 def context(clock=None) -> SkillContext:

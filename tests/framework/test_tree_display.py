@@ -9,8 +9,8 @@ import defusedxml.ElementTree as SafeET
 import pytest
 from tree_test_catalog import DATA, fake_catalog
 
-from capermoma_bt.cli import main
 from capermoma_bt.app import cli_tree
+from capermoma_bt.cli import main
 from capermoma_bt.framework.display import render_text, to_dot, to_json, write_graph
 from capermoma_bt.framework.groot import tree_nodes_model_xml
 from capermoma_bt.framework.treefile import load_tree

@@ -123,7 +123,7 @@ def test_structured_literals_follow_convertfromstring():
             self.x, self.y = x, y
 
         @classmethod
-        def from_string(cls, text: str) -> "Point":
+        def from_string(cls, text: str) -> Point:
             x, y = (float(p) for p in text.split(";"))
             return cls(x, y)
 
