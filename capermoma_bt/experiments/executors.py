@@ -273,7 +273,7 @@ class RayExecutor(Executor):
         self.trial_fn, self.out, self.address, self.num_cpus = trial_fn, out, address, num_cpus
         self.ray = _import_ray()
         self._started = False
-        self._remote = None
+        self._remote: Any = None  # the Ray remote function, made in open()
         self._environment = worker_environment()
 
     def open(self) -> None:

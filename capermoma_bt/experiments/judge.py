@@ -92,7 +92,7 @@ def judge(built, result, observer: TrialObserver, context) -> tuple[str, str, di
     if places:
         metrics["placed"] = _target_in_region(session)
     mapped, offset = _mapped_object(session, context)
-    if mapped is not None:
+    if mapped is not None and offset is not None:  # both or neither
         metrics["mapped_object"] = mapped
         metrics["mapped_offset_m"] = round(offset, 4)
     for key, fn in (("base_contacts", "base_contacts"), ("object_displacement_m", "max_displacement")):

@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -242,7 +242,7 @@ def oracle_bound_for(session) -> dict[str, Any]:
         pose[:3, 3] = target - 0.06 * approach
         grasps.append(GraspCandidate(pose, 0.08, 1.0, approach, 1.0, {}))
     start = session.world.resolved.start
-    placement = place_base(grasps, default_map(), occupied, 0.05, origin, (start[0], start[1]), target_xyz=target)
+    placement = place_base(grasps, default_map(), occupied, 0.05, origin, (start[0], start[1]), target_xyz=cast("Sequence[float]", target))  # an array indexes as a sequence
     ranked = list(placement.ranked) or ([placement.best] if placement.best is not None else [])
     if not ranked:
         return {"oracle_error": f"no placement: {placement.reason}"}

@@ -70,7 +70,7 @@ EXP1: dict[str, ThesisGroup] = {
                  (1.02, 7.42, 7.01, 14.01, 53.27, 82.73), (1.01, 16.42, 2.60, 32.57, 64.37, 116.97),
                  (1.02, 15.34, 6.89, 13.53, 41.36, 78.15)], [_OK] * 5),
         dict(zip(STAGE_COLUMNS, (1.03, 16.79, 5.81, 23.53, 50.25, 97.42), strict=True)),
-        dict(zip(STAGE_COLUMNS, (0.04, 6.32, 3.07, 11.98, 13.78, 21.89)), strict=True)),
+        dict(zip(STAGE_COLUMNS, (0.04, 6.32, 3.07, 11.98, 13.78, 21.89), strict=True))),
     "scenario2": ThesisGroup(
         "Scenario 2", "Tables 5.3, 5.4", "scenario2", "full", "apple",
         _trials([(101.80, 2.45, 2.93, 14.48, 43.82, 165.47), (73.62, 23.33, 7.54, 0.44, 39.14, 144.07),
@@ -78,7 +78,7 @@ EXP1: dict[str, ThesisGroup] = {
                  (63.97, 22.34, 3.04, 30.77, 46.48, 166.60)],
                 [_OK, (False, "Object roll over"), (False, "Early gripper closing"), _OK, _OK]),
         dict(zip(STAGE_COLUMNS, (80.81, 15.44, 4.15, 19.69, 44.94, 165.04), strict=True)),
-        dict(zip(STAGE_COLUMNS, (33.22, 8.61, 1.92, 12.35, 5.86, 35.13)), strict=True)),
+        dict(zip(STAGE_COLUMNS, (33.22, 8.61, 1.92, 12.35, 5.86, 35.13), strict=True))),
     "scenario3": ThesisGroup(
         "Scenario 3", "Tables 5.5, 5.6", "scenario3", "full", "apple",
         _trials([(89.60, 10.90, 3.14, 23.13, 38.22, 165.00), (75.77, 54.76, 3.31, 10.71, 38.61, 183.16),
@@ -86,7 +86,7 @@ EXP1: dict[str, ThesisGroup] = {
                  (71.11, 59.35, 3.09, 20.30, 40.94, 194.80)],
                 [_OK, _OK, (False, "Wrong base placement"), _OK, _OK]),
         dict(zip(STAGE_COLUMNS, (101.15, 69.60, 5.76, 20.50, 42.64, 239.66), strict=True)),
-        dict(zip(STAGE_COLUMNS, (62.11, 42.99, 5.43, 7.87, 8.25, 110.61)), strict=True)),
+        dict(zip(STAGE_COLUMNS, (62.11, 42.99, 5.43, 7.87, 8.25, 110.61), strict=True))),
     "scenario4": ThesisGroup(
         "Scenario 4", "Tables 5.7, 5.8", "scenario4", "full", "apple",
         _trials([(91.79, 98.72, 6.17, 8.19, 208.71, 413.58), (121.58, 17.83, 6.79, 12.57, 39.94, 198.72),
@@ -96,7 +96,7 @@ EXP1: dict[str, ThesisGroup] = {
                  (False, "Instance ID problem and mapping fail"), _OK,
                  (False, "Instance ID problem and mapping fail")]),
         dict(zip(STAGE_COLUMNS, (114.79, 72.27, 4.91, 10.93, 72.48, 275.39), strict=True)),
-        dict(zip(STAGE_COLUMNS, (19.87, 42.51, 1.73, 4.49, 76.16, 83.40)), strict=True)),
+        dict(zip(STAGE_COLUMNS, (19.87, 42.51, 1.73, 4.49, 76.16, 83.40), strict=True))),
 }
 
 #: Experiment 2, ablation 1 (Table 5.9): gaze control disabled, scenario 2. The thesis gives times
@@ -108,7 +108,7 @@ ABLATION_NO_GAZE = ThesisGroup(
              (46.17, 20.19, 2.80, 11.94, 46.88, 127.98), (36.02, 128.52, 3.26, 9.93, 44.97, 222.70),
              (72.98, 47.14, 7.05, 27.53, 56.79, 211.51)], [(True, "not reported")] * 5),
     dict(zip(STAGE_COLUMNS, (56.62, 85.90, 4.80, 17.09, 45.70, 210.12), strict=True)),
-    dict(zip(STAGE_COLUMNS, (15.19, 51.26, 1.71, 6.70, 6.65, 52.02)), strict=True))
+    dict(zip(STAGE_COLUMNS, (15.19, 51.26, 1.71, 6.70, 6.65, 52.02), strict=True)))
 ABLATION_NO_GAZE_OUTCOMES_KNOWN = False
 
 #: Experiment 2, ablation 2 (Table 5.10): reachability analysis disabled, scenario 2. Outcomes only.

@@ -26,19 +26,21 @@ shared by every tree in a process (see :mod:`capermoma_bt.framework.skill`).
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import py_trees
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
-from capermoma_bt.errors import UserError, ValidationError
+from capermoma_bt.errors import UserError
 from capermoma_bt.framework import nodes
 from capermoma_bt.framework.catalog import QUALIFIER, NodeCatalog, NodeSpec, blackboard_ref, convert_literal
 from capermoma_bt.framework.context import SkillContext
+from capermoma_bt.framework.decorators import SubTreeNode
 from capermoma_bt.framework.events import EventSink
 from capermoma_bt.framework.model import AUTOREMAP_ATTR, SUBTREE_ID_ATTR, NodeModel, TreeDocument
 from capermoma_bt.framework.nodetype import NodeBuild, TreeNode
@@ -153,10 +155,7 @@ CONDITION_ATTRS = frozenset({"_skipIf", "_failureIf", "_successIf", "_while", "_
 
 
 def _run_validation(doc: TreeDocument, catalog: NodeCatalog, external: Mapping[str, str] | None = None) -> None:
-    result = check(doc, catalog, external_values=external) if external else check(doc, catalog)
-    problems = list(result) if isinstance(result, (list, tuple)) else list(getattr(result, "errors", []) or [])
-    if problems:
-        raise ValidationError([str(p) for p in problems])
+    check(doc, catalog, external_values=external or None)  # raises ValidationError listing every problem
 
 
 class ScopeEnv:
@@ -209,7 +208,7 @@ class _Builder:
 
     # ---- helpers -----------------------------------------------------------------------------------
     def spec(self, model: NodeModel) -> NodeSpec:
-        spec = self.catalog.get(model.id)
+        spec: NodeSpec | None = self.catalog.get(model.id)
         if spec is None:
             raise UserError(unknown_node_message(model, self.catalog), where=_where(model))
         n = len(model.children)
@@ -219,8 +218,8 @@ class _Builder:
 
     def class_of(self, model: NodeModel, spec: NodeSpec) -> type | None:
         if QUALIFIER in model.id and spec.cls is not None:
-            return spec.cls  # a qualified ID names one distribution's class
-        return self.classes.get(model.id) or spec.cls
+            return cast(type, spec.cls)  # a qualified ID names one distribution's class
+        return cast("type | None", self.classes.get(model.id) or spec.cls)
 
     def key_of(self, text: str, scope: Scope, port: str) -> str:
         """The absolute key a ``BlackboardKey`` port names (``key`` or ``{key}``)."""
@@ -272,7 +271,7 @@ class _Builder:
               tree_id: str, skip_status: Status = Status.SUCCESS) -> Behaviour:
         spec = self.spec(model)
         info_index = len(self.infos)
-        self.infos.append(None)  # type: ignore[arg-type] - placeholder keeps depth-first order
+        self.infos.append(None)  # type: ignore[arg-type]  # a placeholder keeps the depth-first order
 
         if model.is_subtree:
             behaviour = self.build_subtree(model, scope, path, depth, spec)
@@ -295,7 +294,7 @@ class _Builder:
         if conditions:
             scripts = {name: compile_attribute(model, name, text, self.enums) for name, text in conditions.items()}
             attach_conditions(behaviour, scripts, ScopeEnv(scope, self.blackboard, path), skip_status=skip_status,
-                              on_error=lambda reason, p=path: self.events.failure(p, reason))
+                              on_error=functools.partial(self.events.failure, path))
         self.infos[info_index] = NodeInfo(path, model, tree_id, kind, depth, parent, behaviour)
         return behaviour
 
@@ -313,7 +312,7 @@ class _Builder:
 
     def build_skill(self, model: NodeModel, scope: Scope, path: str, spec: NodeSpec,
                     cls: type[Skill] | None = None) -> Behaviour:
-        cls = cls or self.classes[model.id]  # type: ignore[assignment]
+        cls = cls or self.classes[model.id]
         ports = Ports(cls.all_ports(), self.bindings(model, scope, spec), self.blackboard, path)
         skill = cls()
         skill.bind(name=label_of(model), path=path, ports=ports, events=self.events, context=self.context)
@@ -343,7 +342,8 @@ class _Builder:
                           where=_where(model))
         build.enums = self.enums  # type: ignore[attr-defined]
         try:
-            return cls.create(build)  # type: ignore[attr-defined]
+            behaviour: Behaviour = cls.create(build)  # type: ignore[attr-defined]
+            return behaviour
         except UserError:
             raise
         except (ValueError, TypeError) as err:
@@ -390,7 +390,7 @@ class _Builder:
                                path, depth + 1, tree_id)
         finally:
             self.stack.pop()
-        return nodes.SubTreeNode(label_of(model), child, subtree_id=tree_id)
+        return SubTreeNode(label_of(model), child, subtree_id=tree_id)
 
 
 def build_tree(doc: TreeDocument, catalog: NodeCatalog, skills: Mapping[str, type],

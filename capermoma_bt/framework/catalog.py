@@ -8,7 +8,7 @@ validated without building anything.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -111,7 +111,7 @@ def type_name(tp: Any) -> str:
         return "any"
     name = getattr(tp, "__name__", None)
     if name and not getattr(tp, "__args__", None):
-        return name
+        return str(name)
     return str(tp).replace("typing.", "")
 
 
@@ -275,7 +275,7 @@ class NodeCatalog(Mapping[str, NodeSpec]):
         dist, _, bare = node_id.rpartition(QUALIFIER)
         return self._qualified.get((normalize_dist(dist), bare))
 
-    def get(self, key: str, default: Any = None) -> Any:  # type: ignore[override]
+    def get(self, key: str, default: Any = None) -> Any:
         if key in self._specs:
             return self._specs[key]
         found = self.qualified(key) if isinstance(key, str) else None
@@ -285,12 +285,12 @@ class NodeCatalog(Mapping[str, NodeSpec]):
         return isinstance(key, str) and self.get(key) is not None
 
     def __getitem__(self, key: str) -> NodeSpec:
-        found = self.get(key)
+        found: NodeSpec | None = self.get(key)
         if found is None:
             raise KeyError(key)
         return found
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[str]:
         return iter(self._specs)
 
     def __len__(self) -> int:

@@ -25,8 +25,8 @@ class Simulation(Protocol):
     def now(self) -> float:
         """Sim time, seconds."""
 
-    def step(self, dt: float) -> None:
-        """Advance physics / kinematics by ``dt`` seconds of sim time."""
+    def step(self, dt: float) -> object:
+        """Advance physics / kinematics by ``dt`` seconds of sim time (what it returns is ignored)."""
 
 
 class SimClock:

@@ -13,8 +13,9 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
-from capermoma_bt.framework.catalog import CONVERTERS, blackboard_ref, convert_literal
+from capermoma_bt.framework.catalog import CONVERTERS, NodeCatalog, blackboard_ref, convert_literal
 from capermoma_bt.framework.control_specs import SUBTREE_RESERVED_ATTRS
 from capermoma_bt.framework.model import NodeModel, SourceLocation, TreeDefinition, TreeDocument
 from capermoma_bt.framework.tree_common import SCRIPT_ATTRS
@@ -67,7 +68,8 @@ class _Scope:
         return self if self.parent is None else self.parent.root()
 
 
-_Key = tuple  # ("bb", scope number, key) or ("const", value)
+#: ("bb", scope number, key) or ("const", value)
+_Key = tuple[Any, ...]
 
 
 @dataclass
@@ -94,6 +96,24 @@ class _Read:
 class DataFlow:
     """Data-flow checks (mixed into the validator: it provides ``doc``, ``catalog``, ``add``,
     ``external_keys``, ``external_values``, ``writes``, ``reads``, ``cyclic`` and ``_script_writes``)."""
+
+    # what the validator provides (declared here so that the checks below are typed)
+    doc: TreeDocument
+    catalog: NodeCatalog
+    external_keys: list[str]
+    external_values: dict[str, str]
+    writes: list[_Write]
+    reads: list[_Read]
+    cyclic: set[str]
+    _scopes: int
+
+    def add(self, location: SourceLocation | None, message: str, hint: str = "") -> None:
+        """Report a problem (the validator's)."""
+        raise NotImplementedError
+
+    def _script_writes(self, text: str) -> list[tuple[str, bool]]:
+        """The keys a script writes, each with whether it is written at the root (the validator's)."""
+        raise NotImplementedError
 
     # ----------------------------------------------------------------------------------- data flow
 

@@ -282,10 +282,10 @@ def _all(box: _Box) -> list[_Box]:
 def _draw(doc: TreeDocument, catalog: NodeCatalog, out_path: Path) -> None:
     main, others = _shown_trees(doc)
     roots = [(t, _expand(doc, t, catalog)) for t in ([main] if main else []) + others]
-    roots = [(t, r) for t, r in roots if r is not None]
-    if not roots:
+    shown = [(t, r) for t, r in roots if r is not None]
+    if not shown:
         raise UserError(f"{doc.source or 'tree'}: has no nodes to draw")
-    boxes = [(t, _boxes(r, 0)) for t, r in roots]
+    boxes = [(t, _boxes(r, 0)) for t, r in shown]
     depth = max(b.depth for _, root in boxes for b in _all(root)) + 1
     heights = [0.0] * depth
     for _, root in boxes:

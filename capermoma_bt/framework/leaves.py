@@ -106,8 +106,8 @@ class ScriptCondition(_Scripted):
 
     def update(self) -> Status:
         try:
-            return Status.SUCCESS if self.run_script().test(self.build_info.script_env) \
-                else Status.FAILURE  # type: ignore[union-attr]
+            env = self.build_info.script_env if self.build_info is not None else None
+            return Status.SUCCESS if self.run_script().test(env) else Status.FAILURE
         except (ScriptRuntimeError, ValueError, TypeError) as err:
             return self.fail_reason(f"script: {err}")
 

@@ -166,7 +166,8 @@ class TreeNode:
             node = cls(build.name)  # type: ignore[call-arg]
         node.attach(build)
         node.check()
-        return node
+        behaviour: Behaviour = node  # type: ignore[assignment]  # a TreeNode class is also a Behaviour (check_node_class)
+        return behaviour
 
     def attach(self, build: NodeBuild) -> None:
         """Bind the instance to the tree: ports, clock, events, path (the builder calls this)."""
@@ -179,7 +180,7 @@ class TreeNode:
     def init_ports(self, values: Mapping[str, Any], *, blackboard: TreeBlackboard | None = None,
                    now: NowFn | None = None, events: EventSink | None = None, path: str | None = None) -> None:
         """Bind ports to values given in code (the constructors' keyword arguments)."""
-        self.path = path or getattr(self, "name", type(self).__name__)
+        self.path = path or str(getattr(self, "name", type(self).__name__))
         self.bound = ports_from_values(self.all_ports(), values, blackboard, self.path)
         self.events = events
         self.now = now or _zero
@@ -202,7 +203,7 @@ class TreeNode:
 
     def fail_reason(self, reason: str) -> Status:
         """Record why the node failed (tick log, view) and return FAILURE."""
-        self.feedback_message = reason  # type: ignore[attr-defined]
+        self.feedback_message = reason
         if self.events is not None:
             self.events.failure(self.path, reason, sim_time=self.now())
         return Status.FAILURE
@@ -236,7 +237,7 @@ class Control(_Generator, TreeNode, py_trees.composites.Composite):
 
     kind = "Control"
     min_children = 1
-    max_children = None
+    max_children: ClassVar[int | None] = None
 
     def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
         py_trees.composites.Composite.__init__(self, name=name, children=list(children or []))

@@ -129,7 +129,8 @@ def _lex(text: str) -> list[_Token]:
 
 # ------------------------------------------------------------------------------------------ AST
 
-Node = tuple  # (kind, offset, ...) - small tuples keep the evaluator short
+#: (kind, offset, ...): small tuples keep the evaluator short
+Node = tuple[Any, ...]
 
 _ASSIGN = {":=", "=", "+=", "-=", "*=", "/="}
 _COMPARE = {"==", "!=", "<", "<=", ">", ">="}
@@ -232,7 +233,7 @@ class _Parser:
 
     def group(self) -> Node:
         """Math (``+ - .. * /``) or bitwise (``| ^ &``) operators, not both without parentheses."""
-        self._families: dict[str, int] = {}
+        self._families = {}
         node = self.level(_MATH_SUM | _BIT_OR, lambda: self.level(_MATH_PRODUCT | _BIT_AND, self.prefix))
         if len(self._families) > 1:
             raise ScriptError("math and bitwise operators do not mix without parentheses",
@@ -364,8 +365,8 @@ def _compare(op: str, left: Any, right: Any) -> bool:
     if op in ("==", "!="):
         same = abs(a - b) <= _FLOAT_EPS if isinstance(a, (int, float)) and (isinstance(a, float) or isinstance(b, float)) \
             else a == b
-        return same if op == "==" else not same
-    return {"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b}[op]
+        return bool(same if op == "==" else not same)
+    return bool({"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b}[op])
 
 
 @dataclass(frozen=True)

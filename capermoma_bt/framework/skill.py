@@ -320,7 +320,8 @@ class SkillNode(py_trees.behaviour.Behaviour):
             return self.skill.fail("a Condition must not return RUNNING")
         if result == Status.FAILURE and self.skill.failure_reason:
             self.feedback_message = self.skill.failure_reason
-        return result
+        status: Status = result  # checked above: one of the three
+        return status
 
     def terminate(self, new_status: Status) -> None:
         # py_trees also "stops" idle or finished nodes when it resets a branch (new_status INVALID);

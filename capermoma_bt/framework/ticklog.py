@@ -30,6 +30,7 @@ Lines, in order (``type`` tells them apart):
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -92,7 +93,9 @@ _STR_OR_NONE = (lambda v: v is None or isinstance(v, str), "a string")
 _NUMBER = (_is_number, "a number")
 _INT = (lambda v: isinstance(v, int) and not isinstance(v, bool), "a whole number")
 _STR = (lambda v: isinstance(v, str), "a string")
-_ITEM_FIELDS: dict[str, dict[str, tuple]] = {
+#: A field's check: (is the value fine, what it must be).
+_Check = tuple[Callable[[Any], bool], str]
+_ITEM_FIELDS: dict[str, dict[str, _Check]] = {
     "changes": {"node": _STR, "from": _STR, "to": _STR},
     "writes": {"key": _STR},
     "failures": {"node": _STR, "reason": _STR},
@@ -101,7 +104,7 @@ _ITEM_FIELDS: dict[str, dict[str, tuple]] = {
 _NODE_FIELDS = {"path": _STR, "label": _STR, "id": _STR}
 
 
-def _check_fields(record: dict[str, Any], fields: dict[str, tuple], required: tuple[str, ...], what: str) -> str | None:
+def _check_fields(record: dict[str, Any], fields: dict[str, _Check], required: tuple[str, ...], what: str) -> str | None:
     for key in required:
         if key not in record:
             return f"{what} has no '{key}'"

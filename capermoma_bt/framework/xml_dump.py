@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
-from capermoma_bt.framework.catalog import NodeCatalog, repr_default
+from capermoma_bt.framework.catalog import NodeCatalog, NodeSpec, repr_default
 from capermoma_bt.framework.control_specs import BTCPP_BUILTIN_IDS
 from capermoma_bt.framework.model import BTCPP_FORMAT, ModelEntry, NodeModel, TreeDocument
 
@@ -56,7 +56,7 @@ def _port_element(tag: str, pairs: list[tuple[str, str | None]], description: st
     return f"{pad}<{tag}{_attrs(pairs)}/>"
 
 
-def node_model_entries(specs: Iterable, depth: int) -> list[str]:
+def node_model_entries(specs: Iterable[NodeSpec], depth: int) -> list[str]:
     """``<Action ID=...>`` entries with their port elements, for a TreeNodesModel."""
     pad = "  " * depth
     out: list[str] = []

@@ -29,7 +29,7 @@ import re
 import xml.sax
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, overload
 
 import defusedxml.sax
 from defusedxml.common import DefusedXmlException, EntitiesForbidden, ExternalReferenceForbidden
@@ -107,7 +107,7 @@ class _Builder(xml.sax.ContentHandler):
 
     def here(self) -> SourceLocation:
         assert self.locator is not None
-        return SourceLocation(self._source, self.locator.getLineNumber(), self.locator.getColumnNumber() + 1)
+        return SourceLocation(self._source, self.locator.getLineNumber() or 0, (self.locator.getColumnNumber() or 0) + 1)
 
     def _attribute_locations(self, start: SourceLocation, names: Iterable[str],
                              values: dict[str, tuple[SourceLocation, str]] | None = None
@@ -191,7 +191,8 @@ def _parse(text: str, source: str) -> _Element:
         defusedxml.sax.parseString(text.encode("utf-8"), builder, forbid_dtd=False, forbid_entities=True,
                                    forbid_external=True)
     except xml.sax.SAXParseException as err:
-        where = SourceLocation(source, err.getLineNumber(), (err.getColumnNumber() or 0) + 1)
+        where: SourceLocation | None = SourceLocation(source, err.getLineNumber() or 0,
+                                                      (err.getColumnNumber() or 0) + 1)
         raise fail(where, f"malformed XML: {err.getMessage()}", "fix the XML syntax there") from None
     except EntitiesForbidden as err:
         where = _entity_declaration(text, source, err.name) or (builder.here() if builder.locator else None)
@@ -240,6 +241,10 @@ def _escape_bare_ampersands(text: str) -> tuple[str, dict[int, list[int]]]:
 
 def _restore_columns(doc: TreeDocument, moved: dict[int, list[int]], original: str) -> None:
     """Move every location of ``doc`` back over the ``&amp;`` inserted by :func:`_escape_bare_ampersands`."""
+    @overload
+    def back(loc: SourceLocation) -> SourceLocation: ...
+    @overload
+    def back(loc: None) -> None: ...
     def back(loc: SourceLocation | None) -> SourceLocation | None:
         if loc is None or loc.line not in moved:
             return loc
@@ -341,10 +346,9 @@ def _include(element: _Element) -> Include:
 
 def _tree(element: _Element, doc: TreeDocument, comments: list[tuple[int, str]] | None = None,
           anonymous: int = 0) -> TreeDefinition:
-    tree_id = element.attrs.get("ID")
-    unnamed = not tree_id
-    if unnamed:  # BT.CPP accepts it: the tree is named BehaviorTree_0, BehaviorTree_1, ...
-        tree_id = ANONYMOUS_TREE.format(anonymous)
+    unnamed = not element.attrs.get("ID")
+    # BT.CPP accepts a tree without ID: it is named BehaviorTree_0, BehaviorTree_1, ...
+    tree_id = element.attrs.get("ID") or ANONYMOUS_TREE.format(anonymous)
     roots = [_node(child, comments) for child in element.children]
     if len(roots) > 1:
         several_roots(doc, tree_id, len(roots), roots[1].location)
