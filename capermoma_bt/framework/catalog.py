@@ -162,6 +162,12 @@ class PortSpec:
                 "required": self.required, "description": self.description}
 
 
+def first_doc_line(obj: object) -> str:
+    """The first line of ``obj``'s docstring (a node class's one-line description), or ``""``."""
+    doc = (getattr(obj, "__doc__", None) or "").strip()
+    return doc.splitlines()[0].strip() if doc else ""
+
+
 def repr_default(value: Any) -> str:
     """A default as a tree-file literal (``true``, ``0.5``, ``1;2;3``)."""
     if isinstance(value, bool):

@@ -11,7 +11,7 @@ introspection; the next tick of that child starts a new run all the same).
 from __future__ import annotations
 
 from collections.abc import Sequence as SequenceT
-from typing import Any
+from typing import Any, ClassVar
 
 import py_trees
 from py_trees.behaviour import Behaviour
@@ -23,46 +23,42 @@ from capermoma_bt.framework.skill import InputPort, TreeBlackboard
 # ------------------------------------------------------------------------- py_trees' own composites
 
 
-class Sequence(TreeNode, py_trees.composites.Sequence):
+class _PyTreesComposite(TreeNode):
+    """BT.CPP's sequences and fallbacks on py_trees' own composites: they differ in py_trees' ``memory`` only."""
+
+    kind, min_children, max_children = "Control", 1, None
+    #: py_trees' memory flag: True resumes at a RUNNING child, False starts from the first child every tick
+    remembers: ClassVar[bool] = True
+
+    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
+        super().__init__(name=name, memory=self.remembers, children=list(children or []))  # type: ignore[call-arg]
+        self.init_ports({})
+
+
+class Sequence(_PyTreesComposite, py_trees.composites.Sequence):
     """Tick children in order; remembers a RUNNING child and resumes there; any FAILURE restarts from the first child next time."""
 
-    kind, min_children, max_children = "Control", 1, None
-
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
-        super().__init__(name=name, memory=True, children=list(children or []))
-        self.init_ports({})
+    remembers = True
 
 
-class ReactiveSequence(TreeNode, py_trees.composites.Sequence):
+class ReactiveSequence(_PyTreesComposite, py_trees.composites.Sequence):
     """Tick children in order from the first one on every tick; a FAILURE or RUNNING stops the pass and halts the children after it."""
 
-    kind, min_children, max_children = "Control", 1, None
-
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
-        super().__init__(name=name, memory=False, children=list(children or []))
-        self.init_ports({})
+    remembers = False
 
 
-class Fallback(TreeNode, py_trees.composites.Selector):
+class Fallback(_PyTreesComposite, py_trees.composites.Selector):
     """Try children in order until one succeeds; remembers a RUNNING child and resumes there."""
 
-    kind, min_children, max_children = "Control", 1, None
+    remembers = True
     skipped_child_status = Status.FAILURE
 
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
-        super().__init__(name=name, memory=True, children=list(children or []))
-        self.init_ports({})
 
-
-class ReactiveFallback(TreeNode, py_trees.composites.Selector):
+class ReactiveFallback(_PyTreesComposite, py_trees.composites.Selector):
     """Try children in order from the first one on every tick; a SUCCESS or RUNNING stops the pass and halts the children after it."""
 
-    kind, min_children, max_children = "Control", 1, None
+    remembers = False
     skipped_child_status = Status.FAILURE
-
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
-        super().__init__(name=name, memory=False, children=list(children or []))
-        self.init_ports({})
 
 
 # ------------------------------------------------------------------------- written here

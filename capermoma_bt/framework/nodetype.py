@@ -45,7 +45,7 @@ import py_trees
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
-from capermoma_bt.framework.catalog import KINDS, NodeSpec, PortSpec, convert_literal
+from capermoma_bt.framework.catalog import KINDS, NodeSpec, PortSpec, convert_literal, first_doc_line
 from capermoma_bt.framework.script import Script, ScriptEnv
 from capermoma_bt.framework.skill import Constant, EventSink, KeyRef, Ports, Skill, TreeBlackboard, check_skill_class
 
@@ -144,8 +144,8 @@ class TreeNode:
 
     @classmethod
     def description(cls) -> str:
-        doc = (cls.__doc__ or "").strip()
-        return doc.splitlines()[0].strip() if doc else ""
+        """The first line of the class's docstring."""
+        return first_doc_line(cls)
 
     @classmethod
     def spec(cls, node_id: str | None = None, *, distribution: str = "", version: str = "") -> NodeSpec:

@@ -51,7 +51,7 @@ from typing import Any, ClassVar
 import py_trees
 from py_trees.common import Status
 
-from capermoma_bt.framework.catalog import NodeSpec, PortSpec
+from capermoma_bt.framework.catalog import NodeSpec, PortSpec, first_doc_line
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.events import EventSink, summarize_value
 from capermoma_bt.framework.ports import (
@@ -125,8 +125,8 @@ class Skill:
 
     @classmethod
     def description(cls) -> str:
-        doc = (cls.__doc__ or "").strip()
-        return doc.splitlines()[0].strip() if doc else ""
+        """The first line of the class's docstring."""
+        return first_doc_line(cls)
 
     @classmethod
     def spec(cls, node_id: str | None = None, *, distribution: str = "", version: str = "") -> NodeSpec:
