@@ -42,12 +42,19 @@ def world_context(world: str, *, seed: int, gui: bool = False) -> tuple[SkillCon
         session_module = sim_session.load()
     except ModuleNotFoundError as err:
         if err.name in ("capermoma_bt.sim.session", "capermoma_bt.sim"):
-            raise UserError(f"--world {world}: the simulator (capermoma_bt.sim.session) is not installed in "
-                            f"this version; run without --world to use the stand-in robot") from None
+            raise UserError(
+                f"--world {world}: the simulator (capermoma_bt.sim.session) is not installed in "
+                f"this version; run without --world to use the stand-in robot"
+            ) from None
         raise UserError(f"--world {world}: the simulator could not be imported: {err}") from None
     opened = session_module.open_session(world, seed=seed, gui=gui)
     if isinstance(opened, tuple):
         return opened
-    context = SkillContext(robot=opened.robot, clock=opened, world=getattr(opened, "world", None),
-                           rng=np.random.default_rng(seed), params={"seed": seed, "world": world})
+    context = SkillContext(
+        robot=opened.robot,
+        clock=opened,
+        world=getattr(opened, "world", None),
+        rng=np.random.default_rng(seed),
+        params={"seed": seed, "world": world},
+    )
     return context, opened

@@ -60,6 +60,7 @@ _PROJECT_ROOT = Path(__file__).resolve().parents[2]
 # names -> files
 # ---------------------------------------------------------------------------------------------
 
+
 def _search_dirs(sub: str) -> list[Path]:
     return [Path.cwd() / sub, _PROJECT_ROOT / sub]
 
@@ -106,11 +107,13 @@ def default_validate_spec(spec: TrialSpec) -> None:
     if not Path(spec.tree).is_file():
         raise UserError(f"tree file {spec.tree} not found; give a tree name from trees/ or a path", where=where)
     if default_resolve_world(spec.world) is None:
-        raise UserError(f"unknown world {spec.world!r}; give a name from sim_worlds/ ({', '.join(SCENARIOS)}) "
-                        "or a path to a world file", where=where)
+        raise UserError(
+            f"unknown world {spec.world!r}; give a name from sim_worlds/ ({', '.join(SCENARIOS)}) "
+            "or a path to a world file",
+            where=where,
+        )
     if not 0 <= spec.pose < POSES_PER_SCENARIO:
-        raise UserError(f"pose {spec.pose} out of range; poses count from 0 to {POSES_PER_SCENARIO - 1}",
-                        where=where)
+        raise UserError(f"pose {spec.pose} out of range; poses count from 0 to {POSES_PER_SCENARIO - 1}", where=where)
     if spec.object_label is not None and spec.object_label not in KNOWN_OBJECTS:
         raise UserError(f"unknown object {spec.object_label!r}; known: {', '.join(KNOWN_OBJECTS)}", where=where)
 
@@ -118,6 +121,7 @@ def default_validate_spec(spec: TrialSpec) -> None:
 # ---------------------------------------------------------------------------------------------
 # the registry
 # ---------------------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class BuildContext:
@@ -172,11 +176,13 @@ def register_campaign(name: str, help: str) -> Callable[[CampaignBuilder], Campa
     Raises:
         ValueError: the name is taken (two campaigns may not share one).
     """
+
     def add(build: CampaignBuilder) -> CampaignBuilder:
         if name in REGISTRY:
             raise ValueError(f"campaign {name!r} is registered twice")
         REGISTRY[name] = CampaignDef(name=name, help=help, build=build)
         return build
+
     return add
 
 
@@ -201,12 +207,29 @@ def trial_seed(base_seed: int, key: str) -> int:
     return int(state[0] & 0x7FFFFFFF)
 
 
-def _spec(campaign: str, variant: str, world: str, pose: int, obj: str, rep: int, base_seed: int,
-          resolve_tree: Callable[[str], str], options: dict[str, Any]) -> TrialSpec:
+def _spec(
+    campaign: str,
+    variant: str,
+    world: str,
+    pose: int,
+    obj: str,
+    rep: int,
+    base_seed: int,
+    resolve_tree: Callable[[str], str],
+    options: dict[str, Any],
+) -> TrialSpec:
     key = f"{world}-pose{pose}-{obj}-r{rep}"
-    return TrialSpec(campaign=campaign, trial_id=f"{world}-pose{pose}-{obj}-{variant}-r{rep}",
-                     tree=resolve_tree(VARIANT_TREES[variant]), world=world, pose=pose, object_label=obj,
-                     seed=trial_seed(base_seed, key), variant=variant, options=dict(options))
+    return TrialSpec(
+        campaign=campaign,
+        trial_id=f"{world}-pose{pose}-{obj}-{variant}-r{rep}",
+        tree=resolve_tree(VARIANT_TREES[variant]),
+        world=world,
+        pose=pose,
+        object_label=obj,
+        seed=trial_seed(base_seed, key),
+        variant=variant,
+        options=dict(options),
+    )
 
 
 def build_campaign(
@@ -243,31 +266,51 @@ def build_campaign(
     campaign = REGISTRY.get(name)
     if campaign is None:
         raise UserError(f"unknown campaign {name!r}; choose one of {', '.join(REGISTRY)}")
-    return campaign.build(BuildContext(trials=trials, seed=seed, resolve_tree=resolve, include_reference=include_reference,
-                                       options=opts, worlds_dir=worlds_dir))
+    return campaign.build(
+        BuildContext(
+            trials=trials,
+            seed=seed,
+            resolve_tree=resolve,
+            include_reference=include_reference,
+            options=opts,
+            worlds_dir=worlds_dir,
+        )
+    )
 
 
 # ---------------------------------------------------------------------------------------------
 # the built-in campaigns (registration order is the order ``capermoma bench --help`` lists them)
 # ---------------------------------------------------------------------------------------------
 
+
 @register_campaign("exp1", "4 scenarios x 5 poses")
 def _exp1(ctx: BuildContext) -> list[TrialSpec]:
-    return [ctx.spec("exp1", "full", world, pose, "apple", rep)
-            for world in SCENARIOS for pose in range(POSES_PER_SCENARIO) for rep in ctx.reps]
+    return [
+        ctx.spec("exp1", "full", world, pose, "apple", rep)
+        for world in SCENARIOS
+        for pose in range(POSES_PER_SCENARIO)
+        for rep in ctx.reps
+    ]
 
 
 @register_campaign("exp2", "ablations on scenario 2")
 def _exp2(ctx: BuildContext) -> list[TrialSpec]:
     variants = ["no_gaze", "no_reachability"] + (["full"] if ctx.include_reference else [])
-    return [ctx.spec("exp2", variant, "scenario2", pose, "apple", rep)
-            for variant in variants for pose in range(POSES_PER_SCENARIO) for rep in ctx.reps]
+    return [
+        ctx.spec("exp2", variant, "scenario2", pose, "apple", rep)
+        for variant in variants
+        for pose in range(POSES_PER_SCENARIO)
+        for rep in ctx.reps
+    ]
 
 
 @register_campaign("exp3", "mustard bottle and coffee cup on scenario 2, pose index 2")
 def _exp3(ctx: BuildContext) -> list[TrialSpec]:
-    return [ctx.spec("exp3", "full", "scenario2", EXP3_POSE, obj, rep)
-            for obj in ("mustard_bottle", "coffee_cup") for rep in ctx.reps]
+    return [
+        ctx.spec("exp3", "full", "scenario2", EXP3_POSE, obj, rep)
+        for obj in ("mustard_bottle", "coffee_cup")
+        for rep in ctx.reps
+    ]
 
 
 @register_campaign("random", "N seeded random layouts")
@@ -279,40 +322,69 @@ def _random(ctx: BuildContext) -> list[TrialSpec]:
         world = SCENARIOS[int(rng.integers(len(SCENARIOS)))]
         pose = int(rng.integers(POSES_PER_SCENARIO))
         layout_seed = int(rng.integers(0, 2**31 - 1))
-        specs.append(TrialSpec(
-            campaign="random", trial_id=f"layout{index:03d}-{world}-pose{pose}",
-            tree=ctx.resolve_tree(VARIANT_TREES["full"]), world=world, pose=pose, object_label="apple",
-            seed=layout_seed, variant="full", options={**ctx.options, "randomize_layout": True}))
+        specs.append(
+            TrialSpec(
+                campaign="random",
+                trial_id=f"layout{index:03d}-{world}-pose{pose}",
+                tree=ctx.resolve_tree(VARIANT_TREES["full"]),
+                world=world,
+                pose=pose,
+                object_label="apple",
+                seed=layout_seed,
+                variant="full",
+                options={**ctx.options, "randomize_layout": True},
+            )
+        )
     return specs
 
 
 @register_campaign("perceive", "the perception half (trees/perceive.xml) on exp1's 20 combinations")
 def _perceive(ctx: BuildContext) -> list[TrialSpec]:
     # issue 4: the perception half alone (explore, gaze, approach, map) on exp1's 20 combinations
-    return [ctx.spec("perceive", "perceive", world, pose, "apple", rep)
-            for world in SCENARIOS for pose in range(POSES_PER_SCENARIO) for rep in ctx.reps]
+    return [
+        ctx.spec("perceive", "perceive", world, pose, "apple", rep)
+        for world in SCENARIOS
+        for pose in range(POSES_PER_SCENARIO)
+        for rep in ctx.reps
+    ]
 
 
 @register_campaign("perceive_gaze", "that half with and without gaze on scenario 2")
 def _perceive_gaze(ctx: BuildContext) -> list[TrialSpec]:
     # issue 4 item 8: thesis Experiment 2(a) on the perception half alone, with and without gaze
-    return [ctx.spec("perceive_gaze", variant, "scenario2", pose, "apple", rep)
-            for variant in ("perceive", "perceive_no_gaze") for pose in range(POSES_PER_SCENARIO)
-            for rep in ctx.reps]
+    return [
+        ctx.spec("perceive_gaze", variant, "scenario2", pose, "apple", rep)
+        for variant in ("perceive", "perceive_no_gaze")
+        for pose in range(POSES_PER_SCENARIO)
+        for rep in ctx.reps
+    ]
 
 
 @register_campaign("utility", "exp1 with utility-based arbitration")
 def _utility(ctx: BuildContext) -> list[TrialSpec]:
     # exp1's 20 trials (same seeds) with utility-based arbitration between exploring and approaching
-    return [ctx.spec("utility", "utility", world, pose, "apple", rep)
-            for world in SCENARIOS for pose in range(POSES_PER_SCENARIO) for rep in ctx.reps]
+    return [
+        ctx.spec("utility", "utility", world, pose, "apple", rep)
+        for world in SCENARIOS
+        for pose in range(POSES_PER_SCENARIO)
+        for rep in ctx.reps
+    ]
 
 
-@register_campaign("generated", "N generated worlds (world seeds S..S+N-1; S >= 100000 is the held-out "
-                                "reporting range), worlds written to OUT/generated/worlds/")
+@register_campaign(
+    "generated",
+    "N generated worlds (world seeds S..S+N-1; S >= 100000 is the held-out "
+    "reporting range), worlds written to OUT/generated/worlds/",
+)
 def _generated(ctx: BuildContext) -> list[TrialSpec]:
-    return generated_specs(trials=ctx.trials, seed=ctx.seed, tree=ctx.resolve_tree(VARIANT_TREES["full"]),
-                           options=ctx.options, worlds_dir=ctx.worlds_dir, trial_seed=trial_seed)
+    return generated_specs(
+        trials=ctx.trials,
+        seed=ctx.seed,
+        tree=ctx.resolve_tree(VARIANT_TREES["full"]),
+        options=ctx.options,
+        worlds_dir=ctx.worlds_dir,
+        trial_seed=trial_seed,
+    )
 
 
 #: The registered campaigns' names (``capermoma bench``'s choices).

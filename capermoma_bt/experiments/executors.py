@@ -106,8 +106,9 @@ def execute_trial(spec: TrialSpec, trial_fn_ref: str, artefact_dir: Path) -> Tri
         if result.spec != spec:
             raise ValueError(f"trial function {trial_fn_ref} returned the result of another spec")
     except Exception as err:  # noqa: BLE001 - a crashing trial is a result, the campaign goes on
-        result = TrialResult(spec=spec, outcome="error", failure_reason=_crash_reason(err),
-                             traceback=traceback.format_exc())
+        result = TrialResult(
+            spec=spec, outcome="error", failure_reason=_crash_reason(err), traceback=traceback.format_exc()
+        )
     result.wall_s = time.perf_counter() - start
     if not result.run_command:
         result.run_command = run_command_of(spec, trial_fn_ref)
@@ -160,8 +161,9 @@ def _adopt_environment(environment: dict[str, Any]) -> None:
             os.environ[key] = value
 
 
-def _ray_trial(spec_data: dict[str, Any], trial_fn_ref: str, out_dir: str,
-               environment: dict[str, Any] | None = None) -> dict[str, Any]:
+def _ray_trial(
+    spec_data: dict[str, Any], trial_fn_ref: str, out_dir: str, environment: dict[str, Any] | None = None
+) -> dict[str, Any]:
     """Body of a Ray task: run one trial, return its result as a dict (the driver writes the file)."""
     _adopt_environment(environment or {})
     spec = TrialSpec.from_dict(spec_data)
@@ -180,6 +182,7 @@ def _import_ray() -> Any:
 # executors: where trials run. One campaign loop (:func:`~capermoma_bt.experiments.campaign.run_trials`)
 # drives any of them.
 # ---------------------------------------------------------------------------------------------
+
 
 @dataclass
 class Finished:
@@ -239,9 +242,12 @@ class LocalExecutor(Executor):
         self._context = multiprocessing.get_context("spawn")
 
     def start(self, spec: TrialSpec) -> Any:
-        process = self._context.Process(target=_local_worker, name=f"trial-{spec.trial_id}",
-                                        args=(spec.to_dict(), self.trial_fn, str(self.out), os.getpid()),
-                                        daemon=False)
+        process = self._context.Process(
+            target=_local_worker,
+            name=f"trial-{spec.trial_id}",
+            args=(spec.to_dict(), self.trial_fn, str(self.out), os.getpid()),
+            daemon=False,
+        )
         process.start()
         process.spec = spec  # type: ignore[attr-defined]
         return process
@@ -286,8 +292,9 @@ class RayExecutor(Executor):
                 ray.init(**kwargs)
             except Exception as err:  # noqa: BLE001 - whatever Ray says, one line for people
                 where = self.address or "a local Ray"
-                raise UserError(f"cannot start or join Ray at {where}: {type(err).__name__}: "
-                                f"{(str(err).splitlines() or [''])[0]}") from None
+                raise UserError(
+                    f"cannot start or join Ray at {where}: {type(err).__name__}: {(str(err).splitlines() or [''])[0]}"
+                ) from None
             self._started = True
         self._remote = ray.remote(num_cpus=1, max_calls=1, max_retries=0)(_ray_trial)
 
@@ -313,8 +320,9 @@ class RayExecutor(Executor):
             self.ray.shutdown()
 
 
-def make_executor(backend: str, trial_fn: str, out: Path, *, ray_address: str | None = None,
-                  workers: int | None = None) -> Executor:
+def make_executor(
+    backend: str, trial_fn: str, out: Path, *, ray_address: str | None = None, workers: int | None = None
+) -> Executor:
     """The executor of a backend name (``local`` or ``ray``)."""
     if backend == "local":
         return LocalExecutor(trial_fn, out)

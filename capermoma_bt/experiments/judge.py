@@ -21,8 +21,9 @@ def stage_of_skills(built) -> dict[str, str]:
     out: dict[str, str] = {}
     for info in built.nodes:
         spec = built.catalog.get(info.node_id) if built.catalog is not None else None
-        stage = (spec.stage if spec is not None else None) or \
-            getattr(getattr(info.behaviour, "skill", None), "stage", None)
+        stage = (spec.stage if spec is not None else None) or getattr(
+            getattr(info.behaviour, "skill", None), "stage", None
+        )
         if stage in STAGES:
             out[info.node_id] = stage
     return out
@@ -81,8 +82,11 @@ def judge(built, result, observer: TrialObserver, context) -> tuple[str, str, di
     session = observer.session
     gt = session.world.ground_truth
     stages = set(stage_of_skills(built).values())
-    metrics: dict[str, Any] = {"tree_outcome": result.outcome, "ticks": result.ticks,
-                               "sim_time_s": round(result.sim_time, 3)}
+    metrics: dict[str, Any] = {
+        "tree_outcome": result.outcome,
+        "ticks": result.ticks,
+        "sim_time_s": round(result.sim_time, 3),
+    }
     grasps = "grasp" in stages  # the tree grasps: a skill of its declares the grasp stage
     places = "place" in stages
     if grasps:
@@ -115,8 +119,11 @@ def judge(built, result, observer: TrialObserver, context) -> tuple[str, str, di
         # outcomes compare with the thesis'.
         if observer.lifted_ever:
             if places and not metrics["placed"]:
-                metrics["place_failure"] = (reason or "the tree succeeded but the target does not rest in the "
-                                            "place region") if result.outcome == "SUCCESS" else (reason or result.outcome.lower())
+                metrics["place_failure"] = (
+                    (reason or "the tree succeeded but the target does not rest in the place region")
+                    if result.outcome == "SUCCESS"
+                    else (reason or result.outcome.lower())
+                )
             return "success", "", metrics
         if result.outcome == "SUCCESS":
             return "failure", "false_success: the tree succeeded but the target was never lifted", metrics

@@ -41,8 +41,15 @@ class TrialObserver:
         self.path.append((pose.x, pose.y, pose.theta))
         joints = robot.joint_positions()
         target, orientation = gt.pose(gt.target_name)
-        values = [t, pose.x, pose.y, pose.theta, *(joints[name] for name in sorted(joints)),
-                  *np.asarray(target, float).tolist(), *np.asarray(orientation, float).tolist()]
+        values = [
+            t,
+            pose.x,
+            pose.y,
+            pose.theta,
+            *(joints[name] for name in sorted(joints)),
+            *np.asarray(target, float).tolist(),
+            *np.asarray(orientation, float).tolist(),
+        ]
         self.trajectory.update(struct.pack(f"<{len(values)}d", *values))
         return t
 

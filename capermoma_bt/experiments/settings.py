@@ -44,8 +44,16 @@ DEFAULT_TICK_RATE_HZ = 10.0
 #: The head camera's (width, height); the intrinsics scale with it.
 DEFAULT_CAMERA_SIZE = (320, 240)
 #: The keys of ``TrialSpec.options`` that the trial function reads (anything else is a bad option).
-TRIAL_OPTIONS = ("detector", "detector_params", "sim_budget_s", "tick_rate_hz", "camera_size", "randomize_layout",
-                 "main_tree", "external")
+TRIAL_OPTIONS = (
+    "detector",
+    "detector_params",
+    "sim_budget_s",
+    "tick_rate_hz",
+    "camera_size",
+    "randomize_layout",
+    "main_tree",
+    "external",
+)
 
 
 @dataclass(frozen=True)
@@ -77,13 +85,14 @@ class TrialSettings:
         """
         unknown = sorted(set(options) - set(TRIAL_OPTIONS))
         if unknown:
-            raise UserError(f"unknown trial option(s) {', '.join(map(repr, unknown))}; known: {', '.join(TRIAL_OPTIONS)}",
-                            where=where)
+            raise UserError(
+                f"unknown trial option(s) {', '.join(map(repr, unknown))}; known: {', '.join(TRIAL_OPTIONS)}",
+                where=where,
+            )
 
         def number(key: str, default: float) -> float:
             value = options.get(key, default)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or value <= 0:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise UserError(f"option {key} must be a positive finite number, not {value!r}", where=where)
             return float(value)
 
@@ -94,23 +103,37 @@ class TrialSettings:
         if not isinstance(params, dict):
             raise UserError(f"option detector_params must be a JSON object, not {params!r}", where=where)
         camera = options.get("camera_size", list(DEFAULT_CAMERA_SIZE))
-        if not (isinstance(camera, (list, tuple)) and len(camera) == 2
-                and all(isinstance(v, int) and not isinstance(v, bool) and 8 <= v <= 4096 for v in camera)):
-            raise UserError(f"option camera_size must be [width, height] in pixels (8..4096), not {camera!r}",
-                            where=where)
+        if not (
+            isinstance(camera, (list, tuple))
+            and len(camera) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) and 8 <= v <= 4096 for v in camera)
+        ):
+            raise UserError(
+                f"option camera_size must be [width, height] in pixels (8..4096), not {camera!r}", where=where
+            )
         if options.get("randomize_layout", True) is not True:
-            raise UserError("option randomize_layout can only be true: a seeded trial always jitters its world "
-                            "(the world file's randomize section)", where=where)
+            raise UserError(
+                "option randomize_layout can only be true: a seeded trial always jitters its world "
+                "(the world file's randomize section)",
+                where=where,
+            )
         main_tree = options.get("main_tree")
         if main_tree is not None and (not isinstance(main_tree, str) or not main_tree.strip()):
             raise UserError(f"option main_tree must be a BehaviorTree ID, not {main_tree!r}", where=where)
         external = options.get("external") or {}
-        if not (isinstance(external, dict) and all(isinstance(k, str) and isinstance(v, str)
-                                                   for k, v in external.items())):
+        if not (
+            isinstance(external, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in external.items())
+        ):
             raise UserError(f"option external must map blackboard keys to strings, not {external!r}", where=where)
-        return cls(detector=detector, detector_params=dict(params), max_sim_time=number("sim_budget_s", DEFAULT_MAX_SIM_TIME),
-                   tick_rate_hz=number("tick_rate_hz", DEFAULT_TICK_RATE_HZ), camera_size=(int(camera[0]), int(camera[1])),
-                   main_tree=main_tree, external=dict(external))
+        return cls(
+            detector=detector,
+            detector_params=dict(params),
+            max_sim_time=number("sim_budget_s", DEFAULT_MAX_SIM_TIME),
+            tick_rate_hz=number("tick_rate_hz", DEFAULT_TICK_RATE_HZ),
+            camera_size=(int(camera[0]), int(camera[1])),
+            main_tree=main_tree,
+            external=dict(external),
+        )
 
     def to_options(self) -> dict[str, Any]:
         """The options that give these settings (only those that differ from the defaults)."""
@@ -135,8 +158,11 @@ class TrialSettings:
 def _shell_path(path: str) -> str:
     """A path as short as it can be written from the current directory."""
     try:
-        return os.path.relpath(Path(path).resolve(), Path.cwd()) if Path(path).resolve().is_relative_to(Path.cwd()) \
+        return (
+            os.path.relpath(Path(path).resolve(), Path.cwd())
+            if Path(path).resolve().is_relative_to(Path.cwd())
             else str(path)
+        )
     except (OSError, ValueError):
         return str(path)
 
@@ -148,15 +174,28 @@ def run_command(spec: TrialSpec) -> str:
     when a default changes.
     """
     settings = TrialSettings.from_options(spec.options, where=f"trial {spec.trial_id}")
-    words = ["capermoma", "run", _shell_path(spec.tree), "--world", _shell_path(spec.world)
-             if spec.world.endswith((".yaml", ".yml")) else spec.world, "--pose", str(spec.pose)]
+    words = [
+        "capermoma",
+        "run",
+        _shell_path(spec.tree),
+        "--world",
+        _shell_path(spec.world) if spec.world.endswith((".yaml", ".yml")) else spec.world,
+        "--pose",
+        str(spec.pose),
+    ]
     if spec.object_label is not None:
         words += ["--object", spec.object_label]
     words += ["--seed", str(spec.seed), "--detector", settings.detector]
     if settings.detector_params:
         words += ["--detector-params", json.dumps(dict(settings.detector_params), sort_keys=True)]
-    words += ["--max-sim-time", f"{settings.max_sim_time:g}", "--tick-rate", f"{settings.tick_rate_hz:g}",
-              "--camera", f"{settings.camera_size[0]}x{settings.camera_size[1]}"]
+    words += [
+        "--max-sim-time",
+        f"{settings.max_sim_time:g}",
+        "--tick-rate",
+        f"{settings.tick_rate_hz:g}",
+        "--camera",
+        f"{settings.camera_size[0]}x{settings.camera_size[1]}",
+    ]
     if settings.main_tree is not None:
         words += ["--main-tree", settings.main_tree]
     for key, value in sorted(settings.external.items()):

@@ -19,8 +19,15 @@ from capermoma_bt.experiments.results import STAGES, TOTAL, TrialResult, load_re
 #: Campaigns in the order the report shows them; others follow in name order.
 CAMPAIGN_ORDER = ("exp1", "exp2", "exp3", "random")
 #: How the report names a variant.
-VARIANT_TITLES = {"full": "full", "no_gaze": "no gaze", "no_reachability": "no reachability",
-                  "perceive": "perceive", "perceive_no_gaze": "perceive, no gaze", "utility": "utility"}
+VARIANT_TITLES = {
+    "full": "full",
+    "no_gaze": "no gaze",
+    "no_reachability": "no reachability",
+    "perceive": "perceive",
+    "perceive_no_gaze": "perceive, no gaze",
+    "utility": "utility",
+}
+
 
 def load_results(path: Path | str) -> list[TrialResult]:
     """All results under ``path``: a result file, a campaign directory, or a root of campaign directories.
@@ -35,8 +42,7 @@ def load_results(path: Path | str) -> list[TrialResult]:
     if path.is_file():
         return [load_result(path)]
     if not path.is_dir():
-        raise UserError("no such file or directory; give a campaign directory such as results/exp1",
-                        where=str(path))
+        raise UserError("no such file or directory; give a campaign directory such as results/exp1", where=str(path))
     if (path / "trials").is_dir():
         files = sorted((path / "trials").glob("*.json"))
     else:
@@ -104,8 +110,17 @@ def group_results(results: Iterable[TrialResult]) -> dict[GroupKey, list[TrialRe
     groups: dict[GroupKey, list[TrialResult]] = defaultdict(list)
     for result in results:
         groups[group_key(result)].append(result)
-    ordered = sorted(groups, key=lambda k: (campaign_rank(k.campaign), k.world, variant_rank(k.variant),
-                                            k.object_label, detector_rank(k.detector), k.detector))
+    ordered = sorted(
+        groups,
+        key=lambda k: (
+            campaign_rank(k.campaign),
+            k.world,
+            variant_rank(k.variant),
+            k.object_label,
+            detector_rank(k.detector),
+            k.detector,
+        ),
+    )
     return {k: sorted(groups[k], key=lambda r: (r.spec.pose, r.spec.trial_id)) for k in ordered}
 
 
@@ -156,12 +171,17 @@ def group_stats(results: Sequence[TrialResult]) -> GroupStats:
     bounded = [r for r in ran if r.metrics.get("oracle_lower_bound_s")]
     ratios = [to_grasp_s(r) / float(r.metrics["oracle_lower_bound_s"]) for r in bounded]
     return GroupStats(
-        n=len(results), n_timed=len(ran), successes=sum(r.succeeded for r in results), stage=stage,
-        sim_total=mean_std([r.total.sim_s for r in ran]), compute_total=mean_std([r.total.compute_s for r in ran]),
+        n=len(results),
+        n_timed=len(ran),
+        successes=sum(r.succeeded for r in results),
+        stage=stage,
+        sim_total=mean_std([r.total.sim_s for r in ran]),
+        compute_total=mean_std([r.total.compute_s for r in ran]),
         wall=mean_std([r.wall_s for r in results]),
         over_oracle=mean_std(ratios) if ratios else None,
         oracle=mean_std([float(r.metrics["oracle_lower_bound_s"]) for r in bounded]) if bounded else None,
         reasons=Counter(r.failure_reason or "(no reason given)" for r in results if not r.succeeded),
-        placed=(sum(bool(r.metrics.get("placed")) for r in results)
-                if any("placed" in r.metrics for r in results) else None),
+        placed=(
+            sum(bool(r.metrics.get("placed")) for r in results) if any("placed" in r.metrics for r in results) else None
+        ),
     )

@@ -31,8 +31,7 @@ class EventSink:
     compute_s: dict[str, float] = field(default_factory=dict)
     messages: list[tuple[str, str]] = field(default_factory=list)
 
-    def failure(self, node: str, reason: str, exception: str | None = None,
-                sim_time: float | None = None) -> None:
+    def failure(self, node: str, reason: str, exception: str | None = None, sim_time: float | None = None) -> None:
         self.failures.append(FailureRecord(node, reason, exception, sim_time))
 
     def add_compute(self, node: str, seconds: float) -> None:
@@ -62,8 +61,9 @@ def summarize_value(value: Any, max_len: int = 80) -> Any:
             return summarize_value(value.item())
         if len(shape) == 1 and shape[0] <= 6 and getattr(dtype, "kind", "") in "fiub":
             # a point or a pose: its values say more than its shape
-            return [round(float(v), 4) if getattr(dtype, "kind", "") == "f" else summarize_value(v.item())
-                    for v in value]
+            return [
+                round(float(v), 4) if getattr(dtype, "kind", "") == "f" else summarize_value(v.item()) for v in value
+            ]
         return {"shape": list(shape), "dtype": str(dtype)}
     if isinstance(value, (list, tuple)):
         if len(value) <= 6 and all(isinstance(v, (int, float, bool, str)) or v is None for v in value):
@@ -72,8 +72,10 @@ def summarize_value(value: Any, max_len: int = 80) -> Any:
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         fields = {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
         if all(isinstance(v, (int, float, str, bool)) for v in fields.values()) and len(fields) <= 8:
-            return {"type": type(value).__name__,
-                    **{k: round(v, 4) if isinstance(v, float) else v for k, v in fields.items()}}
+            return {
+                "type": type(value).__name__,
+                **{k: round(v, 4) if isinstance(v, float) else v for k, v in fields.items()},
+            }
     if isinstance(value, dict):
         return {"type": "dict", "keys": [str(k) for k in list(value)[:6]], "len": len(value)}
     text = repr(value)

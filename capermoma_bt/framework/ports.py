@@ -34,8 +34,14 @@ class PortError(RuntimeError):
 # declaring ports
 # ------------------------------------------------------------------------------------------------
 
-def InputPort(name: str, type: Any = str, default: Any = None, description: str = "",  # noqa: N802
-              required: bool | None = None) -> PortSpec:
+
+def InputPort(
+    name: str,
+    type: Any = str,
+    default: Any = None,
+    description: str = "",  # noqa: N802
+    required: bool | None = None,
+) -> PortSpec:
     """An input port: read with ``self.read(name)``.
 
     Args:
@@ -46,26 +52,35 @@ def InputPort(name: str, type: Any = str, default: Any = None, description: str 
         description: one line, shown by ``capermoma plugins list`` and in Groot2.
         required: whether the tree file must set it; by default, when there is no default.
     """
-    return PortSpec(name=name, direction="input", type=type, default=default,
-                    required=(default is None) if required is None else required, description=description)
+    return PortSpec(
+        name=name,
+        direction="input",
+        type=type,
+        default=default,
+        required=(default is None) if required is None else required,
+        description=description,
+    )
 
 
 def OutputPort(name: str, type: Any = object, description: str = "") -> PortSpec:  # noqa: N802
     """An output port: written with ``self.write(name, value)`` to the key the tree file names."""
-    return PortSpec(name=name, direction="output", type=type, default=None, required=False,
-                    description=description)
+    return PortSpec(name=name, direction="output", type=type, default=None, required=False, description=description)
 
 
-def InOutPort(name: str, type: Any = object, description: str = "",  # noqa: N802
-              required: bool = False) -> PortSpec:
+def InOutPort(
+    name: str,
+    type: Any = object,
+    description: str = "",  # noqa: N802
+    required: bool = False,
+) -> PortSpec:
     """A port both read and written (it must name a blackboard key)."""
-    return PortSpec(name=name, direction="inout", type=type, default=None, required=required,
-                    description=description)
+    return PortSpec(name=name, direction="inout", type=type, default=None, required=required, description=description)
 
 
 # ------------------------------------------------------------------------------------------------
 # the store and the bindings of ports to it
 # ------------------------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class KeyRef:
@@ -109,8 +124,9 @@ class TreeBlackboard:
             raise KeyError(key)
         return default
 
-    def set(self, key: str, value: Any, *, node: str | None = None, port: str | None = None,
-            record: bool = True) -> None:
+    def set(
+        self, key: str, value: Any, *, node: str | None = None, port: str | None = None, record: bool = True
+    ) -> None:
         """Write ``key``; ``record=False`` for values seeded while the tree is built."""
         self._values[key] = value
         self._versions[key] = self._versions.get(key, 0) + 1
@@ -166,16 +182,16 @@ def _coerce(value: Any, spec: PortSpec, where: str) -> Any:
         if tp is float and isinstance(value, int) and not isinstance(value, bool):
             return float(value)
         if not isinstance(value, tp):
-            raise PortError(f"port '{spec.name}' wants a {type_name(tp)} but {where} holds a "
-                            f"{type(value).__name__}")
+            raise PortError(f"port '{spec.name}' wants a {type_name(tp)} but {where} holds a {type(value).__name__}")
     return value
 
 
 class Ports:
     """The ports of one node instance, bound to the tree's blackboard."""
 
-    def __init__(self, specs: Mapping[str, PortSpec], bindings: Mapping[str, Binding],
-                 blackboard: TreeBlackboard, node_path: str) -> None:
+    def __init__(
+        self, specs: Mapping[str, PortSpec], bindings: Mapping[str, Binding], blackboard: TreeBlackboard, node_path: str
+    ) -> None:
         self.specs = dict(specs)
         self.bindings = dict(bindings)
         self.blackboard = blackboard

@@ -16,8 +16,15 @@ from capermoma_bt.framework.xml_io import DIRECTION_TAGS
 
 
 def _attr(value: str) -> str:
-    escaped = (value.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")
-               .replace("\n", "&#10;").replace("\r", "&#13;").replace("\t", "&#9;"))
+    escaped = (
+        value.replace("&", "&amp;")
+        .replace("<", "&lt;")
+        .replace(">", "&gt;")
+        .replace('"', "&quot;")
+        .replace("\n", "&#10;")
+        .replace("\r", "&#13;")
+        .replace("\t", "&#9;")
+    )
     return f'"{escaped}"'
 
 
@@ -68,9 +75,14 @@ def node_model_entries(specs: Iterable[NodeSpec], depth: int) -> list[str]:
         out.append(f"{pad}<{spec.kind} ID={_attr(spec.id)}>")
         for port in ports:
             default = None if port.default is None else repr_default(port.default)
-            out.append(_port_element(DIRECTION_TAGS.get(port.direction, "input_port"),
-                                     [("name", port.name), ("type", port.type_name), ("default", default)],
-                                     port.description, pad + "  "))
+            out.append(
+                _port_element(
+                    DIRECTION_TAGS.get(port.direction, "input_port"),
+                    [("name", port.name), ("type", port.type_name), ("default", default)],
+                    port.description,
+                    pad + "  ",
+                )
+            )
         out.append(f"{pad}</{spec.kind}>")
     return out
 
@@ -82,9 +94,14 @@ def _model_entry(entry: ModelEntry, depth: int) -> list[str]:
         return [head + "/>"]
     out = [head + ">"]
     for port in entry.ports:
-        out.append(_port_element(DIRECTION_TAGS.get(port.direction, "input_port"),
-                                 [("name", port.name), ("type", port.type), ("default", port.default)],
-                                 port.description, pad + "  "))
+        out.append(
+            _port_element(
+                DIRECTION_TAGS.get(port.direction, "input_port"),
+                [("name", port.name), ("type", port.type), ("default", port.default)],
+                port.description,
+                pad + "  ",
+            )
+        )
     if entry.description:
         out.append(f"{pad}  <description>{_text(entry.description)}</description>")
     out.append(f"{pad}</{entry.kind}>")
@@ -99,8 +116,10 @@ def dump_xml(doc: TreeDocument, catalog: NodeCatalog | None = None) -> str:
     every other node type used that BT.CPP does not know (skills, ``RecoveryNode``) gets an entry too,
     so that Groot2 shows its ports. Trees that came from an ``<include>`` are not written; the include is.
     """
-    out = ['<?xml version="1.0" encoding="UTF-8"?>',
-           f"<root{_attrs([('BTCPP_format', BTCPP_FORMAT), ('main_tree_to_execute', doc.main_tree)])}>"]
+    out = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f"<root{_attrs([('BTCPP_format', BTCPP_FORMAT), ('main_tree_to_execute', doc.main_tree)])}>",
+    ]
     for include in doc.includes:
         out.append(f"  <include path={_attr(include.path)}/>")
     for tree in doc.own_trees().values():
@@ -117,8 +136,14 @@ def dump_xml(doc: TreeDocument, catalog: NodeCatalog | None = None) -> str:
             continue
         model.append(f"    <SubTree ID={_attr(tree.id)}>")
         for port in tree.ports:
-            model.append(_port_element(DIRECTION_TAGS.get(port.direction, "input_port"),
-                                       [("name", port.name), ("default", port.default)], port.description, " " * 6))
+            model.append(
+                _port_element(
+                    DIRECTION_TAGS.get(port.direction, "input_port"),
+                    [("name", port.name), ("default", port.default)],
+                    port.description,
+                    " " * 6,
+                )
+            )
         model.append("    </SubTree>")
     own = {entry.id for entry in doc.node_models}
     for entry in doc.node_models:
@@ -129,8 +154,12 @@ def dump_xml(doc: TreeDocument, catalog: NodeCatalog | None = None) -> str:
             for node in tree.root.walk() if tree.root else ():
                 # the file's own model of a node wins: an installed node of the same ID (perhaps another
                 # distribution's, with other ports) is never written under it
-                if node.id in catalog and node.id not in BTCPP_BUILTIN_IDS and node.id not in used \
-                        and node.id not in own:
+                if (
+                    node.id in catalog
+                    and node.id not in BTCPP_BUILTIN_IDS
+                    and node.id not in used
+                    and node.id not in own
+                ):
                     used.append(node.id)
         model.extend(node_model_entries((catalog[i] for i in sorted(used)), 2))
     if model:

@@ -19,8 +19,13 @@ from capermoma_bt.robot.standin import StandinRobot
 __all__ = ["catalog_with", "load_tree_text", "run_snippet", "standin_context", "tree_xml", "write_tree"]
 
 
-def catalog_with(skills: Mapping[str, type[Skill]] | None = None, specs: Iterable[NodeSpec] = (), *,
-                 distribution: str = "tests", version: str = "0") -> NodeCatalog:
+def catalog_with(
+    skills: Mapping[str, type[Skill]] | None = None,
+    specs: Iterable[NodeSpec] = (),
+    *,
+    distribution: str = "tests",
+    version: str = "0",
+) -> NodeCatalog:
     """The built-in node types, the given skill classes (by node ID) and the given specs.
 
     Args:
@@ -44,8 +49,10 @@ def tree_xml(body: str, *, main: str = "Main", wrap: bool = False) -> str:
         wrap: put ``body`` inside ``<BehaviorTree ID="{main}">``.
     """
     if wrap:
-        return (f'<root BTCPP_format="4" main_tree_to_execute="{main}"><BehaviorTree ID="{main}">{body}'
-                f'</BehaviorTree></root>')
+        return (
+            f'<root BTCPP_format="4" main_tree_to_execute="{main}"><BehaviorTree ID="{main}">{body}'
+            f"</BehaviorTree></root>"
+        )
     return f'<root BTCPP_format="4" main_tree_to_execute="{main}">\n{body}\n</root>\n'
 
 
@@ -61,8 +68,15 @@ def load_tree_text(tmp_path: Path, body: str, main: str = "Main", *, wrap: bool 
     return load_tree(write_tree(tmp_path, body, main=main, wrap=wrap))
 
 
-def run_snippet(tmp_path: Path, body: str, *, seed: int = 0, skills: Mapping[str, type[Skill]] | None = None,
-                robot_kwargs: Mapping[str, Any] | None = None, **run_kwargs: Any) -> tuple[RunResult, StandinRobot]:
+def run_snippet(
+    tmp_path: Path,
+    body: str,
+    *,
+    seed: int = 0,
+    skills: Mapping[str, type[Skill]] | None = None,
+    robot_kwargs: Mapping[str, Any] | None = None,
+    **run_kwargs: Any,
+) -> tuple[RunResult, StandinRobot]:
     """Run the content of one tree on a fresh stand-in robot; return the run's result and the robot.
 
     Args:

@@ -298,3 +298,18 @@ def test_a_campaign_killed_with_sigkill_and_resumed_loses_no_trial_and_repeats_n
     for t in ids:  # each result is the one finished invocation's
         nonce = load_result(trials / f"{t}.json").metrics["nonce"]
         assert (markers / f"done-{nonce}").exists()
+
+
+def test_campaigns_are_a_registry_with_help_texts():
+    from capermoma_bt.experiments import campaigns
+
+    assert campaigns.campaign_names() == ("exp1", "exp2", "exp3", "random", "perceive", "perceive_gaze", "utility",
+                                          "generated")
+    assert cmp.CAMPAIGNS == campaigns.campaign_names()
+    help_text = campaigns.campaign_help()
+    for name, campaign in campaigns.REGISTRY.items():
+        assert f"{name}: {campaign.help}" in help_text
+    with pytest.raises(ValueError, match="registered twice"):
+        campaigns.register_campaign("exp1", "again")(lambda ctx: [])
+    with pytest.raises(UserError, match="unknown campaign 'nope'"):
+        cmp.build_campaign("nope", resolve_tree=lambda name: name)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from capermoma_bt.experiments.trial import stage_of_skills
+from capermoma_bt.experiments.judge import stage_of_skills
 from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.registry import load_plugins
 from capermoma_bt.framework.xml_io import load_xml

@@ -198,14 +198,10 @@ def test_scripts_may_write_and_and_unescaped_as_behaviortree_cpp_accepts_it():
 
 def test_a_pose_port_takes_x_y_theta_as_a_literal_on_the_standin(tmp_path):
     from capermoma_bt.framework.registry import load_plugins
-    from capermoma_bt.framework.runner import run_tree
-    from capermoma_bt.testing import standin_context
+    from capermoma_bt.testing import run_snippet
 
-    path = write(tmp_path / "go.xml", '<root BTCPP_format="4"><BehaviorTree ID="M">'
-                                      '<MoveBase goal="0.4;-0.2;0.5"/></BehaviorTree></root>')
-    context, robot = standin_context(seed=0)
-    assert run_tree(load_tree(path), context, robot, plugins=load_plugins(), viz="none",
-                    max_sim_time=30).outcome == "SUCCESS"
+    result, robot = run_snippet(tmp_path, '<MoveBase goal="0.4;-0.2;0.5"/>', max_sim_time=30)
+    assert result.outcome == "SUCCESS"
     pose = robot.base_pose()
     assert abs(pose.x - 0.4) < 0.06 and abs(pose.y + 0.2) < 0.06 and abs(pose.theta - 0.5) < 0.06
     bad = write(tmp_path / "bad.xml", '<root BTCPP_format="4"><BehaviorTree ID="M">'
