@@ -191,6 +191,9 @@ class NodeSpec:
     version: str = ""
     #: the experiment stage a skill's time counts for (``exploration``, ``grasp`` ...), if it declares one
     stage: str | None = None
+    #: what the children are and what to do when their number is wrong, when the count alone does not say
+    #: (RecoveryNode: "the action, then its recovery"); the validator's message uses it
+    children_help: tuple[str, str] | None = None
     #: the class that implements the node type (``None`` for specs written by hand)
     cls: Any = field(default=None, compare=False, repr=False)
 

@@ -357,6 +357,7 @@ class RecoveryNode(Control):
     """Nav2: run the first child; on FAILURE run the second (the recovery) and, if it succeeds, the first again, at most number_of_retries times."""
 
     min_children, max_children = 2, 2
+    children_help = ("the action, then its recovery", "give it the action to try and the recovery to run when it fails")
     ports = (InputPort("number_of_retries", int, default=1,
                        description="how many times the recovery (second child) may run"),)
 

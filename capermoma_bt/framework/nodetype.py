@@ -120,6 +120,8 @@ class TreeNode:
         kind: ``"Control"``, ``"Decorator"``, ``"Action"`` or ``"Condition"``.
         ports: the declared ports (:func:`~capermoma_bt.framework.skill.InputPort` ...).
         min_children / max_children: how many children it takes (``None``: no upper bound).
+        children_help: what the children are and what to do about a wrong number of them, for the
+            validator's message, when the count alone does not say (``None``: the count says it).
         skipped_child_status: what a skipped child counts as below this node (see the module docstring).
     """
 
@@ -127,6 +129,7 @@ class TreeNode:
     ports: ClassVar[tuple[PortSpec, ...]] = ()
     min_children: ClassVar[int] = 0
     max_children: ClassVar[int | None] = 0
+    children_help: ClassVar[tuple[str, str] | None] = None
     skipped_child_status: ClassVar[Status] = Status.SUCCESS
 
     # set per instance by attach()
@@ -152,7 +155,8 @@ class TreeNode:
         """The node type this class provides under ``node_id`` (default: the class name)."""
         return NodeSpec(id=node_id or cls.__name__, kind=cls.kind, ports=cls.all_ports(),
                         min_children=cls.min_children, max_children=cls.max_children,
-                        description=cls.description(), distribution=distribution, version=version, cls=cls)
+                        children_help=cls.children_help, description=cls.description(),
+                        distribution=distribution, version=version, cls=cls)
 
     # ---- building -----------------------------------------------------------------------------------
     @classmethod

@@ -168,9 +168,9 @@ class _Validator(DataFlow):
         if spec.max_children == 0:
             self.add(node.location, f"{_what(node)} is a leaf ({spec.kind}) and takes no children, but {has}",
                      "move them under a control node such as Sequence")
-        elif spec.id == "RecoveryNode":
-            self.add(node.location, f"{_what(node)} takes exactly 2 children (the action, then its recovery), {has}",
-                     "give it the action to try and the recovery to run when it fails")
+        elif spec.children_help is not None:
+            what, hint = spec.children_help
+            self.add(node.location, f"{_what(node)} takes {spec.children_rule()} ({what}), {has}", hint)
         elif too_many and spec.kind == "Decorator":
             self.add(node.location, f"{_what(node)} takes exactly 1 child, {has}",
                      "wrap the children in a Sequence (or a Fallback)")
