@@ -1,6 +1,7 @@
 """Helpers for testing trees and skills: public, for this project's tests and plugin authors alike.
 
 * :func:`standin_context`: a skill context on the kinematic stand-in robot (no simulator);
+* :func:`clock_context`: a skill context without a robot, on a SimClock (trees of control nodes);
 * :func:`catalog_with`: the built-in node types plus the skill classes (or specs) a test brings;
 * :func:`tree_xml`, :func:`write_tree` and :func:`load_tree_text`: a tree file from a snippet;
 * :func:`run_snippet`: run a snippet of XML on the stand-in robot with the installed plugins (or
@@ -15,6 +16,22 @@ Example::
         assert result.outcome == "SUCCESS"
 """
 
-from capermoma_bt.testing.trees import catalog_with, load_tree_text, run_snippet, standin_context, tree_xml, write_tree
+from capermoma_bt.testing.trees import (
+    catalog_with,
+    clock_context,
+    load_tree_text,
+    run_snippet,
+    standin_context,
+    tree_xml,
+    write_tree,
+)
 
-__all__ = ["catalog_with", "load_tree_text", "run_snippet", "standin_context", "tree_xml", "write_tree"]
+__all__ = [
+    "catalog_with",
+    "clock_context",
+    "load_tree_text",
+    "run_snippet",
+    "standin_context",
+    "tree_xml",
+    "write_tree",
+]

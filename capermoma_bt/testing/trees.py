@@ -6,8 +6,12 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from capermoma_bt.app.sessions import standin_context
 from capermoma_bt.framework.catalog import NodeCatalog, NodeSpec
+from capermoma_bt.framework.clock import SimClock
+from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.control_specs import CONTROL_NODES
 from capermoma_bt.framework.model import TreeDocument
 from capermoma_bt.framework.registry import load_plugins
@@ -16,7 +20,29 @@ from capermoma_bt.framework.skill import Skill
 from capermoma_bt.framework.treefile import load_tree
 from capermoma_bt.robot.standin import StandinRobot
 
-__all__ = ["catalog_with", "load_tree_text", "run_snippet", "standin_context", "tree_xml", "write_tree"]
+__all__ = [
+    "catalog_with",
+    "clock_context",
+    "load_tree_text",
+    "run_snippet",
+    "standin_context",
+    "tree_xml",
+    "write_tree",
+]
+
+
+def clock_context(seed: int = 0, clock: SimClock | None = None) -> tuple[SkillContext, SimClock]:
+    """A skill context without a robot on a :class:`~capermoma_bt.framework.clock.SimClock`, and the clock.
+
+    For trees of control nodes and test skills that need no robot: the clock is also the
+    Simulation the runner steps.
+
+    Args:
+        seed: the seed of the context's random generator.
+        clock: the clock to use (default: a fresh one at time 0).
+    """
+    clock = clock or SimClock()
+    return SkillContext(robot=None, clock=clock, rng=np.random.default_rng(seed)), clock
 
 
 def catalog_with(

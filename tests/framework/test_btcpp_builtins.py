@@ -6,15 +6,13 @@ Each test states what BT.CPP's documentation says the node does and checks it ti
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 from py_trees.common import Status
 from runtime_helpers import TEST_SKILLS, load_xml_text, make_catalog
 
 from capermoma_bt.errors import UserError
 from capermoma_bt.framework.builder import build_tree
-from capermoma_bt.framework.clock import SimClock
-from capermoma_bt.framework.context import SkillContext
+from capermoma_bt.testing import clock_context
 
 S, F, R = Status.SUCCESS, Status.FAILURE, Status.RUNNING
 
@@ -23,9 +21,8 @@ class Run:
     """A built tree, its clock, and ``tick()`` that advances sim time by 0.1 s after each tick."""
 
     def __init__(self, tmp_path, body: str, *, validate: bool = True) -> None:
-        self.clock = SimClock()
+        context, self.clock = clock_context(seed=0)
         doc = load_xml_text(tmp_path, f'<BehaviorTree ID="Main">\n{body}\n</BehaviorTree>')
-        context = SkillContext(robot=None, clock=self.clock, rng=np.random.default_rng(0))
         self.built = build_tree(doc, make_catalog(), TEST_SKILLS, context, validate=validate)
 
     def tick(self, n: int = 1) -> Status:
@@ -345,8 +342,7 @@ def test_scripts_in_a_subtree_use_its_scope_and_at_names_the_root(tmp_path):
       <BehaviorTree ID="Inner">
         <Script code="seen += 10; local := 5; @total := seen + local"/>
       </BehaviorTree>""")
-    built = build_tree(doc, make_catalog(), TEST_SKILLS,
-                       SkillContext(robot=None, clock=SimClock(), rng=np.random.default_rng(0)))
+    built = build_tree(doc, make_catalog(), TEST_SKILLS, clock_context(seed=0)[0])
     built.tree.tick()
     bb = built.blackboard
     assert (bb.get("/outer"), bb.get("/total")) == (11, 16)  # seen is remapped to the caller's outer

@@ -5,19 +5,17 @@ from __future__ import annotations
 import io
 import json
 
-import numpy as np
 import pytest
 from rich.console import Console
 from runtime_helpers import TEST_SKILLS, load_xml_text, make_catalog, write_tree
 
 from capermoma_bt import cli
 from capermoma_bt.framework import registry
-from capermoma_bt.framework.clock import SimClock
-from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.hookspecs import hookimpl
 from capermoma_bt.framework.replay import replay
 from capermoma_bt.framework.runner import run_tree
 from capermoma_bt.framework.ticklog import read_tick_log
+from capermoma_bt.testing import clock_context
 
 PATROL = """
   <BehaviorTree ID="Main"><Sequence name="Root">
@@ -37,8 +35,7 @@ def _console() -> tuple[Console, io.StringIO]:
 
 def _run(tmp_path, body=PATROL, **kw):
     doc = load_xml_text(tmp_path, body)
-    clock = SimClock()
-    ctx = SkillContext(robot=None, clock=clock, rng=np.random.default_rng(0))
+    ctx, clock = clock_context(seed=0)
     console, buf = _console()
     kw.setdefault("viz", "changes")
     result = run_tree(doc, ctx, clock, catalog=make_catalog(), skills=TEST_SKILLS, log_path=tmp_path / "run.jsonl",
@@ -143,8 +140,7 @@ def test_hooks_observe_start_ticks_and_end(tmp_path):
     observer = Observer()
     pm.register(observer)
     doc = load_xml_text(tmp_path, '<BehaviorTree ID="Main"><Timeout msec="150"><Forever/></Timeout></BehaviorTree>')
-    clock = SimClock()
-    ctx = SkillContext(robot=None, clock=clock, rng=np.random.default_rng(0))
+    ctx, clock = clock_context(seed=0)
     run_tree(doc, ctx, clock, catalog=make_catalog(), skills=TEST_SKILLS, viz="none", hooks=pm)
     pm.unregister(observer)
     assert seen == [("start", "Main"), ("tick", 1, 0.0, 2), ("tick", 2, 0.1, 0), ("tick", 3, 0.2, 2),

@@ -21,10 +21,11 @@ from capermoma_bt.framework.skill import (
     check_skill_class,
     summarize_value,
 )
+from capermoma_bt.testing import clock_context
 
 
 def context(clock=None) -> SkillContext:
-    return SkillContext(robot=None, clock=clock or SimClock(), rng=np.random.default_rng(7))
+    return clock_context(seed=7, clock=clock)[0]
 
 
 def build(tmp_path, body, clock=None, main="Main"):

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 from tree_test_catalog import fake_catalog
 
@@ -13,14 +12,13 @@ from capermoma_bt import cli
 from capermoma_bt.errors import UserError
 from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.catalog import NodeCatalog, NodeSpec, PortSpec, convert_literal
-from capermoma_bt.framework.clock import SimClock
-from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.control_specs import CONTROL_NODES
 from capermoma_bt.framework.treefile import convert, load_tree
 from capermoma_bt.framework.validate import validate
 from capermoma_bt.framework.xml_dump import dump_xml
 from capermoma_bt.framework.xml_io import load_xml
 from capermoma_bt.framework.yaml_io import dump_yaml, load_yaml
+from capermoma_bt.testing import catalog_with, clock_context
 
 
 def write(path: Path, text: str) -> Path:
@@ -30,10 +28,8 @@ def write(path: Path, text: str) -> Path:
 
 
 def run_doc(doc, external=None):
-    clock = SimClock()
-    built = build_tree(doc, NodeCatalog(CONTROL_NODES), {}, SkillContext(robot=None, clock=clock,
-                                                                        rng=np.random.default_rng(0)),
-                       external=external)
+    context, clock = clock_context(seed=0)
+    built = build_tree(doc, catalog_with(), {}, context, external=external)
     for _ in range(20):
         built.tree.tick()
         clock.advance(0.1)
