@@ -1,5 +1,5 @@
 # pre-commit hooks: the checks of `make check`, with the tools of the project's venv (no download).
-# Set up once with `make setup` and `.venv/bin/pip install pre-commit`, then `pre-commit install`.
+# Set up once: `make setup` (the dev extra brings pre-commit), then `.venv/bin/pre-commit install`.
 repos:
   - repo: local
     hooks:
