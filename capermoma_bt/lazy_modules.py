@@ -37,8 +37,9 @@ class LazyModule:
         name: the module's dotted import name (``"open3d.core"``).
     """
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, cache: bool = True) -> None:
         object.__setattr__(self, "_lazy_name", name)
+        object.__setattr__(self, "_lazy_cache", cache)
 
     def __getattr__(self, attr: str) -> Any:
         # Called only for attributes not yet on the proxy. Dunder probes (copy, pickle, inspect,
@@ -46,7 +47,8 @@ class LazyModule:
         if attr.startswith("__") and attr.endswith("__") and attr not in ("__version__", "__file__"):
             raise AttributeError(attr)
         value = getattr(self.load(), attr)
-        object.__setattr__(self, attr, value)  # next time: a plain instance attribute
+        if self._lazy_cache:
+            object.__setattr__(self, attr, value)  # next time: a plain instance attribute
         return value
 
     def __setattr__(self, attr: str, value: Any) -> None:
@@ -60,13 +62,16 @@ class LazyModule:
         return f"<lazy module {self._lazy_name!r}>"
 
 
-def lazy_module(name: str) -> Any:
+def lazy_module(name: str, *, cache: bool = True) -> Any:
     """A module-level stand-in for the heavy module ``name``, imported at its first use.
 
     Typed ``Any`` so that calls through it read like calls on the module itself.
 
     Args:
         name: the module's dotted import name.
+        cache: keep each attribute on the proxy after its first access (fast); ``False`` looks it up
+            on the module every time, as ``module.attr`` does, so that a test's monkeypatch of the
+            module is seen (what the application layer uses for project modules).
 
     Returns:
         A :class:`LazyModule` for ``name``.

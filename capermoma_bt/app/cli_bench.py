@@ -14,8 +14,8 @@ from capermoma_bt.experiments.settings import DEFAULT_DETECTOR
 from capermoma_bt.lazy_modules import lazy_module
 
 # the report draws with matplotlib, the runner draws progress bars: imported when they work, not for --help
-report = lazy_module("capermoma_bt.experiments.report")
-runner = lazy_module("capermoma_bt.experiments.campaign")
+report = lazy_module("capermoma_bt.experiments.report", cache=False)
+runner = lazy_module("capermoma_bt.experiments.campaign", cache=False)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -12,8 +12,8 @@ from capermoma_bt.errors import UserError
 from capermoma_bt.lazy_modules import lazy_module
 
 # the map's module stands on pinocchio (building) and numpy's file format: imported when the command runs
-store = lazy_module("capermoma_bt.reachability.store")
-reachability_map = lazy_module("capermoma_bt.reachability.reachability_map")
+store = lazy_module("capermoma_bt.reachability.store", cache=False)
+reachability_map = lazy_module("capermoma_bt.reachability.reachability_map", cache=False)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

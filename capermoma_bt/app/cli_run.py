@@ -28,16 +28,16 @@ from capermoma_bt.experiments.settings import (
     DEFAULT_TICK_RATE_HZ,
     resolve_tree,
 )
+from capermoma_bt.framework import runner
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.registry import DETECTORS_GROUP, PluginLoadWarning, load_plugins
 from capermoma_bt.framework.replay import replay
-from capermoma_bt.framework.runner import run_tree
 from capermoma_bt.framework.treefile import load_tree
 from capermoma_bt.framework.viz import VIEWS
 from capermoma_bt.lazy_modules import lazy_module
 
 # the trial runner stands on the simulator: imported when a --world run starts, not for --help
-trial = lazy_module("capermoma_bt.experiments.trial")
+trial = lazy_module("capermoma_bt.experiments.trial", cache=False)
 
 #: The demonstration tree, in the project's trees/ folder.
 DEMO_TREE = Path(__file__).resolve().parents[2] / "trees" / "demo.xml"
@@ -186,7 +186,7 @@ def run_file(args: argparse.Namespace, tree: Path, *, live_speed: float = 1.0) -
     context, sim = make_context(args)
     log_path = _log_path(args, tree)
     try:
-        result = run_tree(doc, context, sim, plugins=plugins,
+        result = runner.run_tree(doc, context, sim, plugins=plugins,
                           tick_rate_hz=args.tick_rate if args.tick_rate is not None else DEFAULT_TICK_RATE_HZ,
                           max_sim_time=args.max_sim_time if args.max_sim_time is not None else STANDIN_MAX_SIM_TIME,
                           viz=viz, log_path=log_path, watch=_watch(args),

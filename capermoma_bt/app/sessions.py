@@ -17,7 +17,7 @@ from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.robot.standin import StandinRobot
 
 # PyBullet stands behind it: imported only when a command runs in a world
-sim_session = lazy_module("capermoma_bt.sim.session")
+sim_session = lazy_module("capermoma_bt.sim.session", cache=False)
 
 
 def standin_context(seed: int = 0, **robot_kwargs: Any) -> tuple[SkillContext, StandinRobot]:

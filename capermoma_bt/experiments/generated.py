@@ -25,7 +25,7 @@ from capermoma_bt.experiments.results import TrialSpec, write_atomic
 from capermoma_bt.lazy_modules import lazy_module
 
 # the generator stands on scipy and the simulator's world model: imported when worlds are generated
-worldgen = lazy_module("capermoma_bt.sim.worldgen")
+worldgen = lazy_module("capermoma_bt.sim.worldgen", cache=False)
 
 #: First world seed of the held-out reporting range; seeds below it are the development range.
 REPORT_SEED = 100_000
