@@ -76,4 +76,4 @@ def lazy_module(name: str, *, cache: bool = True) -> Any:
     Returns:
         A :class:`LazyModule` for ``name``.
     """
-    return LazyModule(name)
+    return LazyModule(name, cache=cache)

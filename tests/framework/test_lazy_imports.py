@@ -165,3 +165,15 @@ def test_tree_validate_imports_only_the_tree_commands():
     assert out["rc"] == 0
     assert out["others"] == []
     assert out["heavy"] == []
+
+
+def test_an_uncached_lazy_module_sees_a_monkeypatch_of_the_module(monkeypatch):
+    import colorsys
+
+    cached, uncached = lazy_module("colorsys"), lazy_module("colorsys", cache=False)
+    assert cached.rgb_to_hsv is colorsys.rgb_to_hsv and uncached.rgb_to_hsv is colorsys.rgb_to_hsv
+    with monkeypatch.context() as mp:
+        mp.setattr(colorsys, "rgb_to_hsv", len)
+        assert uncached.rgb_to_hsv is len
+        assert cached.rgb_to_hsv is not len  # kept from the first access
+    assert uncached.rgb_to_hsv is colorsys.rgb_to_hsv
