@@ -44,12 +44,27 @@ class InputError(UserError):
         super().__init__(message + (f"; {hint}" if hint else ""), where=where)
 
 
+def close_match(word: str, candidates: Iterable[str]) -> str | None:
+    """The candidate ``word`` was most likely meant to be, or ``None``.
+
+    A candidate equal but for case wins; otherwise the closest by :mod:`difflib` (ratio >= 0.6).
+    Every "did you mean" of the project (tree files, world files, flags, plugins) asks here.
+    """
+    pool = [str(c) for c in candidates]
+    lowered = str(word).lower()
+    for candidate in pool:
+        if candidate.lower() == lowered:
+            return candidate
+    found = difflib.get_close_matches(str(word), pool, n=1, cutoff=0.6)
+    return found[0] if found else None
+
+
 def did_you_mean(word: str, choices: Iterable[str], *, listing: str = "use one of") -> str:
     """``did you mean 'X'?`` for the closest of ``choices``, else ``use one of a, b, c``."""
     options = sorted({str(c) for c in choices})
-    close = difflib.get_close_matches(str(word), options, n=1)
-    if close:
-        return f"did you mean '{close[0]}'?"
+    close = close_match(word, options)
+    if close is not None:
+        return f"did you mean '{close}'?"
     return f"{listing} {', '.join(options)}" if options else "none is available"
 
 

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.robot import hsrb_model
 
 
@@ -47,11 +48,6 @@ def trapezoid_time(distance: float, v_max: float, a_max: float) -> float:
     if distance >= v_max * v_max / a_max:
         return distance / v_max + v_max / a_max
     return 2.0 * math.sqrt(distance / a_max)
-
-
-def wrap_angle(angle: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def base_motion_time(path_length: float, rotation_rad: float, *, rotate_while_driving: bool = False) -> float:

@@ -196,7 +196,7 @@ def validate_spec(spec: TrialSpec) -> None:
     unknown detector, a bad ``CAPERMOMA_PLUGINS``, a missing tree or world, a bad option, a tree
     that needs a skill no loaded plugin provides) is one line and exit 2, not a campaign of errors.
     """
-    from capermoma_bt.sim import world as worldmod
+    from capermoma_bt.sim import world_file as worldmod
 
     where = f"trial {spec.trial_id}"
     try:

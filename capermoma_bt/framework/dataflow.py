@@ -10,10 +10,9 @@ writers and readers must agree on its type. :class:`DataFlow` is mixed into the 
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass, field
-from typing import Iterable
 
+from capermoma_bt.errors import close_match
 from capermoma_bt.framework.catalog import CONVERTERS, blackboard_ref, convert_literal
 from capermoma_bt.framework.control_specs import SUBTREE_RESERVED_ATTRS
 from capermoma_bt.framework.model import NodeModel, SourceLocation, TreeDefinition, TreeDocument
@@ -27,16 +26,6 @@ _LITERAL_HINTS = {
     "list[float]": "write numbers separated by ';', e.g. 0.1;0.2;0.3",
     "list[str]": "write items separated by ';'",
 }
-
-
-def close_match(word: str, candidates: Iterable[str]) -> str | None:
-    """The candidate ``word`` was most likely meant to be (case-insensitive first, then difflib)."""
-    pool = list(candidates)
-    for candidate in pool:
-        if candidate.lower() == word.lower():
-            return candidate
-    found = difflib.get_close_matches(word, pool, n=1, cutoff=0.6)
-    return found[0] if found else None
 
 
 def _what(node: NodeModel) -> str:

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.mapping.costfield import distance_field
 from capermoma_bt.mapping.frontiers import Frontier, find_frontiers
@@ -120,7 +121,7 @@ def best_heading(per_ray: np.ndarray, fov: float) -> tuple[np.ndarray, np.ndarra
     window = csum[:, width:width + n_rays] - csum[:, :n_rays]
     start = np.argmax(window, axis=1)
     centre = (start + (width - 1) / 2.0) * (2 * math.pi / n_rays)
-    heading = (centre + math.pi) % (2 * math.pi) - math.pi
+    heading = wrap_angle(centre)
     return heading, window[np.arange(len(start)), start]
 
 

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.planning.kinematics import HsrKinematics
 from capermoma_bt.robot import hsrb_model
@@ -50,8 +51,7 @@ def _wrap_pan(angle: float, reference: float) -> float:
         return min(inside, key=lambda c: abs(c - reference))
     # the angular distance to each limit, both ways round
     def gap(limit: float) -> float:
-        d = (angle - limit + math.pi) % (2.0 * math.pi) - math.pi
-        return abs(d)
+        return abs(wrap_angle(angle - limit))
     return lo if gap(lo) < gap(hi) else hi
 
 

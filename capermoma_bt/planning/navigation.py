@@ -23,6 +23,7 @@ from typing import Sequence
 
 import numpy as np
 
+from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.robot.interface import Pose2D
@@ -515,10 +516,6 @@ def grid_distance(blocked: np.ndarray, resolution: float, origin_xy: Sequence[fl
 
 
 # ------------------------------------------------------------------------------- following
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
 @dataclass(frozen=True)
 class FollowerConfig:
     """Parameters of :class:`PathFollower`; limits default to the HSR's (hsrb_model)."""
@@ -620,7 +617,7 @@ class PathFollower:
             speed = 0.0
         v_map = (to_carrot / n) * speed if n > 1e-9 else np.zeros(2)
         # heading
-        err = _wrap(self.desired_heading(pose) - pose.theta)
+        err = wrap_angle(self.desired_heading(pose) - pose.theta)
         wz = math.copysign(min(cfg.max_vel_theta, cfg.k_heading * abs(err),
                                math.sqrt(2.0 * cfg.decel_theta * abs(err))), err)
         # the command is in the base frame; rotate by the heading at mid-step so that the
@@ -654,7 +651,7 @@ class PathFollower:
         if float(np.hypot(pose.x - self.path.goal[0], pose.y - self.path.goal[1])) > self.config.pos_tol:
             return False
         heading = self._goal_heading(pose)
-        return heading is None or abs(_wrap(heading - pose.theta)) <= self.config.heading_tol
+        return heading is None or abs(wrap_angle(heading - pose.theta)) <= self.config.heading_tol
 
     def blocked_ahead(self, blocked: np.ndarray, resolution: float, origin_xy: Sequence[float], *,
                       horizon: float = 1.5, ignore_within: float = 0.0) -> bool:

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from capermoma_bt.geometry import wrap_angle
+
 #: C: palm frame -> binning frame (columns: palm y, palm z, palm x).
 PALM_TO_BIN = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
@@ -110,9 +112,9 @@ class MapGrid:
     def angle_centre(self, index: np.ndarray) -> np.ndarray:
         """The (roll, pitch, yaw) at the centre of angle bins ``(N, 3)``, each in [-pi, pi)."""
         i = np.asarray(index)
-        roll = (i[..., 0] * self.roll_step + np.pi) % (2 * np.pi) - np.pi
+        roll = wrap_angle(i[..., 0] * self.roll_step)
         pitch = (i[..., 1] * self.pitch_step + np.pi / 2) % np.pi - np.pi / 2
-        yaw = (i[..., 2] * self.yaw_step + np.pi) % (2 * np.pi) - np.pi
+        yaw = wrap_angle(i[..., 2] * self.yaw_step)
         return np.stack([roll, pitch, yaw], axis=-1)
 
     def position_centre(self, ijk: np.ndarray) -> np.ndarray:

@@ -26,6 +26,7 @@ from typing import Callable
 
 import numpy as np
 
+from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.reachability.binning import MapGrid, palm_rpy
 
 #: Arm joints sampled, in order (= capermoma_bt.robot.hsrb_model.ARM_JOINTS).
@@ -138,7 +139,7 @@ class ReachabilityMap:
         c, s = np.cos(yaw), np.sin(yaw)
         bx = t[0, 3] - (c * sample[:, 0] - s * sample[:, 1])
         by = t[1, 3] - (s * sample[:, 0] + c * sample[:, 1])
-        yaw = (yaw + np.pi) % (2 * np.pi) - np.pi
+        yaw = wrap_angle(yaw)
         return np.column_stack([bx, by, yaw]), cells
 
     # --- persistence ----------------------------------------------------------------------

@@ -25,6 +25,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.robot import hsrb_model as hsr
 from capermoma_bt.robot.interface import CameraFrame, CameraIntrinsics, GripperState, LaserScan, Pose2D
 
@@ -136,7 +137,7 @@ class StandinRobot:
             self._contact = True
             self._vel[:2] = 0.0
         new[:2] = clipped
-        new[2] = math.atan2(math.sin(new[2]), math.cos(new[2]))
+        new[2] = wrap_angle(new[2])
         self._pose = new
 
     def _step_joints(self, dt: float) -> None:

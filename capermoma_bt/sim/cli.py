@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from capermoma_bt import cli_args
 from capermoma_bt.errors import UserError, ValidationError
+from capermoma_bt.sim.draw import draw_world
+from capermoma_bt.sim.hsrb import urdf_path
+from capermoma_bt.sim.layout import resolve_world
+from capermoma_bt.sim.world_file import WORLDS_DIR, load_world, shipped_worlds
+from capermoma_bt.sim.worldgen import GenOptions, generate, parse_rooms
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -53,8 +59,6 @@ def _usage(parser: argparse.ArgumentParser) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from capermoma_bt.sim.world import load_world
-
     try:
         spec = load_world(args.file)
     except ValidationError as err:
@@ -68,9 +72,6 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
-    from capermoma_bt.sim.draw import draw_world
-    from capermoma_bt.sim.world import load_world, resolve_world
-
     if not args.png.lower().endswith(".png"):
         raise UserError(f"--png {args.png}: the picture is a PNG; name it .png")
     cli_args.check_out_file(args.png, "--png")
@@ -85,11 +86,6 @@ def _show(args: argparse.Namespace) -> int:
 
 
 def _generate(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from capermoma_bt.sim.world import load_world
-    from capermoma_bt.sim.worldgen import GenOptions, generate, parse_rooms
-
     objects = tuple(k.strip() for k in args.objects.split(",") if k.strip()) if args.objects else ()
     options = GenOptions(seed=args.seed, rooms=parse_rooms(args.rooms), clutter=args.clutter, objects=objects)
     world = generate(options)
@@ -114,8 +110,6 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _list(args: argparse.Namespace) -> int:
-    from capermoma_bt.sim.world import WORLDS_DIR, load_world, shipped_worlds
-
     for name in shipped_worlds():
         try:
             spec = load_world(name)
@@ -127,7 +121,5 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _urdf(args: argparse.Namespace) -> int:
-    from capermoma_bt.sim.hsrb import urdf_path
-
     print(urdf_path())
     return 0

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from capermoma_bt.robot import hsrb_model as hm
-from capermoma_bt.sim.world import ResolvedWorld, _wall_boxes
+from capermoma_bt.sim.layout import ResolvedWorld, wall_boxes
 
 
 def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path:
@@ -30,7 +30,7 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
                                zorder=0))
         ax.text((room.min[0] + room.max[0]) / 2.0, room.max[1] - 0.25, room.name, ha="center", va="top",
                 fontsize=10, color="#7a7060", style="italic", zorder=1)
-    for centre, half, yaw, wall in _wall_boxes(spec):
+    for centre, half, yaw, wall in wall_boxes(spec):
         c, s = math.cos(yaw), math.sin(yaw)
         R = np.array([[c, -s], [s, c]])
         corners = [centre + R @ np.array(v) for v in ((-half[0], -half[1]), (half[0], -half[1]), (half[0], half[1]),

@@ -5,10 +5,9 @@ Plain numpy; the PyBullet calls stay in :mod:`capermoma_bt.sim.robot`.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from capermoma_bt.geometry import wrap_angle  # noqa: F401 - sensors.wrap_angle, for its users
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.robot.interface import CameraIntrinsics
 
@@ -102,7 +101,3 @@ def pose_matrix(position, quaternion) -> np.ndarray:
     ]
     m[:3, 3] = position
     return m
-
-
-def wrap_angle(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi

@@ -21,8 +21,12 @@ import numpy as np
 import pybullet as p
 
 from capermoma_bt.robot.interface import Pose2D
-from capermoma_bt.sim import world as worldmod
+from capermoma_bt.sim.ground_truth import GroundTruth
+from capermoma_bt.sim.layout import ResolvedWorld, resolve_world
 from capermoma_bt.sim.robot import SimRobot
+from capermoma_bt.sim.world_build import BuiltWorld, build_world
+from capermoma_bt.sim.world_file import load_world
+from capermoma_bt.sim.world_spec import WorldSpec
 
 log = logging.getLogger(__name__)
 
@@ -35,10 +39,10 @@ GRAVITY = -9.81
 class SimWorld:
     """The loaded world: its spec, the concrete layout, body ids and the ground truth."""
 
-    spec: worldmod.WorldSpec
-    resolved: worldmod.ResolvedWorld
-    built: worldmod.BuiltWorld
-    ground_truth: worldmod.GroundTruth
+    spec: WorldSpec
+    resolved: ResolvedWorld
+    built: BuiltWorld
+    ground_truth: GroundTruth
 
     @property
     def target_label(self) -> str:
@@ -131,20 +135,20 @@ def open_session(world_path: str | Path, *, pose: int = 0, seed: int | None = 0,
         camera_size: head camera (width, height); the intrinsics scale with it.
         depth_noise: add the depth sensor's noise model.
     """
-    spec = worldmod.load_world(world_path)
-    resolved = worldmod.resolve_world(spec, pose=pose, seed=seed, object_label=object_label)
+    spec = load_world(world_path)
+    resolved = resolve_world(spec, pose=pose, seed=seed, object_label=object_label)
     client = p.connect(p.GUI if gui else p.DIRECT)
     try:
         if gui:
             p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=client)
         p.setGravity(0.0, 0.0, GRAVITY, physicsClientId=client)
         p.setPhysicsEngineParameter(fixedTimeStep=physics_dt, numSolverIterations=50, physicsClientId=client)
-        built = worldmod.build_world(p, client, resolved)
+        built = build_world(p, client, resolved)
         seq = np.random.SeedSequence([0 if seed is None else seed, 4242])
         rng = np.random.default_rng(seq)
 
         def copy_scene(other: int) -> dict[int, int]:
-            copy = worldmod.build_world(p, other, resolved)
+            copy = build_world(p, other, resolved)
             mapping = {built.floor: copy.floor}
             mapping.update(zip(built.walls, copy.walls))
             mapping.update({built.tables[n]: copy.tables[n] for n in built.tables})
@@ -157,7 +161,7 @@ def open_session(world_path: str | Path, *, pose: int = 0, seed: int | None = 0,
                          *built.tables.values()], floor=built.floor, labels=built.labels, camera_size=camera_size,
                          depth_noise=depth_noise, rng=rng, physics_dt=physics_dt, start_joints=spec.start_joints,
                          laser_rays=laser_rays, world_builder=copy_scene)
-        gt = worldmod.GroundTruth(p, built, robot.body, robot.finger_links, lambda: robot.base_contact_events)
+        gt = GroundTruth(p, built, robot.body, robot.finger_links, lambda: robot.base_contact_events)
         session = SimSession(client, SimWorld(spec, resolved, built, gt), robot, physics_dt, gui)
         session_box["s"] = session
         # let objects settle on their tables before time starts counting for skills

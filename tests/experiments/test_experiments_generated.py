@@ -6,7 +6,7 @@ from capermoma_bt.experiments import campaign as cmp
 from capermoma_bt.experiments import report
 from capermoma_bt.experiments.generated import REPORT_SEED, seed_range
 from capermoma_bt.experiments.results import TrialResult, save_result
-from capermoma_bt.sim.world import load_world
+from capermoma_bt.sim.world_file import load_world
 
 
 def test_generated_campaign_writes_valid_worlds_with_their_features(tmp_path):

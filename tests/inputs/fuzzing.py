@@ -201,7 +201,7 @@ def clean_error(err: BaseException, names: tuple[str, ...] = ()) -> str | None:
 
 
 def _names(path: Path) -> tuple[str, ...]:
-    from capermoma_bt.sim.world import _display_path
+    from capermoma_bt.sim.world_file import _display_path
 
     return (str(path), _display_path(path))
 
@@ -296,7 +296,9 @@ class WorldOracle:
         self.p.disconnect(self.client)
 
     def check_file(self, path: Path) -> str:
-        from capermoma_bt.sim.world import build_world, load_world, resolve_world
+        from capermoma_bt.sim.layout import resolve_world
+        from capermoma_bt.sim.world_build import build_world
+        from capermoma_bt.sim.world_file import load_world
 
         try:
             spec = load_world(path)

@@ -7,7 +7,7 @@ import re
 import pytest
 
 from capermoma_bt.errors import ValidationError
-from capermoma_bt.sim.world import load_world
+from capermoma_bt.sim.world_file import load_world
 
 GOOD = """\
 name: room

@@ -10,7 +10,7 @@ import pytest
 
 from capermoma_bt.errors import UserError
 from capermoma_bt.sim import perception_data as pdata
-from capermoma_bt.sim.world import CATALOG
+from capermoma_bt.sim.catalog import CATALOG
 
 SMALL = pdata.DatasetSettings(width=96, height=64, views_per_scene=2)
 

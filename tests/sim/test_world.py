@@ -10,7 +10,8 @@ import pytest
 from capermoma_bt.cli import main as cli_main
 from capermoma_bt.errors import UserError, ValidationError
 from capermoma_bt.sim.session import open_session
-from capermoma_bt.sim.world import load_world, resolve_world, shipped_worlds
+from capermoma_bt.sim.layout import resolve_world
+from capermoma_bt.sim.world_file import load_world, shipped_worlds
 
 BAD = """\
 name: bad

@@ -7,6 +7,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.planning.navigator import NavStatus
 from capermoma_bt.reachability import place_base
@@ -47,7 +48,7 @@ def excluded(failures: Sequence[dict[str, Any]] | None) -> tuple[set[int], list[
 
 def _same_base(a: Pose2D, b: Pose2D) -> bool:
     return math.hypot(a.x - b.x, a.y - b.y) < SAME_BASE_M and \
-        abs(math.atan2(math.sin(a.theta - b.theta), math.cos(a.theta - b.theta))) < SAME_BASE_RAD
+        abs(wrap_angle(a.theta - b.theta)) < SAME_BASE_RAD
 
 
 class PlanBasePlacement(Skill):
