@@ -85,7 +85,10 @@ class YamlReader:
 
     def report(self, node: Node | None, message: str, hint: str = "") -> None:
         """Raise the problem, or (``collect``) keep it and return."""
-        err = self.problem(node, message, hint)
+        self.keep(self.problem(node, message, hint))
+
+    def keep(self, err: InputError) -> None:
+        """Raise ``err``, or (``collect``) add it to :attr:`problems` and return."""
         if not self.collect:
             raise err
         self.problems.append(err)
@@ -151,7 +154,7 @@ class YamlReader:
                 continue
             seen[key] = key_node
             if allowed and key not in allowed:
-                self.unknown_key(key, key_node, allowed, what)
+                self.keep(self.unknown_key(key, key_node, allowed, what))
                 continue
             yield key, key_node, value_node
 
@@ -168,11 +171,11 @@ class YamlReader:
                 self.report(node, f"{what} is missing '{key}'", f"add '{key}:'")
         return out
 
-    def unknown_key(self, key: str, key_node: Node, allowed: Sequence[str], what: str) -> None:
-        """Report ``key`` as unknown in ``what``, with the closest allowed key."""
+    def unknown_key(self, key: str, key_node: Node, allowed: Sequence[str], what: str) -> InputError:
+        """The problem of ``key`` unknown in ``what``, with the closest allowed key."""
         guess = close_match(key, allowed)
         hint = (f"did you mean '{guess}'? " if guess else "") + f"{what} takes: {', '.join(allowed)}"
-        self.report(key_node, f"unknown key '{key}' in {what}", hint)
+        return self.problem(key_node, f"unknown key '{key}' in {what}", hint)
 
     # ------------------------------------------------------------------------------ values
     def text(self, node: Node, what: str, *, as_written: bool = False) -> str | None:

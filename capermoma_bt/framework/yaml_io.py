@@ -28,7 +28,6 @@ tree file can never construct objects. docs/tree-files.md is the full reference.
 
 from __future__ import annotations
 
-import difflib
 import json
 import os
 import re
@@ -40,12 +39,11 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from capermoma_bt.errors import InputError
 from capermoma_bt.framework.model import (Include, ModelEntry, ModelPort, NodeModel, SourceLocation, TreeDefinition,
                                           TreeDocument, TreePort)
-from capermoma_bt.framework.tree_common import (MAX_TREE_DEPTH, add_tree, fail, finish, input_failure,
-                                                keeps_attribute, read_source)
+from capermoma_bt.framework.tree_common import MAX_TREE_DEPTH, add_tree, finish, input_failure, keeps_attribute, read_source
 from capermoma_bt.input_files import compose_yaml, gc_paused
+from capermoma_bt.yaml_reader import TAG as _TAG
+from capermoma_bt.yaml_reader import YamlReader, is_null
 
-_TAG = "tag:yaml.org,2002:"
-_PLAIN_TAGS = {f"{_TAG}{t}" for t in ("str", "int", "float", "bool", "null", "timestamp")}
 _TOP_KEYS = ("main_tree", "include", "trees", "node_models")
 _MODEL_KEYS = ("kind", "description", "ports")
 _MODEL_PORT_KEYS = ("direction", "type", "default", "description")
@@ -54,24 +52,24 @@ _TREE_KEYS = ("root", "ports")
 _PORT_KEYS = ("direction", "default", "description")
 _DIRECTIONS = ("input", "output", "inout")
 _RESERVED_NODE_KEYS = ("name", "children")
-_TRUE = {"yes", "true", "on", "y"}
 #: The deepest nesting of YAML mappings and lists read: a node level takes at most three
 #: (the node's mapping, its attributes, its children), plus the file's own levels.
 MAX_YAML_DEPTH = 3 * MAX_TREE_DEPTH + 8
-# What a tree's text may not hold even when written as an escape ("\x01"): the characters
-# that XML 1.0 cannot hold, so that every tree that loads can be converted.
-_NOT_XML_TEXT = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
 
 
 def _loc(node: Node, source: str) -> SourceLocation:
     return SourceLocation(source, node.start_mark.line + 1, node.start_mark.column + 1)
 
 
-class _Reader:
-    """Turns a composed YAML node graph into the tree model, with a location for every piece."""
+class _Reader(YamlReader):
+    """Turns a composed YAML node graph into the tree model, with a location for every piece.
+
+    The project's YAML reader (:class:`~capermoma_bt.yaml_reader.YamlReader`), raising at the
+    first problem; :func:`load_yaml` turns it into a :class:`TreeFileError`.
+    """
 
     def __init__(self, source: str, text: str = "") -> None:
-        self.source = source
+        super().__init__(source, kind="tree file")
         # whole-line comments by 0-based line: kept as the comments of the node written below them
         self.comment_lines = {i: line.strip()[1:].strip() for i, line in enumerate(text.splitlines())
                               if line.strip().startswith("#")}
@@ -87,67 +85,28 @@ class _Reader:
     def loc(self, node: Node) -> SourceLocation:
         return _loc(node, self.source)
 
-    def check_tag(self, node: Node) -> None:
-        if isinstance(node, ScalarNode) and node.tag not in _PLAIN_TAGS:
-            raise fail(self.loc(node), f"YAML tag '{node.tag.replace(_TAG, '!!')}' is refused",
-                       "tree files hold plain values only (strings, numbers, true/false)")
-        if isinstance(node, MappingNode) and node.tag != f"{_TAG}map" or \
-                isinstance(node, SequenceNode) and node.tag != f"{_TAG}seq":
-            raise fail(self.loc(node), f"YAML tag '{node.tag.replace(_TAG, '!!')}' is refused",
-                       "tree files hold plain mappings and lists only")
-
     def scalar(self, node: Node, what: str) -> str | None:
         """A scalar as the string an XML attribute would hold (``None`` for YAML null)."""
-        self.check_tag(node)
-        if isinstance(node, MappingNode) and len(node.value) == 1 and \
-                isinstance(node.value[0][1], ScalarNode) and node.value[0][1].tag == f"{_TAG}null":
+        self.plain(node)
+        if isinstance(node, MappingNode) and len(node.value) == 1 and is_null(node.value[0][1]):
             key = node.value[0][0].value
-            raise fail(self.loc(node), f"{what} is a mapping, not a value",
-                       f'quote blackboard references: write "{{{key}}}" (YAML reads {{{key}}} as a mapping)')
-        if not isinstance(node, ScalarNode):
-            hint = 'write a list as one string, e.g. "1;2;3"' if isinstance(node, SequenceNode) else "write one value"
-            raise fail(self.loc(node), f"{what} must be a single value", hint)
-        if node.tag == f"{_TAG}null":
-            return None
-        if node.tag == f"{_TAG}bool":
-            return "true" if node.value.lower() in _TRUE else "false"
-        bad = _NOT_XML_TEXT.search(node.value)
-        if bad:
-            raise fail(self.loc(node), f"{what} holds the control character U+{ord(bad.group()):04X}",
-                       "tree files hold printable text; remove it")
-        return node.value
+            raise self.problem(node, f"{what} is a mapping, not a value",
+                               f'quote blackboard references: write "{{{key}}}" (YAML reads {{{key}}} as a mapping)')
+        if isinstance(node, SequenceNode):
+            raise self.problem(node, f"{what} must be a single value", 'write a list as one string, e.g. "1;2;3"')
+        return self.text(node, what)
 
-    def pairs(self, node: MappingNode, what: str) -> Iterator[tuple[str, ScalarNode, Node]]:
-        """A mapping's (key text, key node, value node), refusing duplicate and non-scalar keys."""
-        seen: dict[str, ScalarNode] = {}
-        for key_node, value_node in node.value:
-            key = self.scalar(key_node, f"a key in {what}")
-            if key is None or key == "":
-                raise fail(self.loc(key_node), f"empty key in {what}", "give every entry a name")
-            if key in seen:
-                raise fail(self.loc(key_node), f"'{key}' appears twice in {what} (first at {self.loc(seen[key])})",
-                           "keep one of them")
-            seen[key] = key_node
-            yield key, key_node, value_node
-
-    def mapping(self, node: Node, what: str, example: str) -> MappingNode:
-        self.check_tag(node)
-        if not isinstance(node, MappingNode):
-            raise fail(self.loc(node), f"{what} must be a mapping", f"write it as {example}")
-        return node
-
-    def unknown_key(self, key: str, key_node: Node, allowed: tuple[str, ...], what: str) -> Exception:
-        close = difflib.get_close_matches(key, allowed, n=1)
-        hint = (f"did you mean '{close[0]}'? " if close else "") + f"{what} takes: {', '.join(allowed)}"
-        return fail(self.loc(key_node), f"unknown key '{key}' in {what}", hint)
+    def mapping(self, node: Node, what: str, example: str = "") -> MappingNode:
+        found = super().mapping(node, what, example)
+        assert found is not None  # this reader raises instead
+        return found
 
     # ---------------------------------------------------------------------------------- structure
 
     def document(self, root: Node | None) -> TreeDocument:
         doc = TreeDocument(source=self.source)
         if root is None:
-            raise fail(SourceLocation(self.source, 1, 1), "the file is empty",
-                       "a tree file has main_tree: and trees: (see docs/tree-files.md)")
+            raise self.problem(None, "the file is empty", "a tree file has main_tree: and trees: (see docs/tree-files.md)")
         top = self.mapping(root, "the file", "main_tree: Main / trees: {Main: {root: ...}}")
         doc.location = self.loc(top)
         trees_node = None
@@ -164,8 +123,8 @@ class _Reader:
             else:
                 raise self.unknown_key(key, key_node, _TOP_KEYS, "the file")
         if trees_node is None:
-            raise fail(self.loc(top), "the file has no trees:", "add trees: {Main: {root: ...}}")
-        self.check_tag(trees_node)
+            raise self.problem(top, "the file has no trees:", "add trees: {Main: {root: ...}}")
+        self.plain(trees_node)
         if isinstance(trees_node, ScalarNode) and trees_node.tag == f"{_TAG}null":
             return doc
         trees = self.mapping(trees_node, "trees:", "trees: {Main: {root: ...}}")
@@ -174,14 +133,14 @@ class _Reader:
         return doc
 
     def includes(self, node: Node) -> list[Include]:
-        self.check_tag(node)
+        self.plain(node)
         if not isinstance(node, SequenceNode):
-            raise fail(self.loc(node), "include: must be a list of files", "write include: [other_trees.yaml]")
+            raise self.problem(node, "include: must be a list of files", "write include: [other_trees.yaml]")
         out = []
         for item in node.value:
             path = self.scalar(item, "an included file")
             if not path:
-                raise fail(self.loc(item), "empty include", "name a tree file relative to this one")
+                raise self.problem(item, "empty include", "name a tree file relative to this one")
             out.append(Include(path, self.loc(item)))
         return out
 
@@ -195,8 +154,8 @@ class _Reader:
                 if key == "kind":
                     kind = self.scalar(value, "kind")
                     if kind not in _MODEL_KINDS:
-                        raise fail(self.loc(value), f"node model '{node_id}' has kind '{kind}'",
-                                   f"use one of {', '.join(_MODEL_KINDS)}")
+                        raise self.problem(value, f"node model '{node_id}' has kind '{kind}'",
+                                           f"use one of {', '.join(_MODEL_KINDS)}")
                     entry.kind = kind
                 elif key == "description":
                     entry.description = self.scalar(value, "description") or ""
@@ -204,15 +163,15 @@ class _Reader:
                     ports = self.mapping(value, f"the ports of '{node_id}'", "ports: {msec: {type: int}}")
                     for name, _, port_body in self.pairs(ports, f"the ports of '{node_id}'"):
                         port = ModelPort(name)
-                        self.check_tag(port_body)
+                        self.plain(port_body)
                         if not (isinstance(port_body, ScalarNode) and port_body.tag == f"{_TAG}null"):
                             fields = self.mapping(port_body, f"port '{name}'", "{direction: input, type: int}")
                             for field_name, field_key, field_value in self.pairs(fields, f"port '{name}'"):
                                 text = self.scalar(field_value, f"'{field_name}' of port '{name}'")
                                 if field_name == "direction":
                                     if text not in _DIRECTIONS:
-                                        raise fail(self.loc(field_value), f"port '{name}' has direction '{text}'",
-                                                   f"use one of {', '.join(_DIRECTIONS)}")
+                                        raise self.problem(field_value, f"port '{name}' has direction '{text}'",
+                                                           f"use one of {', '.join(_DIRECTIONS)}")
                                     port.direction = text
                                 elif field_name == "type":
                                     port.type = text
@@ -233,13 +192,13 @@ class _Reader:
         for key_node, value_node in trees.value:
             tree_id = self.scalar(key_node, "a tree ID")
             if not tree_id:
-                raise fail(self.loc(key_node), "empty tree ID", "name the tree")
+                raise self.problem(key_node, "empty tree ID", "name the tree")
             yield tree_id, key_node, value_node
 
     def tree(self, tree_id: str, key_node: Node, body: Node) -> TreeDefinition:
         what = f"tree '{tree_id}'"
         tree = TreeDefinition(id=tree_id, root=None, location=self.loc(key_node))
-        self.check_tag(body)
+        self.plain(body)
         if isinstance(body, ScalarNode) and body.tag == f"{_TAG}null":
             return tree
         body = self.mapping(body, what, "Main: {root: {Sequence: [...]}}")
@@ -254,22 +213,22 @@ class _Reader:
         return tree
 
     def ports(self, node: Node, what: str) -> list[TreePort]:
-        self.check_tag(node)
+        self.plain(node)
         if isinstance(node, ScalarNode) and node.tag == f"{_TAG}null":
             return []
         ports_node = self.mapping(node, f"the ports of {what}", "ports: {target: {direction: input, default: apple}}")
         out = []
         for name, _, body in self.pairs(ports_node, f"the ports of {what}"):
             port = TreePort(name=name)
-            self.check_tag(body)
+            self.plain(body)
             if not (isinstance(body, ScalarNode) and body.tag == f"{_TAG}null"):
                 spec = self.mapping(body, f"port '{name}' of {what}", f"{name}: {{direction: input, default: ...}}")
                 for key, key_node, value in self.pairs(spec, f"port '{name}'"):
                     text = self.scalar(value, f"'{key}' of port '{name}'")
                     if key == "direction":
                         if text not in _DIRECTIONS:
-                            raise fail(self.loc(value), f"port '{name}' has direction '{text}'",
-                                       f"use one of {', '.join(_DIRECTIONS)}")
+                            raise self.problem(value, f"port '{name}' has direction '{text}'",
+                                               f"use one of {', '.join(_DIRECTIONS)}")
                         port.direction = text
                     elif key == "default":
                         port.default = text
@@ -281,15 +240,15 @@ class _Reader:
         return out
 
     def node(self, node: Node) -> NodeModel:
-        self.check_tag(node)
+        self.plain(node)
         if isinstance(node, ScalarNode):
             node_id = self.scalar(node, "a node")
             if not node_id:
-                raise fail(self.loc(node), "empty node", "write a node ID, e.g. AlwaysSuccess")
+                raise self.problem(node, "empty node", "write a node ID, e.g. AlwaysSuccess")
             return NodeModel(id=node_id, location=self.loc(node), comments=self.comments_above(node))
         if isinstance(node, SequenceNode):
-            raise fail(self.loc(node), "a list where one node belongs",
-                       "a tree's root is one node: wrap the list in a control node, e.g. Sequence: [...]")
+            raise self.problem(node, "a list where one node belongs",
+                               "a tree's root is one node: wrap the list in a control node, e.g. Sequence: [...]")
         entries = list(self.pairs(node, "a node"))
         if len(entries) != 1:
             keys = [k for k, _, _ in entries]
@@ -298,20 +257,20 @@ class _Reader:
                 hint = f"indent the attributes {', '.join(keys[1:])} under '{keys[0]}:'"
             else:
                 hint = "write each node as its own list item ('- ') of its parent's children"
-            raise fail(self.loc(node), f"a node is a one-key mapping (node ID -> attributes), "
-                                       f"found {len(keys)} keys: {', '.join(keys)}", hint)
+            raise self.problem(node, f"a node is a one-key mapping (node ID -> attributes), "
+                               f"found {len(keys)} keys: {', '.join(keys)}", hint)
         node_id, key_node, body = entries[0]
         model = NodeModel(id=node_id, location=self.loc(key_node), comments=self.comments_above(node))
-        self.check_tag(body)
+        self.plain(body)
         if isinstance(body, SequenceNode):
             model.children = [self.node(c) for c in body.value]
         elif isinstance(body, MappingNode):
             for key, attr_node, value in self.pairs(body, f"node '{node_id}'"):
                 if key == "children":
-                    self.check_tag(value)
+                    self.plain(value)
                     if not isinstance(value, SequenceNode):
-                        raise fail(self.loc(value), f"children of '{node_id}' must be a list",
-                                   "write children: followed by '- Node' items")
+                        raise self.problem(value, f"children of '{node_id}' must be a list",
+                                           "write children: followed by '- Node' items")
                     model.children = [self.node(c) for c in value.value]
                 elif key == "name":
                     model.name = self.scalar(value, f"the name of '{node_id}'")
@@ -320,9 +279,9 @@ class _Reader:
                 elif keeps_attribute(key):
                     text = self.scalar(value, f"'{key}' of '{node_id}'")
                     if text is None:
-                        raise fail(self.loc(value) if value.start_mark != attr_node.start_mark else self.loc(attr_node),
-                                   f"'{key}' of '{node_id}' has no value",
-                                   f'write {key}: "" for an empty string, or remove it')
+                        raise self.problem(value if value.start_mark != attr_node.start_mark else attr_node,
+                                           f"'{key}' of '{node_id}' has no value",
+                                           f'write {key}: "" for an empty string, or remove it')
                     model.params[key] = text
                     model.param_locations[key] = self.loc(attr_node)
                     if isinstance(value, ScalarNode):
@@ -330,8 +289,8 @@ class _Reader:
                         start = self.loc(value)
                         model.value_locations[key] = SourceLocation(start.file, start.line, start.column + quoted)
         elif not (isinstance(body, ScalarNode) and body.tag == f"{_TAG}null"):
-            raise fail(self.loc(body), f"'{node_id}' is followed by a single value",
-                       f"write {node_id}: {{port: value}} for attributes, or a list of its children")
+            raise self.problem(body, f"'{node_id}' is followed by a single value",
+                               f"write {node_id}: {{port: value}} for attributes, or a list of its children")
         return model
 
 
@@ -358,10 +317,10 @@ def load_yaml(path_or_text: str | os.PathLike[str], source: str | None = None, *
     text, name = read_source(path_or_text, source, _looks_like_text(path_or_text), yaml_text=True)
     with gc_paused():
         try:
-            root = compose_yaml(text, name, max_depth=MAX_YAML_DEPTH, what="tree file")
+            doc = _Reader(name, text).document(compose_yaml(text, name, max_depth=MAX_YAML_DEPTH, what="tree file"))
         except InputError as err:
             raise input_failure(err) from None
-        return finish(_Reader(name, text).document(root), strict)
+        return finish(doc, strict)
 
 
 # --------------------------------------------------------------------------------------------- dumping
