@@ -19,5 +19,10 @@ def wrap_angle(angle: Angle) -> Angle:
 
     Works element-wise on numpy arrays too. The one formula the project uses, so that the same
     angle wraps to the same bits wherever it is wrapped (a trial's trajectory hash depends on it).
+
+    Two skill helpers still wrap with ``atan2(sin, cos)`` (``capermoma_bt_perception_skills.support.wrap``,
+    ``capermoma_bt_core_skills.motion._wrap``): the results differ in the last bit, and the grasp's
+    joint targets amplify that into another trajectory (Experiment 1, scenario 1 pose 0: placed
+    becomes dropped). They switch to this function together with a rerun of the experiments.
     """
     return (angle + math.pi) % (2.0 * math.pi) - math.pi

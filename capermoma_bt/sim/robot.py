@@ -6,14 +6,17 @@ before each ``stepSimulation``):
 
 * base: a velocity command in the base frame (or a goal, :meth:`SimRobot.move_base_to`) is
   clipped to 0.3 m/s and 1.5 rad/s, ramped by 3.0 m/s^2 and 15 rad/s^2, integrated, and tracked
-  by position motors on the virtual joints ``odom_x/y/t_joint``. A contact of ``base_link`` with
-  a static body (wall, table) removes the velocity component into it and is reported; the base
-  never pushes furniture (which is static) and never passes through it;
+  by position motors on the virtual joints ``odom_x/y/t_joint`` (:mod:`capermoma_bt.sim.base_control`).
+  A contact of ``base_link`` with a static body (wall, table) removes the velocity component into
+  it and is reported; the base never pushes furniture (which is static) and never passes through it;
 * head, arm: synchronised straight lines in joint space at the velocity limits (times a
   speed scale), tracked by position motors; torso = 0.5 x arm_lift;
 * gripper: both fingers driven in code (PyBullet ignores mimic tags) toward the commanded
   opening at 1 rad/s, coupled by a gear constraint so that they stay symmetric (one motor drives
   both on the real hand); closing squeezes with a limited force.
+
+The head camera and the base laser render in :mod:`capermoma_bt.sim.rendering`; this class keeps one
+frame and one scan per sim time.
 """
 
 from __future__ import annotations
@@ -27,9 +30,13 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import pybullet as p
 
+from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.robot import hsrb_model as hm
-from capermoma_bt.robot.interface import (CameraFrame, CameraIntrinsics, GripperState, LaserScan, Pose2D)
+from capermoma_bt.robot.interface import CameraFrame, CameraIntrinsics, GripperState, LaserScan, Pose2D
 from capermoma_bt.sim import hsrb, sensors
+from capermoma_bt.sim.base_control import BaseController
+from capermoma_bt.sim.collision import SceneCollisionChecker
+from capermoma_bt.sim.rendering import BaseLaser, HeadCamera
 
 log = logging.getLogger(__name__)
 
@@ -92,7 +99,6 @@ class SimRobot:
         self._floor = floor
         self._labels = dict(labels)
         self._rng = rng if rng is not None else np.random.default_rng(0)
-        self._depth_noise = depth_noise
         self._world_builder = world_builder
         self.events: list[RobotEvent] = []
 
@@ -130,11 +136,7 @@ class SimRobot:
                            physicsClientId=client)
 
         # ---- state of the controllers
-        self._base_pose = np.array([start.x, start.y, start.theta], float)  # integrated setpoint (map)
-        self._base_vel = np.zeros(3)  # current (ramped) velocity, base frame
-        self._base_cmd = np.zeros(3)  # commanded velocity, base frame
-        self._base_goal: Pose2D | None = None
-        self._contact_normals: list[np.ndarray] = []  # unit xy normals pointing from obstacles to the base
+        self._base = BaseController(start)
         self._contact_bodies: set[int] = set()
         self._contact_flag = False
         self.base_contact_events: list[tuple[float, int]] = []
@@ -159,29 +161,11 @@ class SimRobot:
         self._apply_motors()
 
         # ---- sensors
-        self._intr = sensors.xtion_intrinsics(*camera_size)
-        self._proj = sensors.projection_matrix(self._intr)
+        self._camera = HeadCamera(client, floor=floor, static_bodies=static_bodies, labels=self._labels,
+                                  camera_size=camera_size, depth_noise=depth_noise, rng=self._rng)
         self._frame_cache: CameraFrame | None = None
-        v, u = np.mgrid[0:self._intr.height, 0:self._intr.width].astype(np.float64)
-        self._pixel_rays = np.stack([(u - self._intr.cx) / self._intr.fx, (v - self._intr.cy) / self._intr.fy,
-                                     np.ones_like(u)], axis=-1).reshape(-1, 3).astype(np.float32)
-        self._cullable: list[tuple[int, tuple[float, ...]]] = []
-        for body in [floor, *static_bodies]:
-            shapes = p.getVisualShapeData(body, physicsClientId=client)
-            if len(shapes) == 1:  # one visual on the base: alpha can hide it
-                self._cullable.append((body, tuple(shapes[0][7])))
-        self._floor_extent = None
-        self._floor_rgb = np.array([150, 150, 146], dtype=np.uint8)
-        if floor >= 0:
-            lo, hi = p.getAABB(floor, physicsClientId=client)
-            self._floor_extent = ((lo[0], lo[1]), (hi[0], hi[1]))
-            rgba = p.getVisualShapeData(floor, physicsClientId=client)[0][7]
-            # TinyRenderer's shade of an upward face under its default light: ~0.95 of the colour
-            self._floor_rgb = (np.array(rgba[:3]) * 255.0 * 0.95).round().astype(np.uint8)
+        self._laser = BaseLaser(client, laser_rays)
         self._scan_cache: LaserScan | None = None
-        n = int(laser_rays)
-        self._laser_angles = np.linspace(-hsrb.LASER_FOV / 2.0, hsrb.LASER_FOV / 2.0, n)
-        self._laser_start = sensors.laser_ray_starts(self._laser_angles, hsrb.LASER_XYZ[0], hm.BASE_RADIUS + 0.003)
         self._checker = None
 
     # ------------------------------------------------------------------ time
@@ -195,24 +179,21 @@ class SimRobot:
     # ------------------------------------------------------------------ base
     def base_pose(self) -> Pose2D:
         x, y, t = (p.getJointState(self.body, self._joint[n], physicsClientId=self._client)[0] for n in hm.BASE_JOINTS)
-        return Pose2D(float(x), float(y), sensors.wrap_angle(float(t)))
+        return Pose2D(float(x), float(y), wrap_angle(float(t)))
 
     def base_velocity(self) -> tuple[float, float, float]:
         """The current (ramped) velocity command in the base frame."""
-        return tuple(float(v) for v in self._base_vel)  # type: ignore[return-value]
+        return tuple(float(v) for v in self._base.vel)  # type: ignore[return-value]
 
     def set_base_velocity(self, vx: float, vy: float, wz: float) -> None:
-        self._base_goal = None
         cmd = np.array([vx, vy, wz], float)
-        clipped = self._clip_base(cmd)
+        clipped = self._base.command(cmd)
         if not np.allclose(cmd, clipped):
             self._event("clipped", f"base velocity ({vx:.3g}, {vy:.3g}, {wz:.3g}) clipped to "
                                    f"({clipped[0]:.3g}, {clipped[1]:.3g}, {clipped[2]:.3g}) (HSR limits)")
-        self._base_cmd = clipped
 
     def stop_base(self) -> None:
-        self._base_goal = None
-        self._base_cmd = np.zeros(3)
+        self._base.stop()
 
     def move_base_to(self, goal: Pose2D) -> None:
         """Drive straight to ``goal`` (map frame) within the limits; :meth:`base_moving` tells when done.
@@ -220,11 +201,10 @@ class SimRobot:
         A plain point-to-point move for scripts and tests (navigation skills plan paths and send
         velocities): translation and rotation at once, slowing down so as to stop at the goal.
         """
-        self._base_goal = goal
+        self._base.goal = goal
 
     def base_moving(self) -> bool:
-        return self._base_goal is not None or bool(np.any(np.abs(self._base_vel) > 1e-6)) or \
-            bool(np.any(np.abs(self._base_cmd) > 1e-9))
+        return self._base.moving()
 
     def base_in_contact(self) -> bool:
         return self._contact_flag
@@ -232,57 +212,11 @@ class SimRobot:
     def clear_base_contact(self) -> None:
         self._contact_flag = False
 
-    @staticmethod
-    def _clip_base(v: np.ndarray) -> np.ndarray:
-        out = v.copy()
-        speed = math.hypot(out[0], out[1])
-        if speed > hm.BASE_MAX_VEL_XY:
-            out[:2] *= hm.BASE_MAX_VEL_XY / speed
-        out[2] = min(max(out[2], -hm.BASE_MAX_VEL_THETA), hm.BASE_MAX_VEL_THETA)
-        return out
-
-    def _goal_velocity(self) -> np.ndarray:
-        """Velocity (base frame) toward the goal that can still stop in time."""
-        assert self._base_goal is not None
-        g = self._base_goal
-        x, y, t = self._base_pose
-        ex, ey = g.x - x, g.y - y
-        et = sensors.wrap_angle(g.theta - t)
-        dist = math.hypot(ex, ey)
-        if dist < 0.003 and abs(et) < 0.005 and math.hypot(*self._base_vel[:2]) < 0.02:
-            self._base_goal = None
-            return np.zeros(3)
-        # v = sqrt(2 a d) stops exactly at the goal under the acceleration limit; 0.8 leaves margin.
-        speed = min(hm.BASE_MAX_VEL_XY, 0.8 * math.sqrt(2.0 * hm.BASE_MAX_ACC_XY * dist), 4.0 * dist)
-        wz = math.copysign(min(hm.BASE_MAX_VEL_THETA, 0.8 * math.sqrt(2.0 * hm.BASE_MAX_ACC_THETA * abs(et)),
-                               4.0 * abs(et)), et)
-        c, s = math.cos(t), math.sin(t)
-        vxw, vyw = (ex / dist * speed, ey / dist * speed) if dist > 1e-9 else (0.0, 0.0)
-        return np.array([c * vxw + s * vyw, -s * vxw + c * vyw, wz])
-
     def _base_step(self, dt: float) -> None:
-        cmd = self._goal_velocity() if self._base_goal is not None else self._base_cmd
-        # ramp toward the command within the acceleration limits
-        dv = cmd - self._base_vel
-        lin = math.hypot(dv[0], dv[1])
-        if lin > hm.BASE_MAX_ACC_XY * dt:
-            dv[:2] *= hm.BASE_MAX_ACC_XY * dt / lin
-        dv[2] = min(max(dv[2], -hm.BASE_MAX_ACC_THETA * dt), hm.BASE_MAX_ACC_THETA * dt)
-        self._base_vel = self._clip_base(self._base_vel + dv)
-        t = self._base_pose[2]
-        c, s = math.cos(t), math.sin(t)
-        vw = np.array([c * self._base_vel[0] - s * self._base_vel[1], s * self._base_vel[0] + c * self._base_vel[1]])
-        for n in self._contact_normals:  # no motion into what the base touches
-            into = float(vw @ n)
-            if into < 0.0:
-                vw -= into * n
-        if self._contact_normals:
-            self._base_vel[:2] = [c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1]]
-        self._base_pose += np.array([vw[0], vw[1], self._base_vel[2]]) * dt
-        vel = (vw[0], vw[1], self._base_vel[2])
+        vel = self._base.step(dt)
         for k, name in enumerate(hm.BASE_JOINTS):
             p.setJointMotorControl2(self.body, self._joint[name], p.POSITION_CONTROL,
-                                    targetPosition=float(self._base_pose[k]), targetVelocity=float(vel[k]),
+                                    targetPosition=float(self._base.pose[k]), targetVelocity=float(vel[k]),
                                     positionGain=_BASE_POSITION_GAIN, velocityGain=_VELOCITY_GAIN,
                                     force=_BASE_TORQUE if k == 2 else _BASE_FORCE, physicsClientId=self._client)
 
@@ -305,11 +239,11 @@ class SimRobot:
             self._event("base_contact", f"base touched {self._labels.get(b, f'body {b}')} (body {b})")
         if bodies:
             self._contact_flag = True
-        if normals and not self._contact_normals:
+        if normals and not self._base.contact_normals:
             # stop pushing: hold where the base is now
-            self._base_pose[:2] = [p.getJointState(self.body, self._joint[n], physicsClientId=self._client)[0]
+            self._base.pose[:2] = [p.getJointState(self.body, self._joint[n], physicsClientId=self._client)[0]
                                    for n in hm.BASE_JOINTS[:2]]
-        self._contact_normals = normals
+        self._base.contact_normals = normals
         self._contact_bodies = bodies
 
     # ------------------------------------------------------------------ joints
@@ -463,95 +397,18 @@ class SimRobot:
 
     # ------------------------------------------------------------------ sensors
     def camera_intrinsics(self) -> CameraIntrinsics:
-        return self._intr
+        return self._camera.intrinsics
 
     def camera_frame(self) -> CameraFrame:
         stamp = self.now()
-        if self._frame_cache is not None and self._frame_cache.stamp == stamp:
-            return self._frame_cache
-        T = self.link_pose("head_rgbd_sensor_link")
-        w, h = self._intr.width, self._intr.height
-        hidden = self._cull_for_camera(T)
-        try:
-            _, _, rgba, zbuf, seg = p.getCameraImage(w, h, sensors.view_matrix(T), self._proj, shadow=0,
-                                                     renderer=p.ER_TINY_RENDERER, physicsClientId=self._client)
-        finally:
-            for body, rgba_before in hidden:
-                p.changeVisualShape(body, -1, rgbaColor=rgba_before, physicsClientId=self._client)
-        rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
-        depth = sensors.linearize_depth(np.asarray(zbuf).reshape(h, w))
-        segmentation = np.asarray(seg, dtype=np.int32).reshape(h, w)
-        self._floor_pixels(T, rgb, depth, segmentation)
-        if self._depth_noise:
-            depth = sensors.apply_depth_noise(depth, self._rng)
-        depth = sensors.mask_depth_range(depth, self._intr)
-        ids = np.flatnonzero(np.bincount(segmentation.reshape(-1) + 1)) - 1
-        labels = {int(i): self._labels[int(i)] for i in ids if int(i) in self._labels}
-        self._frame_cache = CameraFrame(stamp, rgb, depth, segmentation, self._intr, T, labels)
+        if self._frame_cache is None or self._frame_cache.stamp != stamp:
+            self._frame_cache = self._camera.frame(stamp, self.link_pose("head_rgbd_sensor_link"))
         return self._frame_cache
-
-    def _cull_for_camera(self, T_map_cam: np.ndarray) -> list[tuple[int, list[float]]]:
-        """Hide (alpha 0) the floor and the static bodies the camera cannot see; return what to restore.
-
-        TinyRenderer spends a full-screen pass on every triangle that crosses the camera's plane,
-        so big boxes beside or behind the camera (the floor, walls) cost more than the whole rest
-        of the scene. The floor is drawn exactly by :meth:`_floor_pixels` instead, and bodies
-        wholly behind or beside the view are skipped; the image is the same.
-        """
-        T_cam_map = np.linalg.inv(T_map_cam)
-        tx = (self._intr.width / 2.0 + 2.0) / self._intr.fx
-        ty = (self._intr.height / 2.0 + 2.0) / self._intr.fy
-        hidden = []
-        for body, rgba in self._cullable:
-            if body != self._floor:
-                lo, hi = p.getAABB(body, physicsClientId=self._client)
-                corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-                c = (T_cam_map @ corners.T)[:3]
-                z = c[2]
-                visible = not (np.all(z < sensors.RENDER_NEAR) or np.all(c[0] > tx * np.abs(z) + 1e-9) and np.all(z > 0)
-                               or np.all(c[0] < -tx * np.abs(z)) and np.all(z > 0)
-                               or np.all(c[1] > ty * np.abs(z)) and np.all(z > 0)
-                               or np.all(c[1] < -ty * np.abs(z)) and np.all(z > 0))
-                if visible:
-                    continue
-            p.changeVisualShape(body, -1, rgbaColor=[rgba[0], rgba[1], rgba[2], 0.0], physicsClientId=self._client)
-            hidden.append((body, list(rgba)))
-        return hidden
-
-    def _floor_pixels(self, T_map_cam: np.ndarray, rgb: np.ndarray, depth: np.ndarray, seg: np.ndarray) -> None:
-        """Ray-cast the floor plane (z = 0) into the pixels where nothing else was drawn."""
-        if self._floor_extent is None:
-            return
-        R, o = T_map_cam[:3, :3].astype(np.float32), T_map_cam[:3, 3]
-        rays = self._pixel_rays  # (H*W, 3) optical frame, z = 1, float32
-        dz = rays @ R[2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.float32(-o[2]) / dz  # the z-depth, since each ray's optical z is 1
-        hx = o[0] + (rays @ R[0]) * t
-        hy = o[1] + (rays @ R[1]) * t
-        (x0, y0), (x1, y1) = self._floor_extent
-        ok = (seg.reshape(-1) < 0) & (dz < -1e-6) & (t > sensors.RENDER_NEAR) & (t < sensors.RENDER_FAR) & \
-            (hx >= x0) & (hx <= x1) & (hy >= y0) & (hy <= y1)
-        rgb.reshape(-1, 3)[ok] = self._floor_rgb
-        depth.reshape(-1)[ok] = t[ok]
-        seg.reshape(-1)[ok] = self._floor
 
     def laser_scan(self) -> LaserScan:
         stamp = self.now()
-        if self._scan_cache is not None and self._scan_cache.stamp == stamp:
-            return self._scan_cache
-        T = self.link_pose("base_range_sensor_link")
-        rmax = hsrb.LASER_RANGE_MAX
-        dirs_local = np.stack([np.cos(self._laser_angles), np.sin(self._laser_angles), np.zeros_like(self._laser_angles)])
-        dirs = (T[:3, :3] @ dirs_local).T
-        starts = T[:3, 3] + dirs * self._laser_start[:, None]
-        ends = T[:3, 3] + dirs * rmax
-        hits = p.rayTestBatch(starts.tolist(), ends.tolist(), numThreads=1, physicsClientId=self._client)
-        frac = np.array([hit[2] if hit[0] >= 0 else np.nan for hit in hits])
-        ranges = self._laser_start + frac * (rmax - self._laser_start)
-        ranges[np.isnan(frac)] = np.inf
-        inc = float(self._laser_angles[1] - self._laser_angles[0]) if len(self._laser_angles) > 1 else 0.0
-        self._scan_cache = LaserScan(stamp, float(self._laser_angles[0]), inc, ranges, rmax, T)
+        if self._scan_cache is None or self._scan_cache.stamp != stamp:
+            self._scan_cache = self._laser.scan(stamp, self.link_pose("base_range_sensor_link"))
         return self._scan_cache
 
     # ------------------------------------------------------------------ kinematics
@@ -585,8 +442,6 @@ class SimRobot:
         The scene is copied once (walls, tables, objects at their current poses, all static);
         checking never touches the running simulation. See :class:`capermoma_bt.sim.collision.SceneCollisionChecker`.
         """
-        from capermoma_bt.sim.collision import SceneCollisionChecker  # import here: it opens a client
-
         if self._checker is None:
             if self._world_builder is None:
                 raise RuntimeError("this SimRobot was built without a scene copier; use open_session()")

@@ -5,9 +5,12 @@ from __future__ import annotations
 import math
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
-from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.robot.hsrb_model import BASE_MAX_VEL_THETA, BASE_MAX_VEL_XY
 from capermoma_bt.robot.interface import Pose2D
+
+
+def _wrap(angle: float) -> float:
+    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 class MoveBase(Skill):
@@ -42,7 +45,7 @@ class MoveBase(Skill):
             return self.fail("the base bumped into something")
         pose = self.robot.base_pose()
         dx, dy = self.goal.x - pose.x, self.goal.y - pose.y
-        dtheta = wrap_angle(self.goal.theta - pose.theta)
+        dtheta = _wrap(self.goal.theta - pose.theta)
         if math.hypot(dx, dy) <= self.read("xy_tolerance") and abs(dtheta) <= self.read("theta_tolerance"):
             self.robot.stop_base()
             self.write("final_pose", pose)

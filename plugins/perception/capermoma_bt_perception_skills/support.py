@@ -5,12 +5,12 @@ Everything is kept in ``context.services`` (one per run), created on first use; 
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 from capermoma_bt.framework.registry import load_group
-from capermoma_bt.geometry import wrap_angle as wrap  # noqa: F401 - support.wrap, for the skills
 from capermoma_bt.perception.detection import Detector
 from capermoma_bt.perception.world_model import WorldModel
 from capermoma_bt.planning.navigator import Navigator, NavStatus, NavStep
@@ -94,6 +94,10 @@ class Driver:
         else:
             robot.stop_base()
         return step
+
+
+def wrap(angle: float) -> float:
+    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 def xy(point: Any) -> np.ndarray:
