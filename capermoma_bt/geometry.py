@@ -1,4 +1,4 @@
-"""Plane geometry every layer shares: angles.
+"""Plane geometry every layer shares: angles, oriented rectangles.
 
 Plain Python and numpy operators only (no framework, no simulator), so that the algorithm
 packages, the skills, the simulator and the experiments can all import it.
@@ -7,7 +7,7 @@ packages, the skills, the simulator and the experiments can all import it.
 from __future__ import annotations
 
 import math
-from typing import TypeVar
+from typing import Sequence, TypeVar
 
 import numpy as np
 
@@ -26,3 +26,11 @@ def wrap_angle(angle: Angle) -> Angle:
     becomes dropped). They switch to this function together with a rerun of the experiments.
     """
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def rect_corners(center: Sequence[float], size: Sequence[float], yaw: float) -> np.ndarray:
+    """Corners (4, 2) of an oriented rectangle, counter-clockwise."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    hx, hy = size[0] / 2.0, size[1] / 2.0
+    local = np.array([(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)])
+    return local @ np.array([[c, s], [-s, c]]) + np.asarray(center, float)

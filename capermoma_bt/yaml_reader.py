@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Any, Iterator, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
@@ -240,20 +240,17 @@ class YamlReader:
         return value
 
     def integer(self, node: Node, what: str) -> int | None:
-        value = self.value(node, what)
-        if value is BAD:
-            return None
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.report(node, f"{what} must be an integer, not {shown(node)}")
-            return None
-        return value
+        return self._typed(node, what, lambda v: isinstance(v, int) and not isinstance(v, bool), "an integer")
 
     def boolean(self, node: Node, what: str) -> bool | None:
+        return self._typed(node, what, lambda v: isinstance(v, bool), "true or false")
+
+    def _typed(self, node: Node, what: str, accept: Callable[[Any], bool], want: str) -> Any:
         value = self.value(node, what)
         if value is BAD:
             return None
-        if not isinstance(value, bool):
-            self.report(node, f"{what} must be true or false, not {shown(node)}")
+        if not accept(value):
+            self.report(node, f"{what} must be {want}, not {shown(node)}")
             return None
         return value
 

@@ -125,7 +125,7 @@ class _Reader(YamlReader):
         if trees_node is None:
             raise self.problem(top, "the file has no trees:", "add trees: {Main: {root: ...}}")
         self.plain(trees_node)
-        if isinstance(trees_node, ScalarNode) and trees_node.tag == f"{_TAG}null":
+        if is_null(trees_node):
             return doc
         trees = self.mapping(trees_node, "trees:", "trees: {Main: {root: ...}}")
         for tree_id, key_node, body in self._tree_pairs(trees):
@@ -163,24 +163,8 @@ class _Reader(YamlReader):
                     ports = self.mapping(value, f"the ports of '{node_id}'", "ports: {msec: {type: int}}")
                     for name, _, port_body in self.pairs(ports, f"the ports of '{node_id}'"):
                         port = ModelPort(name)
-                        self.plain(port_body)
-                        if not (isinstance(port_body, ScalarNode) and port_body.tag == f"{_TAG}null"):
-                            fields = self.mapping(port_body, f"port '{name}'", "{direction: input, type: int}")
-                            for field_name, field_key, field_value in self.pairs(fields, f"port '{name}'"):
-                                text = self.scalar(field_value, f"'{field_name}' of port '{name}'")
-                                if field_name == "direction":
-                                    if text not in _DIRECTIONS:
-                                        raise self.problem(field_value, f"port '{name}' has direction '{text}'",
-                                                           f"use one of {', '.join(_DIRECTIONS)}")
-                                    port.direction = text
-                                elif field_name == "type":
-                                    port.type = text
-                                elif field_name == "default":
-                                    port.default = text
-                                elif field_name == "description":
-                                    port.description = text or ""
-                                else:
-                                    raise self.unknown_key(field_name, field_key, _MODEL_PORT_KEYS, f"port '{name}'")
+                        self.port_fields(port, port_body, f"port '{name}'", "{direction: input, type: int}",
+                                         _MODEL_PORT_KEYS)
                         entry.ports.append(port)
                 else:
                     raise self.unknown_key(key, key_node2, _MODEL_KEYS, f"node model '{node_id}'")
@@ -199,12 +183,12 @@ class _Reader(YamlReader):
         what = f"tree '{tree_id}'"
         tree = TreeDefinition(id=tree_id, root=None, location=self.loc(key_node))
         self.plain(body)
-        if isinstance(body, ScalarNode) and body.tag == f"{_TAG}null":
+        if is_null(body):
             return tree
         body = self.mapping(body, what, "Main: {root: {Sequence: [...]}}")
         for key, key_node2, value in self.pairs(body, what):
             if key == "root":
-                if not (isinstance(value, ScalarNode) and value.tag == f"{_TAG}null"):
+                if not is_null(value):
                     tree.root = self.node(value)
             elif key == "ports":
                 tree.ports = self.ports(value, what)
@@ -214,30 +198,32 @@ class _Reader(YamlReader):
 
     def ports(self, node: Node, what: str) -> list[TreePort]:
         self.plain(node)
-        if isinstance(node, ScalarNode) and node.tag == f"{_TAG}null":
+        if is_null(node):
             return []
         ports_node = self.mapping(node, f"the ports of {what}", "ports: {target: {direction: input, default: apple}}")
         out = []
         for name, _, body in self.pairs(ports_node, f"the ports of {what}"):
             port = TreePort(name=name)
-            self.plain(body)
-            if not (isinstance(body, ScalarNode) and body.tag == f"{_TAG}null"):
-                spec = self.mapping(body, f"port '{name}' of {what}", f"{name}: {{direction: input, default: ...}}")
-                for key, key_node, value in self.pairs(spec, f"port '{name}'"):
-                    text = self.scalar(value, f"'{key}' of port '{name}'")
-                    if key == "direction":
-                        if text not in _DIRECTIONS:
-                            raise self.problem(value, f"port '{name}' has direction '{text}'",
-                                               f"use one of {', '.join(_DIRECTIONS)}")
-                        port.direction = text
-                    elif key == "default":
-                        port.default = text
-                    elif key == "description":
-                        port.description = text or ""
-                    else:
-                        raise self.unknown_key(key, key_node, _PORT_KEYS, f"port '{name}'")
+            self.port_fields(port, body, f"port '{name}' of {what}", f"{name}: {{direction: input, default: ...}}",
+                             _PORT_KEYS)
             out.append(port)
         return out
+
+    def port_fields(self, port: ModelPort | TreePort, body: Node, what: str, example: str,
+                    keys: tuple[str, ...]) -> None:
+        """Set ``port``'s fields (``keys``: direction, type, default, description) from ``body``; null keeps all."""
+        self.plain(body)
+        if is_null(body):
+            return
+        fields = self.mapping(body, what, example)
+        for key, key_node, value in self.pairs(fields, f"port '{port.name}'"):
+            text = self.scalar(value, f"'{key}' of port '{port.name}'")
+            if key not in keys:
+                raise self.unknown_key(key, key_node, keys, f"port '{port.name}'")
+            if key == "direction" and text not in _DIRECTIONS:
+                raise self.problem(value, f"port '{port.name}' has direction '{text}'",
+                                   f"use one of {', '.join(_DIRECTIONS)}")
+            setattr(port, key, (text or "") if key == "description" else text)
 
     def node(self, node: Node) -> NodeModel:
         self.plain(node)
@@ -253,7 +239,7 @@ class _Reader(YamlReader):
         if len(entries) != 1:
             keys = [k for k, _, _ in entries]
             first_value = entries[0][2] if entries else None
-            if isinstance(first_value, ScalarNode) and first_value.tag == f"{_TAG}null":
+            if is_null(first_value):
                 hint = f"indent the attributes {', '.join(keys[1:])} under '{keys[0]}:'"
             else:
                 hint = "write each node as its own list item ('- ') of its parent's children"
@@ -288,7 +274,7 @@ class _Reader(YamlReader):
                         quoted = 1 if value.style in ("'", '"') else 0
                         start = self.loc(value)
                         model.value_locations[key] = SourceLocation(start.file, start.line, start.column + quoted)
-        elif not (isinstance(body, ScalarNode) and body.tag == f"{_TAG}null"):
+        elif not is_null(body):
             raise self.problem(body, f"'{node_id}' is followed by a single value",
                                f"write {node_id}: {{port: value}} for attributes, or a list of its children")
         return model

@@ -12,6 +12,7 @@ from typing import Sequence
 
 import numpy as np
 
+from capermoma_bt.geometry import rect_corners
 from capermoma_bt.sim.world_spec import MIN_DOORWAY_WIDTH
 
 WALL_T = 0.1
@@ -20,14 +21,6 @@ HALF_WALL = WALL_T / 2.0
 
 class Retry(Exception):
     """This draw does not work out; draw again from the next sub-seed."""
-
-
-def rect_corners(center: Sequence[float], size: Sequence[float], yaw: float) -> np.ndarray:
-    """Corners (4, 2) of an oriented rectangle, counter-clockwise."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    hx, hy = size[0] / 2.0, size[1] / 2.0
-    local = np.array([(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)])
-    return local @ np.array([[c, s], [-s, c]]) + np.asarray(center, float)
 
 
 def convex_overlap(a: np.ndarray, b: np.ndarray) -> bool:

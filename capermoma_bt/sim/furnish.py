@@ -15,7 +15,8 @@ import numpy as np
 
 from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.robot import hsrb_model as hm
-from capermoma_bt.sim.floorplan import Retry, Room, Wall, convex_overlap, poly_distance, rect_corners, rounded
+from capermoma_bt.geometry import rect_corners
+from capermoma_bt.sim.floorplan import Retry, Room, Wall, convex_overlap, poly_distance, rounded
 
 ndimage = lazy_module("scipy.ndimage")
 

@@ -16,6 +16,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from capermoma_bt.errors import UserError, ValidationError, did_you_mean
+from capermoma_bt.geometry import rect_corners
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.sim.catalog import ObjectKind
 from capermoma_bt.sim.world_spec import ObjectSpec, WallSpec, WorldSpec
@@ -124,12 +125,6 @@ def layout_problems(spec: WorldSpec, placements: Sequence[Placement],
     return problems
 
 
-def _box_corners(centre: Sequence[float], half: Sequence[float], yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    local = np.array([(-half[0], -half[1]), (half[0], -half[1]), (half[0], half[1]), (-half[0], half[1])])
-    return local @ np.array([[c, s], [-s, c]]) + np.asarray(centre, float)
-
-
 def _boxes_overlap(a: np.ndarray, b: np.ndarray, margin: float = 1e-6) -> bool:
     """Whether two convex quadrilaterals (corners in order) overlap by more than ``margin`` (separating axes)."""
     for poly in (a, b):
@@ -147,8 +142,8 @@ def _static_layout_problems(spec: WorldSpec) -> list[str]:
     out = []
     xmin, ymin, xmax, ymax = spec.bounds()
     inside = lambda x, y, margin=0.0: xmin + margin <= x <= xmax - margin and ymin + margin <= y <= ymax - margin  # noqa: E731
-    pieces = [(_box_corners(c, h, yaw), w) for c, h, yaw, w in wall_boxes(spec)]
-    corners = {t.name: _box_corners(t.center, (t.size[0] / 2.0, t.size[1] / 2.0), t.yaw) for t in spec.tables}
+    pieces = [(rect_corners(c, 2.0 * h, yaw), w) for c, h, yaw, w in wall_boxes(spec)]
+    corners = {t.name: rect_corners(t.center, t.size, t.yaw) for t in spec.tables}
     for i, t in enumerate(spec.tables):
         if not all(inside(x, y) for x, y in corners[t.name]):
             out.append(f"{t.mark}: table '{t.name}' is not inside the walls (x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g});"
