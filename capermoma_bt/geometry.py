@@ -7,7 +7,8 @@ packages, the skills, the simulator and the experiments can all import it.
 from __future__ import annotations
 
 import math
-from typing import Sequence, TypeVar
+from collections.abc import Sequence
+from typing import TypeVar
 
 import numpy as np
 
@@ -33,4 +34,5 @@ def rect_corners(center: Sequence[float], size: Sequence[float], yaw: float) -> 
     c, s = math.cos(yaw), math.sin(yaw)
     hx, hy = size[0] / 2.0, size[1] / 2.0
     local = np.array([(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)])
-    return local @ np.array([[c, s], [-s, c]]) + np.asarray(center, float)
+    corners: np.ndarray = local @ np.array([[c, s], [-s, c]]) + np.asarray(center, float)
+    return corners

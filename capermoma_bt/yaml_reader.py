@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Any, Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, cast
 
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
@@ -198,7 +199,7 @@ class YamlReader:
             self.report(node, f"{what} holds the control character U+{ord(bad.group()):04X}",
                         f"{self.kind}s hold printable text; remove it")
             return None
-        return node.value
+        return str(node.value)
 
     def value(self, node: Node, what: str) -> Any:
         """A scalar's value as YAML types it (a collection is returned as it is), or :data:`BAD`."""
@@ -240,10 +241,11 @@ class YamlReader:
         return value
 
     def integer(self, node: Node, what: str) -> int | None:
-        return self._typed(node, what, lambda v: isinstance(v, int) and not isinstance(v, bool), "an integer")
+        return cast("int | None", self._typed(node, what, lambda v: isinstance(v, int) and not isinstance(v, bool),
+                                             "an integer"))
 
     def boolean(self, node: Node, what: str) -> bool | None:
-        return self._typed(node, what, lambda v: isinstance(v, bool), "true or false")
+        return cast("bool | None", self._typed(node, what, lambda v: isinstance(v, bool), "true or false"))
 
     def _typed(self, node: Node, what: str, accept: Callable[[Any], bool], want: str) -> Any:
         value = self.value(node, what)

@@ -31,15 +31,30 @@ from __future__ import annotations
 import json
 import os
 import re
-from typing import Iterator
+from collections.abc import Iterator
 
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from capermoma_bt.errors import InputError
-from capermoma_bt.framework.model import (Include, ModelEntry, ModelPort, NodeModel, SourceLocation, TreeDefinition,
-                                          TreeDocument, TreePort)
-from capermoma_bt.framework.tree_common import MAX_TREE_DEPTH, add_tree, finish, input_failure, keeps_attribute, read_source
+from capermoma_bt.framework.model import (
+    Include,
+    ModelEntry,
+    ModelPort,
+    NodeModel,
+    SourceLocation,
+    TreeDefinition,
+    TreeDocument,
+    TreePort,
+)
+from capermoma_bt.framework.tree_common import (
+    MAX_TREE_DEPTH,
+    add_tree,
+    finish,
+    input_failure,
+    keeps_attribute,
+    read_source,
+)
 from capermoma_bt.input_files import compose_yaml, gc_paused
 from capermoma_bt.yaml_reader import TAG as _TAG
 from capermoma_bt.yaml_reader import YamlReader, is_null

@@ -9,8 +9,8 @@ A kind is a :class:`ObjectKind`: one primitive (sphere, box, cylinder) or a comp
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Sequence
 
 import numpy as np
 

@@ -11,7 +11,7 @@ adjacency matrix).
 from __future__ import annotations
 
 import math
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import pybullet as p
@@ -109,7 +109,7 @@ class SceneCollisionChecker:
                 pos, quat = p.getBasePositionAndOrientation(src, physicsClientId=main)
                 p.resetBasePositionAndOrientation(dst, pos, quat, physicsClientId=self.client)
 
-    def checker(self, ignore_bodies: Sequence[int] = (), attached_body: int | None = None) -> "CollisionCheck":
+    def checker(self, ignore_bodies: Sequence[int] = (), attached_body: int | None = None) -> CollisionCheck:
         """A callable ``q -> bool`` (True: free), for the scene as it is now."""
         self.sync_objects()
         defaults = {_base_name(k): v for k, v in self._robot.joint_positions().items()}

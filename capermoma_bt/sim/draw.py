@@ -7,18 +7,19 @@ from pathlib import Path
 
 import numpy as np
 
+from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.sim.layout import ResolvedWorld, wall_boxes
+
+# matplotlib is heavy and only needed when drawing (the CLI imports this module at start)
+matplotlib = lazy_module("matplotlib")
+plt = lazy_module("matplotlib.pyplot")
+patches = lazy_module("matplotlib.patches")
 
 
 def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path:
     """Write a PNG of ``resolved`` (one target pose, one seed's layout) to ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, FancyArrow, Polygon, Rectangle
-
+    matplotlib.use("Agg")  # before pyplot is first imported (plt.subplots below)
     spec = resolved.spec
     xmin, ymin, xmax, ymax = spec.bounds()
     w, h = xmax - xmin, ymax - ymin
@@ -26,16 +27,16 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
                                    gridspec_kw={"width_ratios": [max(w, 4.0), 3.2]})
     ax.set_facecolor("#f4f2ee")
     for room in spec.rooms:
-        ax.add_patch(Rectangle(room.min, room.max[0] - room.min[0], room.max[1] - room.min[1], color="#ebe6dc",
+        ax.add_patch(patches.Rectangle(room.min, room.max[0] - room.min[0], room.max[1] - room.min[1], color="#ebe6dc",
                                zorder=0))
         ax.text((room.min[0] + room.max[0]) / 2.0, room.max[1] - 0.25, room.name, ha="center", va="top",
                 fontsize=10, color="#7a7060", style="italic", zorder=1)
-    for centre, half, yaw, wall in wall_boxes(spec):
+    for centre, half, yaw, _wall in wall_boxes(spec):
         c, s = math.cos(yaw), math.sin(yaw)
         R = np.array([[c, -s], [s, c]])
         corners = [centre + R @ np.array(v) for v in ((-half[0], -half[1]), (half[0], -half[1]), (half[0], half[1]),
                                                       (-half[0], half[1]))]
-        ax.add_patch(Polygon(corners, closed=True, color="#3b3b3b", zorder=3))
+        ax.add_patch(patches.Polygon(corners, closed=True, color="#3b3b3b", zorder=3))
     for wall in spec.walls:
         a, b = np.array(wall.start, float), np.array(wall.end, float)
         u = (b - a) / np.linalg.norm(b - a)
@@ -47,7 +48,7 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
                     rotation=math.degrees(math.atan2(u[1], u[0])) % 180.0 - (90 if abs(u[1]) > 0.5 else 0),
                     ha="left", va="bottom")
     for t in spec.tables:
-        ax.add_patch(Polygon(t.corners(), closed=True, facecolor=t.rgba[:3], alpha=0.55, edgecolor="#5a3d1e",
+        ax.add_patch(patches.Polygon(t.corners(), closed=True, facecolor=t.rgba[:3], alpha=0.55, edgecolor="#5a3d1e",
                              lw=1.5, zorder=4))
         top = t.corners()[:, 1].max()
         ax.text(t.center[0], top + 0.05, f"{t.name} (h {t.height:g} m)", ha="center", va="bottom", fontsize=8,
@@ -58,7 +59,7 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
         hx, hy = pt.size[0] / 2.0, pt.size[1] / 2.0
         cx, cy = pt.center
         corners = [t.to_world((cx + dx, cy + dy)) for dx, dy in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
-        ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor="#6a4c93", lw=1.5, ls="--", zorder=6))
+        ax.add_patch(patches.Polygon(corners, closed=True, fill=False, edgecolor="#6a4c93", lw=1.5, ls="--", zorder=6))
         c = t.to_world(pt.center)
         ax.text(c[0], c[1], "place", ha="center", va="center", fontsize=7, color="#6a4c93", zorder=7)
     # target poses (numbered as --pose K)
@@ -66,14 +67,14 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
     for k, (x, y, _) in enumerate(spec.target.poses):
         wx, wy = target_table.to_world((x, y))
         chosen = k == resolved.pose_index
-        ax.add_patch(Circle((wx, wy), 0.055, fill=False, edgecolor="#e9c46a" if not chosen else "#d62828",
+        ax.add_patch(patches.Circle((wx, wy), 0.055, fill=False, edgecolor="#e9c46a" if not chosen else "#d62828",
                             lw=1.2 if not chosen else 2.0, ls="-" if chosen else ":", zorder=8))
         ax.text(wx + 0.05, wy + 0.05, str(k), fontsize=8, fontweight="bold", color="#9c6644", zorder=9)
     for pl in resolved.placements:
         kind = pl.spec.kind
         r = max(kind.footprint_radius() * (0.75 if kind.shape in ("box", "composite") else 1.0), 0.02)
         edge = "#d62828" if pl.spec.role == "target" else ("#9d0208" if pl.spec.role == "decoy" else "#333333")
-        ax.add_patch(Circle(pl.xyz[:2], r, facecolor=kind.rgba[:3], edgecolor=edge,
+        ax.add_patch(patches.Circle(pl.xyz[:2], r, facecolor=kind.rgba[:3], edgecolor=edge,
                             lw=2.0 if pl.spec.role != "distractor" else 0.6, zorder=9))
     labelled: dict[str | None, list] = {}
     for pl in resolved.placements:
@@ -95,10 +96,10 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
             ax.plot([pl.xyz[0], x0 - 0.02], [pl.xyz[1], y0 - 0.16 * i - 0.04], color="#999999", lw=0.4, zorder=8)
     # the robot: footprint, navigation radius, heading
     sx, sy, st = resolved.start
-    ax.add_patch(Circle((sx, sy), hm.NAV_ROBOT_RADIUS + hm.NAV_INFLATION, facecolor="#95d5b2", alpha=0.35,
+    ax.add_patch(patches.Circle((sx, sy), hm.NAV_ROBOT_RADIUS + hm.NAV_INFLATION, facecolor="#95d5b2", alpha=0.35,
                         edgecolor="none", zorder=5))
-    ax.add_patch(Circle((sx, sy), hm.BASE_RADIUS, facecolor="white", edgecolor="#2d6a4f", lw=2.0, zorder=10))
-    ax.add_patch(FancyArrow(sx, sy, 0.45 * math.cos(st), 0.45 * math.sin(st), width=0.04, head_width=0.14,
+    ax.add_patch(patches.Circle((sx, sy), hm.BASE_RADIUS, facecolor="white", edgecolor="#2d6a4f", lw=2.0, zorder=10))
+    ax.add_patch(patches.FancyArrow(sx, sy, 0.45 * math.cos(st), 0.45 * math.sin(st), width=0.04, head_width=0.14,
                             head_length=0.12, color="#2d6a4f", zorder=11))
     ax.text(sx, sy - 0.55, "robot start", ha="center", va="top", fontsize=9, color="#2d6a4f", zorder=11)
     # scale bar (1 m)
@@ -127,15 +128,13 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
 
 def _draw_target_table(ax, resolved: ResolvedWorld) -> None:
     """The target's table, zoomed: its objects to scale and the 5 target poses, numbered."""
-    from matplotlib.patches import Circle, Polygon
-
     spec = resolved.spec
     t = spec.table(spec.target.on)
-    ax.add_patch(Polygon(t.corners(), closed=True, facecolor=t.rgba[:3], alpha=0.45, edgecolor="#5a3d1e", lw=1.5))
+    ax.add_patch(patches.Polygon(t.corners(), closed=True, facecolor=t.rgba[:3], alpha=0.45, edgecolor="#5a3d1e", lw=1.5))
     for k, (x, y, _) in enumerate(spec.target.poses):
         wx, wy = t.to_world((x, y))
         chosen = k == resolved.pose_index
-        ax.add_patch(Circle((wx, wy), 0.045, fill=False, edgecolor="#d62828" if chosen else "#b08900",
+        ax.add_patch(patches.Circle((wx, wy), 0.045, fill=False, edgecolor="#d62828" if chosen else "#b08900",
                             lw=2.0 if chosen else 1.2, ls="-" if chosen else "--", zorder=8))
         ax.text(wx, wy + 0.05, str(k), fontsize=11, fontweight="bold", ha="center", va="bottom",
                 color="#d62828" if chosen else "#8a6d00", zorder=9)
@@ -152,9 +151,9 @@ def _draw_target_table(ax, resolved: ResolvedWorld) -> None:
                 hx, hy = prim.dims[0] / 2.0, prim.dims[1] / 2.0
                 pts = [(cx + c * dx - s * dy, cy + s * dx + c * dy) for dx, dy in ((-hx, -hy), (hx, -hy), (hx, hy),
                                                                                   (-hx, hy))]
-                ax.add_patch(Polygon(pts, closed=True, facecolor=colour, edgecolor="#333333", lw=0.6, zorder=6))
+                ax.add_patch(patches.Polygon(pts, closed=True, facecolor=colour, edgecolor="#333333", lw=0.6, zorder=6))
             else:
-                ax.add_patch(Circle((cx, cy), prim.dims[0], facecolor=colour, edgecolor="#333333", lw=0.6, zorder=6))
+                ax.add_patch(patches.Circle((cx, cy), prim.dims[0], facecolor=colour, edgecolor="#333333", lw=0.6, zorder=6))
         ax.text(pl.xyz[0], pl.xyz[1] - 0.03, pl.spec.name, fontsize=7, ha="center", va="top", zorder=10,
                 color="#d62828" if pl.spec.role == "target" else "#222222",
                 bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.6))

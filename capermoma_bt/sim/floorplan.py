@@ -7,8 +7,8 @@ generator's random generator, so that a seed fixes the plan.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
@@ -153,7 +153,7 @@ def floor_plan(rng: np.random.Generator, n_rooms: int, themes: Sequence[str]) ->
                     junctions.append(along)
         width = rounded(rng.uniform(MIN_DOORWAY_WIDTH, 1.2), 2)
         margin = width / 2.0 + 0.35
-        free = [(s0 + margin, s1 - margin) for s0, s1 in zip(sorted(junctions)[:-1], sorted(junctions)[1:])
+        free = [(s0 + margin, s1 - margin) for s0, s1 in zip(sorted(junctions)[:-1], sorted(junctions)[1:], strict=True)
                 if s1 - s0 > 2.0 * margin]
         if not free:
             raise Retry("no room for a doorway")

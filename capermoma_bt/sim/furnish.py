@@ -8,14 +8,14 @@ clear. :class:`ReachGrid` tells which base positions the robot's centre can reac
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
+from capermoma_bt.geometry import rect_corners
 from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.robot import hsrb_model as hm
-from capermoma_bt.geometry import rect_corners
 from capermoma_bt.sim.floorplan import Retry, Room, Wall, convex_overlap, poly_distance, rounded
 
 ndimage = lazy_module("scipy.ndimage")
@@ -195,7 +195,7 @@ def furnish(rng: np.random.Generator, rooms: list[Room], walls: list[Wall], clut
         for kind in picks:
             add(kind, i)
         n_obst = int(rng.integers(0, 2)) + (1 if clutter == "high" else 0)
-        for k in range(n_obst):
+        for _ in range(n_obst):
             add(obstacles[int(rng.integers(len(obstacles)))], i)
     return placed
 

@@ -10,8 +10,8 @@ world (the target at one of its poses); :func:`check_layout` lists, as ``file:li
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -237,7 +237,7 @@ def resolve_world(spec: WorldSpec, pose: int = 0, seed: int | None = None, objec
         for idx in by_table.values():
             perm = rng.permutation(len(idx))
             spots = [(objects[i].at, objects[i].yaw) for i in idx]
-            for i, k in zip(idx, perm):
+            for i, k in zip(idx, perm, strict=True):
                 objects[i] = replace(objects[i], at=spots[k][0], yaw=spots[k][1])
         shuffled = replace(spec, objects=tuple(objects))
         if not any(layout_problems(shuffled, place_objects(shuffled, k, kind), spec.start)

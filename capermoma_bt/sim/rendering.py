@@ -8,7 +8,7 @@ frame and one scan per sim time; the maths is in :mod:`capermoma_bt.sim.sensors`
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pybullet as p

@@ -24,8 +24,8 @@ from __future__ import annotations
 import logging
 import math
 from collections import deque
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Callable, Mapping, Sequence
 
 import numpy as np
 import pybullet as p
@@ -251,14 +251,14 @@ class SimRobot:
         names = list(hm.BASE_JOINTS) + ["torso_lift_joint", *COMMANDABLE, "hand_l_proximal_joint",
                                         "hand_r_proximal_joint"]
         states = p.getJointStates(self.body, [self._joint[n] for n in names], physicsClientId=self._client)
-        out = {n: float(s[0]) for n, s in zip(names, states)}
+        out = {n: float(s[0]) for n, s in zip(names, states, strict=True)}
         out["hand_motor_joint"] = 0.5 * (out["hand_l_proximal_joint"] + out["hand_r_proximal_joint"])
         return out
 
     def joint_velocities(self) -> dict[str, float]:
         names = list(hm.BASE_JOINTS) + ["torso_lift_joint", *COMMANDABLE]
         states = p.getJointStates(self.body, [self._joint[n] for n in names], physicsClientId=self._client)
-        return {n: float(s[1]) for n, s in zip(names, states)}
+        return {n: float(s[1]) for n, s in zip(names, states, strict=True)}
 
     def _clip_targets(self, targets: Mapping[str, float]) -> dict[str, float]:
         out: dict[str, float] = {}

@@ -114,7 +114,7 @@ class SimSession:
                 pass
             self.client = -1
 
-    def __enter__(self) -> "SimSession":
+    def __enter__(self) -> SimSession:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -150,7 +150,7 @@ def open_session(world_path: str | Path, *, pose: int = 0, seed: int | None = 0,
         def copy_scene(other: int) -> dict[int, int]:
             copy = build_world(p, other, resolved)
             mapping = {built.floor: copy.floor}
-            mapping.update(zip(built.walls, copy.walls))
+            mapping.update(zip(built.walls, copy.walls, strict=True))
             mapping.update({built.tables[n]: copy.tables[n] for n in built.tables})
             mapping.update({built.objects[n]: copy.objects[n] for n in built.objects})
             return mapping

@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import yaml
 
@@ -24,8 +25,19 @@ from capermoma_bt.input_files import compose_yaml, gc_paused, read_text
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.sim.catalog import CATALOG, ObjectKind, PartSpec
 from capermoma_bt.sim.layout import check_layout
-from capermoma_bt.sim.world_spec import (MIN_DOORWAY_WIDTH, TABLE_RGBA, Doorway, ObjectSpec, PlaceTarget, Randomize,
-                                         RoomSpec, TableSpec, TargetSpec, WallSpec, WorldSpec)
+from capermoma_bt.sim.world_spec import (
+    MIN_DOORWAY_WIDTH,
+    TABLE_RGBA,
+    Doorway,
+    ObjectSpec,
+    PlaceTarget,
+    Randomize,
+    RoomSpec,
+    TableSpec,
+    TargetSpec,
+    WallSpec,
+    WorldSpec,
+)
 from capermoma_bt.yaml_reader import YamlReader
 
 #: Where the shipped worlds live: ``sim_worlds/`` next to the package directory (repo root).

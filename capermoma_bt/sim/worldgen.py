@@ -29,8 +29,9 @@ fails is redrawn from the next sub-seed (deterministic); :data:`MAX_ATTEMPTS` bo
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 

@@ -24,9 +24,10 @@ import math
 import random
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 REPO = Path(__file__).resolve().parents[2]
 TREE_SEEDS = sorted((REPO / "trees").glob("*.xml")) + sorted((REPO / "trees").glob("*.yaml")) + \

@@ -15,11 +15,10 @@ import random
 import time
 from pathlib import Path
 
+import fuzzing
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-import fuzzing
 
 EXAMPLES = int(os.environ.get("CAPERMOMA_FUZZ_EXAMPLES", "0"))
 

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import pytest
 
-from capermoma_bt.sim.session import open_session
 from capermoma_bt.sim.catalog import CATALOG, MAX_PARTS, UNGRASPABLE_KINDS
+from capermoma_bt.sim.session import open_session
 
 TABLE_H = 0.40
 ARM_Y = 0.078  # the arm's offset to the left of the base centre

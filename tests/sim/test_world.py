@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import re
 
-import numpy as np
 import pytest
 
 from capermoma_bt.cli import main as cli_main
 from capermoma_bt.errors import UserError, ValidationError
-from capermoma_bt.sim.session import open_session
 from capermoma_bt.sim.layout import resolve_world
+from capermoma_bt.sim.session import open_session
 from capermoma_bt.sim.world_file import load_world, shipped_worlds
 
 BAD = """\

@@ -11,12 +11,12 @@ from hypothesis import strategies as st
 
 from capermoma_bt.cli import main
 from capermoma_bt.errors import UserError
+from capermoma_bt.geometry import rect_corners
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.sim.catalog import CATALOG, UNGRASPABLE_KINDS
+from capermoma_bt.sim.floorplan import poly_distance
 from capermoma_bt.sim.world_file import load_world
 from capermoma_bt.sim.world_spec import MIN_DOORWAY_WIDTH
-from capermoma_bt.geometry import rect_corners
-from capermoma_bt.sim.floorplan import poly_distance
 from capermoma_bt.sim.worldgen import TARGET_KINDS, GenOptions, generate, parse_rooms
 
 
