@@ -68,6 +68,7 @@ class ObjectKind:
 
 
 def part_volume(shape: str, dims: Sequence[float]) -> float:
+    """Volume (m^3) of one primitive."""
     if shape == "sphere":
         return 4.0 / 3.0 * math.pi * dims[0] ** 3
     if shape == "box":
@@ -76,10 +77,12 @@ def part_volume(shape: str, dims: Sequence[float]) -> float:
 
 
 def part_half_height(shape: str, dims: Sequence[float]) -> float:
+    """Half the height of one primitive, upright."""
     return dims[0] if shape == "sphere" else (dims[2] / 2.0 if shape == "box" else dims[1] / 2.0)
 
 
 def part_half_width(shape: str, dims: Sequence[float]) -> float:
+    """Radius of a vertical cylinder around one primitive's axis that holds it (any yaw)."""
     if shape == "box":
         return math.hypot(dims[0], dims[1]) / 2.0
     return dims[0]
