@@ -31,6 +31,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.grasping.candidates import GraspCandidate
 from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.mapping.occupancy import inflate_mask
@@ -55,11 +56,6 @@ def trapezoid_time(distance: float, v_max: float, a_max: float) -> float:
     if distance >= v_max * v_max / a_max:
         return distance / v_max + v_max / a_max
     return 2.0 * math.sqrt(distance / a_max)
-
-
-def wrap_angle(angle: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def base_motion_time(path_length: float, rotation_rad: float, *, rotate_while_driving: bool = False) -> float:

@@ -55,7 +55,7 @@ from capermoma_bt.framework.treefile import load_tree
 from capermoma_bt.framework.validate import validate
 from capermoma_bt.framework.viz import make_view
 from capermoma_bt.perception.detection import Detector
-from capermoma_bt.sim import world as worldmod
+from capermoma_bt.sim import world_file as worldmod
 from capermoma_bt.sim.session import open_session
 
 #: Names other modules and the tests read from here (they live in the modules named above).
