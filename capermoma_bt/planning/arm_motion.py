@@ -18,7 +18,7 @@ import numpy as np
 
 from capermoma_bt.planning.ik import solve_ik
 from capermoma_bt.planning.kinematics import HsrKinematics
-from capermoma_bt.planning.navigation import seed_ompl, work_budget
+from capermoma_bt.planning.work_budget import seed_ompl, work_budget
 from capermoma_bt.robot import hsrb_model
 
 Config = dict[str, float]

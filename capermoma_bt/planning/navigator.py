@@ -5,7 +5,7 @@ approach, navigate to a base placement, carry to a place target). It owns no rob
 of :meth:`Navigator.step` is given the pose, the present planning grid and whether the base
 touched something, and answers with a base-frame velocity command and a status. Plans come from
 :func:`capermoma_bt.planning.navigation.plan_path_result` (OMPL) and are followed by
-:class:`~capermoma_bt.planning.navigation.PathFollower` within the HSR's limits.
+:class:`~capermoma_bt.planning.path_follower.PathFollower` within the HSR's limits.
 
 Replanning happens when the path ahead crosses a cell the map has since blocked, when the base
 touched something, or when the robot made no progress for a while; a bounded number of replans
@@ -21,8 +21,9 @@ from typing import Sequence
 
 import numpy as np
 
-from capermoma_bt.planning.navigation import (FollowerConfig, Path2D, PathFollower, PlanFailure,
-                                              plan_path_result)
+from capermoma_bt.planning.navigation import PlanFailure, plan_path_result
+from capermoma_bt.planning.path2d import Path2D
+from capermoma_bt.planning.path_follower import FollowerConfig, PathFollower
 from capermoma_bt.robot.interface import Pose2D
 
 

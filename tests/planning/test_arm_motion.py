@@ -93,13 +93,13 @@ def test_a_slow_machine_gets_the_same_plan(kin: HsrKinematics, monkeypatch) -> N
     the time limit still gives the very plan of a fast one."""
     import time
 
-    from capermoma_bt.planning import navigation
+    from capermoma_bt.planning import work_budget
 
     # The hang guard (10 x the budget of wall time, at least a minute) could end this run on a
     # starved test machine, as it must (WallClockGuard); here it is out of the way, to show that
     # the plan does not change.
-    monkeypatch.setattr(navigation, "WALL_CAP_FACTOR", 1000.0)
-    monkeypatch.setattr(navigation, "WALL_CAP_MIN_S", 3600.0)
+    monkeypatch.setattr(work_budget, "WALL_CAP_FACTOR", 1000.0)
+    monkeypatch.setattr(work_budget, "WALL_CAP_MIN_S", 3600.0)
 
     is_valid = _validity(kin)
     fast = plan_joint_path(kin, START, GOAL, list(hsrb_model.ARM_JOINTS), is_valid, seed=3, time_limit=0.3)

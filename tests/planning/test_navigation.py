@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from capermoma_bt.planning.navigation import (FollowerConfig, Path2D, PathFollower, PlanFailure, grid_distance,
-                                              plan_path, plan_path_result)
+from capermoma_bt.planning.navigation import PlanFailure, grid_distance, plan_path, plan_path_result
+from capermoma_bt.planning.path2d import Path2D
+from capermoma_bt.planning.path_follower import FollowerConfig, PathFollower
 from capermoma_bt.robot.interface import Pose2D
 
 RES = 0.05
@@ -166,13 +167,13 @@ def test_config_limits_default_to_hsr() -> None:
 def test_the_wall_clock_guard_ends_the_run_instead_of_handing_out_another_plan(monkeypatch) -> None:
     """A plan cut off by wall time would depend on the machine's load: the guard raises instead."""
     from capermoma_bt.errors import WallClockGuard
-    from capermoma_bt.planning import navigation
+    from capermoma_bt.planning import work_budget
 
     _, blocked = _world()
     normal = plan_path_result(blocked, RES, ORIGIN, (0.5, -1.0), (3.5, -1.0), seed=3)
     assert normal.ok
-    monkeypatch.setattr(navigation, "WALL_CAP_FACTOR", 0.0)  # a machine starved beyond the guard
-    monkeypatch.setattr(navigation, "WALL_CAP_MIN_S", 0.0)
+    monkeypatch.setattr(work_budget, "WALL_CAP_FACTOR", 0.0)  # a machine starved beyond the guard
+    monkeypatch.setattr(work_budget, "WALL_CAP_MIN_S", 0.0)
     with pytest.raises(WallClockGuard, match=r"base path planning ran past 0 s of wall time \(its budget: 0.2 s\)"):
         plan_path_result(blocked, RES, ORIGIN, (0.5, -1.0), (3.5, -1.0), seed=3)
     assert not issubclass(WallClockGuard, Exception)  # no skill's `except Exception` turns it into a FAILURE
