@@ -5,6 +5,7 @@
      from failed attempts (see GraspWithRecovery); then carry the object to the place target and put it down.
      Run it with: capermoma run trees/capermoma.xml, world scenario1, pose 0 (see docs/manipulation.md). -->
 <root BTCPP_format="4" main_tree_to_execute="CaPerMoMa">
+  <include path="place.xml"/>
   <BehaviorTree ID="CaPerMoMa">
     <Sequence name="CaPerMoMa">
       <Explore name="Explore" target_point="{target_point}"/>
@@ -13,7 +14,7 @@
       <SubTree ID="GraspWithRecovery" name="Grasp" target_point="{target_point}" mode="reachability"
                target_cloud="{target_cloud}" scene_cloud="{scene_cloud}" grasp="{grasp}"
                support_height="{support_height}" held_grasp="{held_grasp}"/>
-      <PlaceObject name="PlaceObject" grasp="{held_grasp}" support_height="{support_height}"/>
+      <SubTree ID="PlaceObject" name="PlaceObject" grasp="{held_grasp}" support_height="{support_height}"/>
     </Sequence>
   </BehaviorTree>
 

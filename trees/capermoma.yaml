@@ -1,5 +1,6 @@
 # capermoma_bt tree file; the format is described in docs/tree-files.md
 main_tree: CaPerMoMa
+include: [place.yaml]
 trees:
   CaPerMoMa:
     root:
@@ -24,7 +25,7 @@ trees:
               grasp: "{grasp}"
               support_height: "{support_height}"
               held_grasp: "{held_grasp}"
-          - PlaceObject: {name: PlaceObject, grasp: "{held_grasp}", support_height: "{support_height}"}
+          - SubTree: {ID: PlaceObject, name: PlaceObject, grasp: "{held_grasp}", support_height: "{support_height}"}
   ApproachAndMap:
     root:
       Parallel:

@@ -3,6 +3,7 @@
      (LookAround) instead of gazing at the target, and the base facing its way of travel (turning to the
      target only at the approach goal) while approaching and mapping; everything else the same. -->
 <root BTCPP_format="4" main_tree_to_execute="CaPerMoMa">
+  <include path="place.xml"/>
   <BehaviorTree ID="CaPerMoMa">
     <Sequence name="CaPerMoMa">
       <Explore name="Explore" target_point="{target_point}"/>
@@ -11,7 +12,7 @@
       <SubTree ID="GraspWithRecovery" name="Grasp" target_point="{target_point}" mode="reachability"
                target_cloud="{target_cloud}" scene_cloud="{scene_cloud}" grasp="{grasp}"
                support_height="{support_height}" held_grasp="{held_grasp}"/>
-      <PlaceObject name="PlaceObject" grasp="{held_grasp}" support_height="{support_height}"/>
+      <SubTree ID="PlaceObject" name="PlaceObject" grasp="{held_grasp}" support_height="{support_height}"/>
     </Sequence>
   </BehaviorTree>
 

@@ -2,6 +2,7 @@
 <!-- Thesis Experiment 2(b), no reachability analysis: trees/capermoma.xml with PlanBasePlacement mode="none":
      the base stays where the approach ended and the best-scored grasp is taken; everything else the same. -->
 <root BTCPP_format="4" main_tree_to_execute="CaPerMoMa">
+  <include path="place.xml"/>
   <BehaviorTree ID="CaPerMoMa">
     <Sequence name="CaPerMoMa">
       <Explore name="Explore" target_point="{target_point}"/>
@@ -10,7 +11,7 @@
       <SubTree ID="GraspWithRecovery" name="Grasp" target_point="{target_point}" mode="none"
                target_cloud="{target_cloud}" scene_cloud="{scene_cloud}" grasp="{grasp}"
                support_height="{support_height}" held_grasp="{held_grasp}"/>
-      <PlaceObject name="PlaceObject" grasp="{held_grasp}" support_height="{support_height}"/>
+      <SubTree ID="PlaceObject" name="PlaceObject" grasp="{held_grasp}" support_height="{support_height}"/>
     </Sequence>
   </BehaviorTree>
 

@@ -397,7 +397,7 @@ def judge(built, result, observer: _Observer, context) -> tuple[str, str, dict[s
     metrics: dict[str, Any] = {"tree_outcome": result.outcome, "ticks": result.ticks,
                                "sim_time_s": round(result.sim_time, 3)}
     grasps = "GraspObject" in ids
-    places = "PlaceObject" in ids
+    places = "PlaceObject" in ids | {info.tree_id for info in built.nodes}  # a skill, or the subtree (trees/place.xml)
     if grasps:
         metrics["grasped"] = observer.lifted_ever
     if observer.lifted_at is not None:

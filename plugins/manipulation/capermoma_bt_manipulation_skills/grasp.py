@@ -2,40 +2,20 @@
 
 from __future__ import annotations
 
-import math
-from typing import Any
-
 import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.grasping import GraspCandidate
+from capermoma_bt.grasping.pads import centred_on_pads, pad_center_depth
 from capermoma_bt.planning.arm_motion import cartesian_approach, plan_joint_path
-from capermoma_bt.planning.ik import solve_ik
+from capermoma_bt.planning.execution import ARM, TrajectoryExecutor, scene_checker, whole_body_q
+from capermoma_bt.planning.grasp_motion import MotionFailure, plan_grasp_motion
+from capermoma_bt.planning.postures import STOW_POSE
 from capermoma_bt.robot import hsrb_model
+from capermoma_bt.skilllib import holding, kinematics, sense, world_model
 
-from capermoma_bt_perception_skills.support import kinematics, sense, world_model
-
-from capermoma_bt_manipulation_skills.common import (ARM, BASE, TrajectoryExecutor, centred_on_pads, pad_center_depth,
-                                                     scene_checker, unwrap_heading, whole_body_q)
-
-#: Fingertip separation below which the fingers met each other: nothing is held (m).
-EMPTY_WIDTH = 0.008
-#: The arm's folded pose for driving: arm up, hand forward and down (the HSR's "go" pose).
-STOW_POSE: dict[str, float] = {"arm_lift_joint": 0.0, "arm_flex_joint": 0.0, "arm_roll_joint": -math.pi / 2,
-                               "wrist_flex_joint": -math.pi / 2, "wrist_roll_joint": 0.0}
 #: How far the tracked target may be from the planned grasp before the grasp is called off (m).
 MOVED_DISTANCE = 0.06
-
-
-def holding(state: Any) -> bool:
-    """Both fingers touch something and they did not close onto each other."""
-    return bool(state.both_fingers_in_contact) and state.width > EMPTY_WIDTH
-
-
-def _contacts(check: Any) -> str:
-    """What the collision checker found last, when it says (the simulator's checker does)."""
-    hits = check.last_contacts() if hasattr(check, "last_contacts") else None
-    return ", ".join(f"{a}-{b}" for a, b in hits[:3]) if hits else "contacts not reported"
 
 
 class GraspObject(Skill):
@@ -82,11 +62,11 @@ class GraspObject(Skill):
             return self._plan()
         if self.phase in ("pregrasp", "approach"):
             assert self.executor is not None
-            if not self.executor.tick():
+            if not self.executor.tick(self.now()):
                 return Status.RUNNING
             self.executor.stop()
             if self.phase == "pregrasp":
-                self.executor = TrajectoryExecutor(self, self.approach_path, speed_scale=self.read("approach_speed"))
+                self.executor = TrajectoryExecutor(self.robot, self.approach_path, speed_scale=self.read("approach_speed"))
                 self.phase = "approach"
                 return Status.RUNNING
             robot.close_gripper(self.read("force"))
@@ -144,60 +124,21 @@ class GraspObject(Skill):
         if est is not None and model.target_in_view and np.linalg.norm(np.asarray(est)[:2] - grasp.center[:2]) > MOVED_DISTANCE:
             return self._failed("object_moved", f"the target is {np.linalg.norm(np.asarray(est)[:2] - grasp.center[:2]):.2f} m "
                                                 "from where its grasp was planned")
-        kin = kinematics(self)
-        robot = self.robot
-        q_now = whole_body_q(robot)
-        seed_arm = dict(self.read("arm_seed", None) or {})
-        dist = self.read("pregrasp_distance")
-        b = max(self.read("base_motion"), 0.0)
-        pose = robot.base_pose()
-        check = scene_checker(robot)
-        reasons: list[str] = []
-        planned = grasp
         if self.read("centre_on_pads"):
-            planned = centred_on_pads(grasp, self.read("support_height", None))
-        for g in (planned, planned.flipped()):
-            q0 = dict(q_now)
-            q0.update({k: v for k, v in seed_arm.items() if k in ARM})
-            use_base = b > 0.0
-            bounds = ((pose.x - b, pose.x + b), (pose.y - b, pose.y + b), (pose.theta - 3 * b, pose.theta + 3 * b))
-            ik = solve_ik(kin, g.pregrasp_pose(dist), q0=q0, use_base=use_base, base_bounds=bounds if use_base else None,
-                          seed=int(self.rng.integers(1 << 30)), restarts=6)
-            if ik.success:
-                unwrap_heading(ik.q, q_now)
-            if not ik.success:
-                reasons.append(f"ik_failed: no pre-grasp IK ({ik.pos_err * 100:.1f} cm, {math.degrees(ik.rot_err):.0f} deg off)")
-                continue
-            approach = cartesian_approach(kin, ik.q, 1.0, dist, steps=10, use_base=use_base)
-            if approach is None:
-                reasons.append("ik_failed: the straight approach has no IK")
-                continue
-            if not check(ik.q):
-                reasons.append(f"collision: the pre-grasp configuration collides ({_contacts(check)})")
-                continue
-            # the last centimetres put the open fingers around the object: its perceived surface may be off by
-            # that much, so only the way there is checked against it
-            if not all(check(q) for q in approach[:-3]):
-                reasons.append(f"collision: the approach collides ({_contacts(check)})")
-                continue
-            moved = max(abs(ik.q[n] - q_now[n]) for n in BASE)
-            joints = list(ARM) + (list(BASE) if moved > 0.005 else [])
-            path = plan_joint_path(kin, q_now, ik.q, joints, check, time_limit=self.read("plan_time"),
-                                   seed=int(self.rng.integers(1 << 30)))
-            if path is None:
-                reasons.append("plan_failed: no collision-free path to the pre-grasp")
-                continue
-            self.approach_path = approach
-            self.executed = g
-            self.executor = TrajectoryExecutor(self, path)
-            self.phase = "pregrasp"
-            self.log(f"pre-grasp planned: {len(path)} waypoints, {self.executor.duration:.1f} s; base moves "
-                     f"{moved * 100:.1f} cm")
-            return Status.RUNNING
-        # the most advanced failure is the one to report (a collision says more than an IK failure)
-        order = {"ik_failed": 0, "collision": 1, "plan_failed": 2}
-        worst = max(reasons, key=lambda r: order[r.split(":")[0]]).split(":")[0]
-        return self._failed(worst, "; ".join(r[len(worst) + 2:] if r.startswith(worst + ":") else r for r in reasons))
+            grasp = centred_on_pads(grasp, self.read("support_height", None))
+        motion = plan_grasp_motion(kinematics(self), whole_body_q(self.robot), self.robot.base_pose(), grasp,
+                                   scene_checker(self.robot), self.rng, arm_seed=self.read("arm_seed", None),
+                                   pregrasp_distance=self.read("pregrasp_distance"),
+                                   base_motion=self.read("base_motion"), plan_time=self.read("plan_time"))
+        if isinstance(motion, MotionFailure):
+            return self._failed(motion.reason, motion.detail)
+        self.approach_path = motion.approach
+        self.executed = motion.grasp
+        self.executor = TrajectoryExecutor(self.robot, motion.path)
+        self.phase = "pregrasp"
+        self.log(f"pre-grasp planned: {len(motion.path)} waypoints, {self.executor.duration:.1f} s; base moves "
+                 f"{motion.base_moved * 100:.1f} cm")
+        return Status.RUNNING
 
     def stop(self, new_status: Status) -> None:
         if self.executor is not None:
@@ -239,11 +180,11 @@ class StowArm(Skill):
                     q_up = dict(q)
                     q_up["arm_lift_joint"] = min(q["arm_lift_joint"] + self.read("retreat"), 0.69)
                     path = [q, q_up]
-            self.executor = TrajectoryExecutor(self, path or [q])
+            self.executor = TrajectoryExecutor(self.robot, path or [q])
             self.phase = "retreating"
         if self.phase == "retreating":
             assert self.executor is not None
-            if not self.executor.tick():
+            if not self.executor.tick(self.now()):
                 return Status.RUNNING
             kin = kinematics(self)
             q = whole_body_q(robot)
@@ -260,12 +201,12 @@ class StowArm(Skill):
                 self.log("no collision-free stow path: folding directly")
                 path = [q, goal]
             path.append({**goal, **STOW_POSE})
-            self.executor = TrajectoryExecutor(self, path)
+            self.executor = TrajectoryExecutor(self.robot, path)
             self.phase = "folding"
             return Status.RUNNING
         if self.phase == "folding":
             assert self.executor is not None
-            return Status.SUCCESS if self.executor.tick() else Status.RUNNING
+            return Status.SUCCESS if self.executor.tick(self.now()) else Status.RUNNING
         return self.fail(f"unknown phase {self.phase}")
 
     def stop(self, new_status: Status) -> None:

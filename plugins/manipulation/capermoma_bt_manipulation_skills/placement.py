@@ -8,13 +8,11 @@ from typing import Any, Sequence
 import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.planning.execution import BaseMover
 from capermoma_bt.planning.navigator import NavStatus
 from capermoma_bt.reachability import place_base
 from capermoma_bt.robot.interface import Pose2D
-
-from capermoma_bt_perception_skills.support import sense, world_model
-
-from capermoma_bt_manipulation_skills.common import PLACEMENT_FOOTPRINT, BaseMover, base_path_field, reachability_map
+from capermoma_bt.skilllib import PLACEMENT_FOOTPRINT, base_path_field, reachability_map, sense, world_model
 
 #: Failures that say "this base pose was wrong for this grasp" (re-plan the placement).
 PLACEMENT_FAILURES = ("ik_failed", "plan_failed", "collision", "timeout")
@@ -139,8 +137,8 @@ class MoveToPlacement(Skill):
             if math.hypot(goal.x - pose.x, goal.y - pose.y) < 0.01 and abs(goal.theta - pose.theta) < 0.02:
                 self.write("final_pose", pose)
                 return Status.SUCCESS
-            self.mover = BaseMover(self, goal, seed=int(self.rng.integers(1 << 30)))
-        status, reason = self.mover.tick(model)
+            self.mover = BaseMover(self.robot, goal, seed=int(self.rng.integers(1 << 30)))
+        status, reason = self.mover.tick(self.now(), model.grid)
         if status is NavStatus.ARRIVED:
             self.write("final_pose", self.robot.base_pose())
             return Status.SUCCESS

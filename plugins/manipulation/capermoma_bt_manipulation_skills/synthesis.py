@@ -6,8 +6,7 @@ import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.grasping import AboveSurface, SynthesisParameters, load_scorer, synthesize_grasps_detailed
-
-from capermoma_bt_manipulation_skills.common import complete_by_symmetry, support_height
+from capermoma_bt.grasping.object_cloud import complete_by_symmetry, support_height
 
 #: Fewer target points than this: the map is empty or nearly so (the thesis' "target lost" failure).
 MIN_CLOUD_POINTS = 20

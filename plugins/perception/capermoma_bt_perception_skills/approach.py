@@ -8,10 +8,10 @@ import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.mapping.costfield import distance_field
+from capermoma_bt.planning.execution import BaseDriver
 from capermoma_bt.planning.navigator import Navigator, NavStatus
 from capermoma_bt.robot.interface import Pose2D
-
-from capermoma_bt_perception_skills.support import Driver, sense, world_model, xy
+from capermoma_bt.skilllib import drive, sense, world_model, xy
 
 
 #: How much farther out than ``clearance`` a goal may go when the nearer one is blocked or cut off (m).
@@ -58,7 +58,7 @@ class Approach(Skill):
     def start(self) -> None:
         self.model = world_model(self)
         self.tried: set[int] = set()
-        self.driver: Driver | None = None
+        self.driver: BaseDriver | None = None
         self.goals: np.ndarray | None = None
         self.current = -1
 
@@ -136,9 +136,9 @@ class Approach(Skill):
             goal = self.goals[choice]
             target = self._target()
             face = target[:2] if self.read("face_target") else None
-            self.driver = Driver(self, Navigator(Pose2D(*goal), face_point=face,
+            self.driver = BaseDriver(self.robot, Navigator(Pose2D(*goal), face_point=face,
                                                  seed=int(self.rng.integers(1 << 30))))
-        step = self.driver.tick(model)
+        step = drive(self, self.driver, model)
         if step.status is NavStatus.ARRIVED:
             pose = self.robot.base_pose()
             model.approach_poses.append(np.array([pose.x, pose.y]))

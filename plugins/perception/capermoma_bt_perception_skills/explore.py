@@ -7,9 +7,9 @@ import numpy as np
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.mapping.nbv import next_best_view
 from capermoma_bt.perception.entropy import EntropyHeadPolicy, to_gray
+from capermoma_bt.planning.execution import BaseDriver
 from capermoma_bt.planning.navigator import Navigator, NavStatus
-
-from capermoma_bt_perception_skills.support import Driver, sense, world_model
+from capermoma_bt.skilllib import drive, sense, world_model
 
 
 class Explore(Skill):
@@ -38,7 +38,7 @@ class Explore(Skill):
     def start(self) -> None:
         self.model = world_model(self, self.read("target_label") or None)
         self.policy = EntropyHeadPolicy()
-        self.driver: Driver | None = None
+        self.driver: BaseDriver | None = None
         self.goal = None
         self.failed_goals = 0
 
@@ -69,8 +69,8 @@ class Explore(Skill):
                 self.robot.stop_base()
                 return self.fail(f"no_frontier: the target was not found ({diag.get('reason', 'map complete')})")
             self.goal = nbv.goal
-            self.driver = Driver(self, Navigator(nbv.goal, seed=int(self.rng.integers(1 << 30))))
-        step = self.driver.tick(model)
+            self.driver = BaseDriver(self.robot, Navigator(nbv.goal, seed=int(self.rng.integers(1 << 30))))
+        step = drive(self, self.driver, model)
         if step.status is NavStatus.ARRIVED:
             self.driver = None
         elif step.status is NavStatus.FAILED:

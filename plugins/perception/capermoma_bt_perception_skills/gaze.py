@@ -8,8 +8,7 @@ from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.perception.entropy import EntropyHeadPolicy, to_gray
 from capermoma_bt.perception.projection import project
 from capermoma_bt.planning.head import solve_head
-
-from capermoma_bt_perception_skills.support import kinematics, sense, world_model
+from capermoma_bt.skilllib import kinematics, sense, world_model
 
 
 class Gaze(Skill):

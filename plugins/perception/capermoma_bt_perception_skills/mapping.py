@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
-
-from capermoma_bt_perception_skills.support import sense, world_model
+from capermoma_bt.skilllib import sense, world_model
 
 
 class MapObject(Skill):

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.planning.execution import BaseDriver
 from capermoma_bt.planning.navigator import Navigator, NavStatus
 from capermoma_bt.robot.interface import Pose2D
-
-from capermoma_bt_perception_skills.support import Driver, sense, world_model
+from capermoma_bt.skilllib import drive, sense, world_model
 
 
 class NavigateTo(Skill):
@@ -35,13 +35,13 @@ class NavigateTo(Skill):
         face = None
         if self.read("face_target") and self.model.target_estimate is not None:
             face = np.asarray(self.model.target_estimate)[:2]
-        self.driver = Driver(self, Navigator(goal, face_point=face, seed=int(self.rng.integers(1 << 30)),
+        self.driver = BaseDriver(self.robot, Navigator(goal, face_point=face, seed=int(self.rng.integers(1 << 30)),
                                              position_tolerance=self.read("position_tolerance"),
                                              heading_tolerance=self.read("heading_tolerance")))
 
     def step(self) -> Status:
         model = sense(self, self.model)
-        step = self.driver.tick(model)
+        step = drive(self, self.driver, model)
         if step.status is NavStatus.ARRIVED:
             self.write("final_pose", self.robot.base_pose())
             return Status.SUCCESS

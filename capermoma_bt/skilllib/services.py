@@ -1,22 +1,19 @@
-"""What the perception and manipulation skills share: the world model, the kinematics, driving.
+"""The run's long-lived helpers of skills: world model, detector, kinematics, reachability map.
 
-Everything is kept in ``context.services`` (one per run), created on first use; nothing global.
+Each is created on first use and kept in ``context.services`` under a fixed key (one per run).
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
-
-import numpy as np
 
 from capermoma_bt.framework.registry import load_group
 from capermoma_bt.perception.detection import Detector
 from capermoma_bt.perception.world_model import WorldModel
-from capermoma_bt.planning.navigator import Navigator, NavStatus, NavStep
 
 WORLD_MODEL = "world_model"
 KINEMATICS = "kinematics"
+REACHABILITY_MAP = "reachability_map"
 DETECTOR_GROUP = "capermoma_bt.detectors"
 
 
@@ -64,41 +61,17 @@ def kinematics(skill: Any):
     """The run's pinocchio model of the HSR (loaded once)."""
     kin = skill.services.get(KINEMATICS)
     if kin is None:
-        from capermoma_bt.planning.kinematics import HsrKinematics
+        from capermoma_bt.planning.kinematics import HsrKinematics  # noqa: PLC0415 - pinocchio loads on first use
         kin = HsrKinematics(skill.robot.urdf_path() if hasattr(skill.robot, "urdf_path") else None)
         skill.services[KINEMATICS] = kin
     return kin
 
 
-class Driver:
-    """Sends a :class:`Navigator`'s commands to the robot, one tick at a time."""
-
-    def __init__(self, skill: Any, navigator: Navigator) -> None:
-        self.skill = skill
-        self.navigator = navigator
-        self._last_t: float | None = None
-        skill.robot.clear_base_contact()
-
-    def tick(self, model: WorldModel) -> NavStep:
-        robot = self.skill.robot
-        now = self.skill.now()
-        dt = 0.1 if self._last_t is None else max(now - self._last_t, 1e-3)
-        self._last_t = now
-        contact = bool(robot.base_in_contact())
-        if contact:
-            robot.clear_base_contact()
-        step = self.navigator.step(now, robot.base_pose(), model.blocked(), model.resolution, model.origin, dt,
-                                   base_contact=contact, blocked_hard=model.blocked(hard=True))
-        if step.status is NavStatus.RUNNING:
-            robot.set_base_velocity(*step.command)
-        else:
-            robot.stop_base()
-        return step
-
-
-def wrap(angle: float) -> float:
-    return math.atan2(math.sin(angle), math.cos(angle))
-
-
-def xy(point: Any) -> np.ndarray:
-    return np.asarray(point, dtype=float).reshape(-1)[:2]
+def reachability_map(skill: Any):
+    """The run's inverse reachability map (shipped, cached, or built once and cached), loaded once."""
+    rmap = skill.services.get(REACHABILITY_MAP)
+    if rmap is None:
+        from capermoma_bt.reachability import default_map  # noqa: PLC0415 - a large file, loaded on first use
+        rmap = default_map()
+        skill.services[REACHABILITY_MAP] = rmap
+    return rmap

@@ -1,0 +1,26 @@
+"""capermoma_bt.skilllib: what skills share, as a public API any plugin may use.
+
+Skills are thin: they read their ports, call an algorithm (``grasping``, ``planning``, ``perception``,
+``reachability``), command the robot and write their ports. What several skills need besides
+(the run's world model, the kinematics, the reachability map, small checks of the robot's state)
+lives here, created on first use and kept in ``context.services`` (one per run); nothing global.
+A plugin imports this module, never another plugin.
+
+- :mod:`~capermoma_bt.skilllib.services`: :func:`world_model`, :func:`sense`, :func:`make_detector`,
+  :func:`kinematics`, :func:`reachability_map`.
+- :mod:`~capermoma_bt.skilllib.robot_state`: :func:`holding`, :func:`look_at`, :func:`drive`,
+  :func:`base_path_field`, and the footprint a base placement is checked with.
+
+Layer: above the framework and the algorithm packages, below the plugins (skills).
+"""
+
+from capermoma_bt.skilllib.robot_state import (EMPTY_WIDTH, PLACEMENT_FOOTPRINT, base_path_field, drive, holding,
+                                               look_at, xy)
+from capermoma_bt.skilllib.services import (DETECTOR_GROUP, KINEMATICS, REACHABILITY_MAP, WORLD_MODEL, SkillSetupError,
+                                            kinematics, make_detector, reachability_map, sense, world_model)
+
+__all__ = [
+    "DETECTOR_GROUP", "EMPTY_WIDTH", "KINEMATICS", "PLACEMENT_FOOTPRINT", "REACHABILITY_MAP", "WORLD_MODEL",
+    "SkillSetupError", "base_path_field", "drive", "holding", "kinematics", "look_at", "make_detector", "reachability_map",
+    "sense", "world_model", "xy",
+]

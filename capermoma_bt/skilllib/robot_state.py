@@ -1,0 +1,57 @@
+"""Small readings of the robot and the map that several skills make."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from capermoma_bt.mapping.costfield import distance_field
+from capermoma_bt.planning.execution import TIGHT_CLEARANCE, BaseDriver
+from capermoma_bt.planning.navigator import NavStep
+from capermoma_bt.planning.head import solve_head
+from capermoma_bt.robot import hsrb_model
+from capermoma_bt.skilllib.services import kinematics
+
+#: Fingertip separation below which the fingers met each other: nothing is held (m).
+EMPTY_WIDTH = 0.008
+#: Radius of the footprint checked for a base placement (body radius + margin, m): larger than the
+#: tight grid's, so that a chosen placement is always free on it.
+PLACEMENT_FOOTPRINT = hsrb_model.BASE_RADIUS + 0.045
+
+
+def holding(state: Any) -> bool:
+    """Both fingers touch something and they did not close onto each other (a gripper state)."""
+    return bool(state.both_fingers_in_contact) and state.width > EMPTY_WIDTH
+
+
+def look_at(skill: Any, xyz: Sequence[float]) -> None:
+    """Turn the head so that the camera looks at the map point ``xyz``."""
+    robot = skill.robot
+    q = robot.joint_positions()
+    pan, tilt = solve_head(np.asarray(xyz, float), robot.base_pose(), q["arm_lift_joint"],
+                           current=(q["head_pan_joint"], q["head_tilt_joint"]), kin=kinematics(skill))
+    robot.command_joints({"head_pan_joint": pan, "head_tilt_joint": tilt})
+
+
+def base_path_field(model: Any, robot_xy: Sequence[float]) -> np.ndarray:
+    """Path length (m) from the robot to every cell its body (plus the tight clearance) can reach.
+
+    A base placement must be where the robot can drive, not merely a free disc: behind a wall, in
+    the unknown beyond a table that stands against one, or inside a corner a turned table closes,
+    a disc may be free while no path leads there (``inf`` in the field).
+    """
+    passable = ~model.grid.plan_blocked(hsrb_model.BASE_RADIUS + TIGHT_CLEARANCE, 0.0, False)
+    return distance_field(passable, model.grid.world_to_cell(np.asarray(robot_xy, float)[:2]), model.resolution,
+                          start_search_m=0.8)
+
+
+def xy(point: Any) -> np.ndarray:
+    """The first two coordinates of a point, as floats."""
+    return np.asarray(point, dtype=float).reshape(-1)[:2]
+
+
+def drive(skill: Any, driver: BaseDriver, model: Any) -> NavStep:
+    """One tick of ``driver`` on the world model's planning grids (the navigation one and the hard one)."""
+    return driver.tick(skill.now(), model.blocked(), model.resolution, model.origin,
+                       blocked_hard=model.blocked(hard=True))
