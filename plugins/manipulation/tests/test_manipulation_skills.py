@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -11,18 +13,17 @@ from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.registry import load_plugins
 from capermoma_bt.framework.runner import run_built
 from capermoma_bt.framework.treefile import load_tree
-from capermoma_bt.framework.xml_io import load_xml
 from capermoma_bt.grasping import GraspCandidate
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.robot.interface import GripperState, Pose2D
 from capermoma_bt.robot.standin import StandinRobot, standin_context
 
-from capermoma_bt_manipulation_skills.common import (PAD_DEPTH_BIAS, centred_on_pads, complete_by_symmetry,
-                                                     pad_center_depth, support_height)
-from capermoma_bt_manipulation_skills.place import carry_posture, in_region
+from capermoma_bt.grasping.pads import centred_on_pads
+
 from capermoma_bt_manipulation_skills.placement import excluded
 
 ROOT = Path(__file__).resolve().parents[3]
+PLACE_TREE = ROOT / "trees" / "place.xml"
 
 
 def run(tmp_path: Path, body: str, values: dict, max_sim_time: float = 120.0):
@@ -114,25 +115,6 @@ def test_note_and_clear_failures(tmp_path):
     assert bb.get("/fl") == []
 
 
-def test_symmetry_completion_recovers_a_spheres_centre():
-    rng = np.random.default_rng(0)
-    d = rng.normal(size=(2000, 3))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    d = d[d[:, 0] < 0.0]                      # the half seen from -x
-    pts = np.array([2.0, 1.0, 0.5]) + 0.04 * d
-    full, normals = complete_by_symmetry(pts, d, viewpoint_xy=(0.0, 1.0), percentile=100.0)
-    assert len(full) == 2 * len(pts)
-    assert np.allclose(full.mean(axis=0), [2.0, 1.0, 0.5], atol=0.002)
-    assert np.allclose(np.linalg.norm(normals, axis=1), 1.0)
-
-
-def test_support_height_from_the_table_under_the_object():
-    table = np.column_stack([np.random.default_rng(1).uniform(0.8, 1.2, (400, 2)), np.full(400, 0.5)])
-    obj = np.array([[1.0, 1.0, 0.52], [1.0, 1.0, 0.58], [1.02, 1.0, 0.55]])
-    assert support_height(obj, table) == pytest.approx(0.5)
-    assert support_height(obj, np.zeros((0, 3))) == pytest.approx(0.51)
-
-
 @pytest.mark.slow
 def test_grasps_carries_and_places_the_apple_in_scenario1_pose0():
     from capermoma_bt.experiments.trial import run_trial
@@ -146,53 +128,6 @@ def test_grasps_carries_and_places_the_apple_in_scenario1_pose0():
 
 
 # ------------------------------------------------------------------------------------ holding and placing
-
-def test_pad_depth_follows_the_hands_linkage():
-    # hsrb_facts.md: fingertips 0.094 m in front of the palm closed, 0.046 m fully open (0.137 m apart)
-    assert pad_center_depth(0.0) == pytest.approx(0.094)
-    assert pad_center_depth(0.137) == pytest.approx(0.046, abs=0.0015)
-    assert pad_center_depth(0.075) == pytest.approx(0.0836, abs=0.0005)  # the apple
-
-
-def test_centred_grasp_backs_the_palm_off_to_the_closed_pads():
-    g = top_grasp([1.0, 0.0, 0.6])                   # closing centre 4.5 cm below the palm
-    c = centred_on_pads(g)                           # width 0.08 - 2 x 5 mm margin: 0.07 m between the pads
-    assert np.allclose(c.center, g.center)
-    assert np.allclose(c.pose[:3, :3], g.pose[:3, :3])
-    depth = pad_center_depth(0.07) - PAD_DEPTH_BIAS  # the pads' centre a little beyond the closing centre
-    assert c.details["center_depth"] == pytest.approx(depth)
-    assert c.position[2] - g.position[2] == pytest.approx(depth - 0.045)
-
-
-def test_centred_grasp_keeps_the_closed_pads_above_the_support():
-    g = top_grasp([1.0, 0.0, 0.52])                  # a flat object 2 cm above the table at 0.5 m
-    c = centred_on_pads(g, support=0.50, clearance=0.005)
-    # the palm points down: backing it off raises the pads by the extra depth
-    pad_bottom = c.center[2] + (c.details["center_depth"] - pad_center_depth(0.07)) - 0.045 / 2.0
-    assert pad_bottom == pytest.approx(0.505)
-    free = centred_on_pads(top_grasp([1.0, 0.0, 0.6]), support=0.50)   # far above: no change
-    assert free.details["center_depth"] == pytest.approx(pad_center_depth(0.07) - PAD_DEPTH_BIAS)
-
-
-def test_place_region_respects_its_yaw_and_surface():
-    target = {"center": (2.0, 1.0), "size": (0.3, 0.1), "yaw": np.pi / 2, "height": 0.45}
-    assert in_region(np.array([2.0, 1.14, 0.47]), target, margin=0.0)       # along the region's long side
-    assert not in_region(np.array([2.14, 1.0, 0.47]), target, margin=0.0)   # across it: outside
-    assert not in_region(np.array([2.0, 1.0, 0.30]), target)                # under the surface
-
-
-def test_carry_posture_closes_the_fingers_vertically():
-    from capermoma_bt.planning.kinematics import HsrKinematics
-
-    kin = HsrKinematics()
-    q = {"odom_x_joint": 0.0, "odom_y_joint": 0.0, "odom_t_joint": 0.0, "arm_lift_joint": 0.2,
-         "arm_flex_joint": -1.0, "arm_roll_joint": 0.0, "wrist_flex_joint": -0.5, "wrist_roll_joint": 1.0}
-    goal = carry_posture(kin, q)
-    T = kin.fk(goal, "hand_palm_link")
-    assert abs(T[2, 1]) == pytest.approx(1.0, abs=1e-6)    # closing axis vertical: one finger under the object
-    assert goal["arm_lift_joint"] == 0.0 and goal["arm_flex_joint"] == 0.0
-    assert np.hypot(*T[:2, 3]) < 0.215                     # the hand over the base
-
 
 class HoldingStandin(StandinRobot):
     """The stand-in robot with an object in the hand until it opens, or until ``drop_at`` (sim s)."""
@@ -215,13 +150,19 @@ class HoldingStandin(StandinRobot):
 
 
 def run_place(robot, place_target, max_sim_time: float = 150.0):
-    """PlaceObject alone on ``robot``, holding the apple as grasped from above at (0.8, 0, 0.54)."""
+    """The PlaceObject subtree (trees/place.xml) alone on ``robot``, holding the apple as grasped from above
+    at (0.8, 0, 0.54)."""
     context = SkillContext(robot=robot, clock=robot, rng=np.random.default_rng(0),
                            params={"seed": 0, "target_label": "apple", "detector": "oracle",
                                    "place_target": place_target})
     plugins = load_plugins()
-    doc = load_xml('<root BTCPP_format="4" main_tree_to_execute="Main"><BehaviorTree ID="Main">'
-                   '<PlaceObject grasp="{g}" support_height="{h}" placed_at="{p}"/></BehaviorTree></root>')
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "place_alone.xml"
+        shutil.copy(PLACE_TREE, Path(tmp) / "place.xml")  # includes stay inside the including file's folder
+        path.write_text('<root BTCPP_format="4" main_tree_to_execute="Main"><include path="place.xml"/>'
+                        '<BehaviorTree ID="Main"><SubTree ID="PlaceObject" grasp="{g}" support_height="{h}" '
+                        'placed_at="{p}"/></BehaviorTree></root>')
+        doc = load_tree(path)
     built = build_tree(doc, plugins.catalog(), plugins.skill_classes(), context, validate=False)
     grasp = centred_on_pads(top_grasp([0.8, 0.0, 0.5375]))
     built.blackboard.set("/g", grasp, record=False)
