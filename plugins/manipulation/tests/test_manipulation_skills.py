@@ -149,12 +149,12 @@ class HoldingStandin(StandinRobot):
         return super().gripper_state()
 
 
-def run_place(robot, place_target, max_sim_time: float = 150.0):
+def run_place(robot, place_target, max_sim_time: float = 150.0, log=None):
     """The PlaceObject subtree (trees/place.xml) alone on ``robot``, holding the apple as grasped from above
     at (0.8, 0, 0.54)."""
     context = SkillContext(robot=robot, clock=robot, rng=np.random.default_rng(0),
                            params={"seed": 0, "target_label": "apple", "detector": "oracle",
-                                   "place_target": place_target})
+                                   "place_target": place_target}, **({"log": log} if log else {}))
     plugins = load_plugins()
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "place_alone.xml"
@@ -221,3 +221,42 @@ def test_a_region_whose_centre_is_out_of_reach_gets_a_reachable_spot_inside_it()
     # inside the region (x from 2.7, |y| <= 0.15), on the side the robot reaches, far from the centre
     assert 2.7 <= released[0] <= 3.7 - 0.4 and abs(released[1]) <= 0.15 + 0.02
     assert not robot.holding
+
+
+class BlockedPutDownStandin(HoldingStandin):
+    """Holding, and every configuration collides for the put-down checkers after the first ``free_checkers``
+    checkers made with the object attached (the first is the carry fold's)."""
+
+    def __init__(self, blocked_checkers: int, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.blocked_checkers = blocked_checkers
+        self.attached_checkers = 0
+
+    def collision_checker(self, ignore_bodies=(), attached_body=None):
+        check = super().collision_checker(ignore_bodies, attached_body)
+        if attached_body is None:
+            return check
+        self.attached_checkers += 1
+        if 2 <= self.attached_checkers < 2 + self.blocked_checkers:
+            return lambda q: False
+        return check
+
+
+def test_a_base_pose_the_arm_cannot_place_from_gives_way_to_the_next():
+    messages: list[str] = []
+    robot = BlockedPutDownStandin(blocked_checkers=1)
+    result = run_place(robot, PLACE, log=messages.append)
+    assert any("place base failed: the pre-place configuration collides; trying the next" in m for m in messages)
+    assert robot.attached_checkers == 3  # the fold, the first base pose, the second
+    # the put-down ran from the second base pose (the stand-in's room has nothing to see afterwards)
+    assert result.failures[-1]["reason"].startswith("not_placed: the camera does not see the object"), result.failures
+    assert not robot.holding
+
+
+def test_when_every_base_pose_fails_the_place_fails_place_unreachable():
+    robot = BlockedPutDownStandin(blocked_checkers=100)
+    result = run_place(robot, PLACE)
+    assert result.outcome == "FAILURE"
+    assert result.failures[-1]["reason"] == ("place_unreachable: every base pose for the place target failed "
+                                             "(the pre-place configuration collides)")
+    assert robot.holding  # it never let go
