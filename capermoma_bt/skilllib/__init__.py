@@ -15,12 +15,12 @@ Layer: above the framework and the algorithm packages, below the plugins (skills
 """
 
 from capermoma_bt.skilllib.robot_state import (EMPTY_WIDTH, PLACEMENT_FOOTPRINT, base_path_field, drive, holding,
-                                               look_at, xy)
+                                               look_at)
 from capermoma_bt.skilllib.services import (DETECTOR_GROUP, KINEMATICS, REACHABILITY_MAP, WORLD_MODEL, SkillSetupError,
                                             kinematics, make_detector, reachability_map, sense, world_model)
 
 __all__ = [
     "DETECTOR_GROUP", "EMPTY_WIDTH", "KINEMATICS", "PLACEMENT_FOOTPRINT", "REACHABILITY_MAP", "WORLD_MODEL",
     "SkillSetupError", "base_path_field", "drive", "holding", "kinematics", "look_at", "make_detector", "reachability_map",
-    "sense", "world_model", "xy",
+    "sense", "world_model",
 ]

@@ -46,11 +46,6 @@ def base_path_field(model: Any, robot_xy: Sequence[float]) -> np.ndarray:
                           start_search_m=0.8)
 
 
-def xy(point: Any) -> np.ndarray:
-    """The first two coordinates of a point, as floats."""
-    return np.asarray(point, dtype=float).reshape(-1)[:2]
-
-
 def drive(skill: Any, driver: BaseDriver, model: Any) -> NavStep:
     """One tick of ``driver`` on the world model's planning grids (the navigation one and the hard one)."""
     return driver.tick(skill.now(), model.blocked(), model.resolution, model.origin,

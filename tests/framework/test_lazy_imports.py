@@ -85,7 +85,7 @@ def test_importtime_of_tree_validate_names_no_heavy_module():
     imported = {line.rsplit("|", 1)[-1].strip() for line in done.stderr.splitlines()
                 if line.startswith("import time:")}
     assert "capermoma_bt.framework.registry" in imported  # the probe sees our imports at all
-    assert "capermoma_bt_perception_skills" in imported  # plugins were loaded, not skipped
+    assert "capermoma_bt.skilllib" in imported  # plugins were loaded (their skills import it), not skipped
     assert not imported & set(FORBIDDEN)
 
 

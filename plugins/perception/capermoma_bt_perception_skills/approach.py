@@ -11,7 +11,7 @@ from capermoma_bt.mapping.costfield import distance_field
 from capermoma_bt.planning.execution import BaseDriver
 from capermoma_bt.planning.navigator import Navigator, NavStatus
 from capermoma_bt.robot.interface import Pose2D
-from capermoma_bt.skilllib import drive, sense, world_model, xy
+from capermoma_bt.skilllib import drive, sense, world_model
 
 
 #: How much farther out than ``clearance`` a goal may go when the nearer one is blocked or cut off (m).
