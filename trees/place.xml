@@ -6,7 +6,9 @@
      is chosen by cause: a drive that fails (drive_failed) or an arm that cannot reach the place pose
      from where the base stands (place_motion) gives way to the next ranked base pose; any other failure
      (dropped, place_unreachable, ...) ends the put-down. Include it (<include path="place.xml"/>) and
-     run it with <SubTree ID="PlaceObject" grasp="{held_grasp}" support_height="{support_height}"/>. -->
+     run it with <SubTree ID="PlaceObject" grasp="{held_grasp}" support_height="{support_height}"/>.
+     Alone it needs its two inputs from outside: validate it with the options external-key grasp and
+     external-key support_height of capermoma tree validate. -->
 <root BTCPP_format="4">
   <BehaviorTree ID="PlaceObject">
     <Timeout name="PlaceBudget" msec="120000">
