@@ -12,13 +12,13 @@ retreat) by successive IK.
 from __future__ import annotations
 
 import math
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
 from capermoma_bt.planning.ik import solve_ik
 from capermoma_bt.planning.kinematics import HsrKinematics
-from capermoma_bt.planning.navigation import seed_ompl, work_budget
+from capermoma_bt.planning.work_budget import seed_ompl, work_budget
 from capermoma_bt.robot import hsrb_model
 
 Config = dict[str, float]
@@ -155,7 +155,9 @@ ARM_CHECKS_PER_SECOND = 20_000
 def _ompl_joint_plan(joints: Sequence[str], start: np.ndarray, goal: np.ndarray, lo: np.ndarray,
                      hi: np.ndarray, check: Callable[[np.ndarray], bool], time_limit: float, seed: int,
                      resolution: float) -> np.ndarray | None:
-    from ompl import base as ob, geometric as og, util as ou
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
 
     ou.setLogLevel(ou.LOG_WARN)
     seed_ompl(seed)

@@ -13,8 +13,8 @@ arrays are pinocchio's ``q`` vectors (one entry per joint; every joint of this m
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
