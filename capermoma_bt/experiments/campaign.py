@@ -12,6 +12,8 @@ Campaigns (:func:`build_campaign`):
   ``options["randomize_layout"] = True`` so that the trial function also jitters the world.
 * ``generated``: N procedurally generated worlds (world seeds ``seed .. seed + N - 1``), the full tree
   with placing; see :mod:`capermoma_bt.experiments.generated` (seed ranges, world features).
+* ``faults``: exp1's scenarios (pose 0), fault-free and under each fault alone, on the same seeds;
+  see :mod:`capermoma_bt.faults.campaign` (``options["faults"]`` picks the faults).
 
 ``trials`` repeats every configuration of exp1-3 that many times (``-r0``, ``-r1``... in the ids, each
 with its own seed); for ``random`` it is the number of layouts.
@@ -61,7 +63,8 @@ from capermoma_bt.experiments.results import (
 #: The trial function of real runs (written next to this module).
 DEFAULT_TRIAL_FN = "capermoma_bt.experiments.trial:run_trial_spec"
 
-CAMPAIGNS: tuple[str, ...] = ("exp1", "exp2", "exp3", "random", "perceive", "perceive_gaze", "utility", "generated")
+CAMPAIGNS: tuple[str, ...] = ("exp1", "exp2", "exp3", "random", "perceive", "perceive_gaze", "utility", "generated",
+                               "faults")
 SCENARIOS: tuple[str, ...] = ("scenario1", "scenario2", "scenario3", "scenario4")
 #: Target poses per scenario world (thesis Fig. 5.2); indices 0..4.
 POSES_PER_SCENARIO = 5
@@ -240,6 +243,17 @@ def build_campaign(
                 world=world, pose=pose, object_label="apple", seed=layout_seed, variant="full",
                 options={**opts, "randomize_layout": True}))
         return specs
+    if name == "faults":
+        # exp1's scenarios, one pose each, fault-free and under each fault alone (capermoma_bt.faults.campaign)
+        from dataclasses import replace  # noqa: PLC0415
+
+        from capermoma_bt.faults.campaign import fault_specs  # noqa: PLC0415
+
+        def make(world: str, pose: int, rep: int, fault: str, spec_options: dict[str, Any]) -> TrialSpec:
+            spec = _spec("faults", "full", world, pose, "apple", rep, seed, resolve, spec_options)
+            return replace(spec, trial_id=f"{world}-pose{pose}-apple-{fault}-r{rep}")
+
+        return fault_specs(make, scenarios=SCENARIOS, trials=trials or 1, options=opts)
     if name == "generated":
         from capermoma_bt.experiments.generated import generated_specs  # noqa: PLC0415
 

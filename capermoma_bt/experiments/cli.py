@@ -25,7 +25,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                             "perception half (trees/perceive.xml) on exp1's 20 combinations; perceive_gaze: that half "
                             "with and without gaze on scenario 2; utility: exp1 with utility-based arbitration; "
                             "generated: N generated worlds (world seeds S..S+N-1; S >= 100000 is the held-out "
-                            "reporting range), worlds written to OUT/generated/worlds/")
+                            "reporting range), worlds written to OUT/generated/worlds/; faults: exp1's scenarios (pose 0) "
+                            "fault-free and under each fault alone (docs/faults.md)")
     bench.add_argument("--trials", type=cli_args.number(minimum=1, integer=True), metavar="N",
                        help="repetitions of each configuration (exp1-3, default 1) or layouts (random, default "
                             f"{campaigns.DEFAULT_RANDOM_TRIALS}; generated: worlds, default 10)")
@@ -50,6 +51,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                             "trial as options['sim_budget_s']; default: the trial function's)")
     bench.add_argument("--detector", default=None, metavar="NAME",
                        help=f"detector plugin the trials use (default {DEFAULT_DETECTOR}; also learned, color; see capermoma plugins list)")
+    bench.add_argument("--faults", default=None, metavar="SPEC",
+                       help="faults every trial injects, e.g. 'detector_miss:p=0.3,wheel_slip' (docs/faults.md); "
+                            "with the faults campaign: the faults it runs one by one (default: all of them)")
     bench.add_argument("--trial-fn", default=campaigns.DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
                        help="the function that runs one trial (default %(default)s)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -80,6 +84,12 @@ def bench_command(args: argparse.Namespace) -> int:
         options["sim_budget_s"] = args.sim_budget
     if args.detector is not None:
         options["detector"] = args.detector
+    if args.faults is not None:
+        from capermoma_bt.faults import canonical, parse_faults  # noqa: PLC0415
+
+        faults = canonical(parse_faults(args.faults, where="--faults"))
+        if faults:
+            options["faults"] = faults
     out_dir = args.out / args.campaign
     include_reference = True
     if args.campaign == "exp2":

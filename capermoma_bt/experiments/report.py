@@ -35,6 +35,7 @@ import numpy as np
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments import thesis
 from capermoma_bt.experiments.results import STAGES, THESIS_STAGES, TOTAL, TrialResult, load_result, write_atomic
+from capermoma_bt.faults.report import fault_label, fault_lines
 
 #: Campaigns in the order the report shows them; others follow in name order.
 CAMPAIGN_ORDER = ("exp1", "exp2", "exp3", "random")
@@ -47,6 +48,7 @@ CAMPAIGN_TITLES = {
     "perceive_gaze": "The perception half with and without gaze (scenario 2)",
     "utility": "Experiment 1 with utility-based arbitration (trees/capermoma_utility.xml)",
     "generated": "Generated worlds: the full pipeline on worlds nobody tuned for",
+    "faults": "Fault injection: Experiment 1's scenarios, fault-free and under each fault (docs/faults.md)",
 }
 VARIANT_TITLES = {"full": "full", "no_gaze": "no gaze", "no_reachability": "no reachability",
                   "perceive": "perceive", "perceive_no_gaze": "perceive, no gaze", "utility": "utility"}
@@ -116,9 +118,11 @@ def result_detector(result: TrialResult) -> str:
 
 def group_key(result: TrialResult) -> GroupKey:
     s = result.spec
+    faults = fault_label(result)  # trials under faults (docs/faults.md) are a group of their own
+    variant = f"{s.variant}, faults {faults}" if faults else s.variant
     if s.campaign == "generated":  # one world per trial: the features tables break it down instead
-        return GroupKey(s.campaign, "generated worlds", s.variant, "any object", result_detector(result))
-    return GroupKey(s.campaign, s.scenario, s.variant, s.object_label or "apple", result_detector(result))
+        return GroupKey(s.campaign, "generated worlds", variant, "any object", result_detector(result))
+    return GroupKey(s.campaign, s.scenario, variant, s.object_label or "apple", result_detector(result))
 
 
 def _detector_rank(name: str) -> int:
@@ -546,6 +550,7 @@ def render_report(results: Sequence[TrialResult], fig_dir: Path, fig_link: str, 
         if no_reach:
             lines += _reachability_lines(full, no_reach)
 
+    lines += fault_lines(results)  # success per fault beside the fault-free run, when any trial had faults
     lines += ["## All trials (s)", ""] + _trial_table(results)
     lines += _reproduce_lines(results)
     text = "\n".join(lines).rstrip() + "\n"

@@ -414,7 +414,7 @@ EXTRA_CSV_COLUMNS: tuple[str, ...] = (
     "outcome", "failure_reason",
     *(f"{stage}_{part}" for stage in (*STAGES, TOTAL) for part in ("sim_s", "compute_s")),
     "wall_s", "oracle_lower_bound_s", "total_over_oracle", "base_contacts", "object_displacement_m",
-    "trajectory_sha256", "run_command", "detector", "detector_weights_sha256",
+    "trajectory_sha256", "run_command", "detector", "detector_weights_sha256", "faults",
 )
 CSV_COLUMNS: tuple[str, ...] = THESIS_CSV_COLUMNS + EXTRA_CSV_COLUMNS
 
@@ -443,6 +443,7 @@ def csv_row(result: TrialResult, run_number: int) -> dict[str, str]:
     for key in ("base_contacts", "object_displacement_m", "trajectory_sha256", "detector", "detector_weights_sha256"):
         value = result.metrics.get(key)
         row[key] = "" if value is None else str(value)
+    row["faults"] = str(result.metrics.get("faults") or spec.options.get("faults") or "")  # docs/faults.md
     row["run_command"] = result.run_command
     return {column: row.get(column, "") for column in CSV_COLUMNS}
 

@@ -70,7 +70,7 @@ DEFAULT_TICK_RATE_HZ = 10.0
 DEFAULT_CAMERA_SIZE = (320, 240)
 #: The keys of ``TrialSpec.options`` that the trial function reads (anything else is a bad option).
 TRIAL_OPTIONS = ("detector", "detector_params", "sim_budget_s", "tick_rate_hz", "camera_size", "randomize_layout",
-                 "main_tree", "external")
+                 "main_tree", "external", "faults")
 
 
 @dataclass(frozen=True)
@@ -92,6 +92,8 @@ class TrialSettings:
     main_tree: str | None = None
     #: root blackboard entries set before the first tick (``--set KEY=VALUE``), as written
     external: Mapping[str, str] = field(default_factory=dict)
+    #: the faults to inject (``--faults``), as :func:`capermoma_bt.faults.canonical` writes them; "" for none
+    faults: str = ""
 
     @classmethod
     def from_options(cls, options: Mapping[str, Any], *, where: str | None = None) -> "TrialSettings":
@@ -133,9 +135,12 @@ class TrialSettings:
         if not (isinstance(external, dict) and all(isinstance(k, str) and isinstance(v, str)
                                                    for k, v in external.items())):
             raise UserError(f"option external must map blackboard keys to strings, not {external!r}", where=where)
+        from capermoma_bt.faults import canonical, parse_faults
+
+        faults = canonical(parse_faults(options.get("faults"), where=f"{where}: option faults" if where else "option faults"))
         return cls(detector=detector, detector_params=dict(params), max_sim_time=number("sim_budget_s", DEFAULT_MAX_SIM_TIME),
                    tick_rate_hz=number("tick_rate_hz", DEFAULT_TICK_RATE_HZ), camera_size=(int(camera[0]), int(camera[1])),
-                   main_tree=main_tree, external=dict(external))
+                   main_tree=main_tree, external=dict(external), faults=faults)
 
     def to_options(self) -> dict[str, Any]:
         """The options that give these settings (only those that differ from the defaults)."""
@@ -154,6 +159,8 @@ class TrialSettings:
             out["main_tree"] = self.main_tree
         if self.external:
             out["external"] = dict(self.external)
+        if self.faults:
+            out["faults"] = self.faults
         return out
 
 
@@ -186,6 +193,8 @@ def run_command(spec: TrialSpec) -> str:
         words += ["--main-tree", settings.main_tree]
     for key, value in sorted(settings.external.items()):
         words += ["--set", f"{key}={value}"]
+    if settings.faults:
+        words += ["--faults", settings.faults]
     return shlex.join(words)
 
 
@@ -261,6 +270,8 @@ class _Observer:
     """The simulation the runner steps, with the ground truth sampled after every step."""
 
     session: Any
+    #: the trial's fault injector (:mod:`capermoma_bt.faults`), told of every step; None without faults
+    faults: Any = None
     lifted_ever: bool = False
     lifted_at: float | None = None
     path: list[tuple[float, float, float]] = field(default_factory=list)
@@ -278,6 +289,8 @@ class _Observer:
         robot = self.session.robot
         robot.camera_frame()
         robot.laser_scan()
+        if self.faults is not None:
+            self.faults.after_step(t)
         gt = self.session.world.ground_truth
         if gt.lifted():
             if not self.lifted_ever:
@@ -452,18 +465,21 @@ def run_trial(tree: str | Path, world: str | Path, *, pose: int = 0, seed: int =
               detector_params: dict | None = None, max_sim_time: float = DEFAULT_MAX_SIM_TIME,
               tick_rate_hz: float = DEFAULT_TICK_RATE_HZ, camera_size: tuple[int, int] = DEFAULT_CAMERA_SIZE,
               speed: float = 0.0, write_csv: bool = True, oracle_bound: bool = True, console=None,
-              main_tree: str | None = None, external: Mapping[str, str] | None = None) -> TrialResult:
+              main_tree: str | None = None, external: Mapping[str, str] | None = None,
+              faults: str = "") -> TrialResult:
     """Run ``tree`` in ``world`` once and return (and, with ``out_dir``, write) its result.
 
     ``main_tree`` picks the tree to execute (``--main-tree``); ``external`` sets root blackboard
-    entries before the first tick (``--set KEY=VALUE``). The keyword arguments become a :class:`TrialSpec` whose options hold the settings, and
+    entries before the first tick (``--set KEY=VALUE``); ``faults`` is a ``--faults`` spec
+    (docs/faults.md). The keyword arguments become a :class:`TrialSpec` whose options hold the settings, and
     :func:`run_spec` runs it: the very path a campaign's trial takes.
     """
     tree_path = resolve_tree(tree)
     settings = TrialSettings(detector=detector, detector_params=dict(detector_params or {}),
                              max_sim_time=float(max_sim_time), tick_rate_hz=float(tick_rate_hz),
                              camera_size=(int(camera_size[0]), int(camera_size[1])),
-                             main_tree=main_tree, external=dict(external or {}))
+                             main_tree=main_tree, external=dict(external or {}),
+                             faults=TrialSettings.from_options({"faults": faults}).faults)
     trial_id = trial_id or f"{Path(str(world)).stem}-pose{pose}-{object_label or 'target'}-{variant}-s{seed}"
     spec = TrialSpec(campaign=campaign, trial_id=trial_id, tree=str(tree_path), world=str(world), pose=pose,
                      object_label=object_label, seed=seed, variant=variant, options=settings.to_options())
@@ -501,6 +517,9 @@ def run_spec(spec: TrialSpec, out_dir: str | Path | None = None, *, viz: str = "
                                   camera_size=settings.camera_size)
     observer = _Observer(session)
     try:
+        from capermoma_bt.faults import install_faults
+
+        observer.faults = install_faults(settings.faults, session=session, context=context, seed=seed)
         detector_info = describe_detector(settings.detector, session.world.target_label,
                                           dict(settings.detector_params))
         try:
@@ -508,6 +527,8 @@ def run_spec(spec: TrialSpec, out_dir: str | Path | None = None, *, viz: str = "
         except (Exception, WallClockGuard) as exc:  # noqa: BLE001 - the bound is a comparison, never a reason to lose a trial
             oracle = {"oracle_error": f"{type(exc).__name__}: {exc}"}
         built = build_tree(doc, plugins.catalog(), plugins.skill_classes(), context, external=dict(settings.external) or None)
+        if observer.faults is not None:
+            observer.faults.install_tree(built)
         session.robot.camera_frame()  # the first frame and scan arrive before the first tick
         session.robot.laser_scan()
         log_path = out / f"{trial_id}.ticklog.jsonl" if out is not None else None
@@ -522,6 +543,8 @@ def run_spec(spec: TrialSpec, out_dir: str | Path | None = None, *, viz: str = "
         metrics.update(oracle)
         metrics.update(detector_info)
         metrics["trajectory_sha256"] = observer.trajectory_sha256()
+        if observer.faults is not None:
+            metrics.update(observer.faults.metrics())
         stages = stage_times(built, result, 1.0 / settings.tick_rate_hz)
         artefacts: dict[str, str] = {}
         if out is not None:

@@ -81,6 +81,9 @@ def _add_run_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--camera", metavar="WxH", default=None,
                         help=f"with --world: the head camera's resolution (default "
                              f"{DEFAULT_CAMERA_SIZE[0]}x{DEFAULT_CAMERA_SIZE[1]})")
+    parser.add_argument("--faults", metavar="SPEC", default=None,
+                        help="with --world: faults to inject, e.g. 'detector_miss:p=0.3,depth_noise:scale=3' "
+                             "(NAME[:KEY=VALUE...], comma-separated; see docs/faults.md)")
     parser.add_argument("--main-tree", metavar="NAME", default=None,
                         help="the BehaviorTree to execute (default: the file's main_tree_to_execute, or its only tree)")
     parser.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="set_entries",
@@ -163,7 +166,8 @@ def check_outputs(args: argparse.Namespace) -> None:
                             "into --out (OUT/run.ticklog.jsonl): drop --log")
         cli_args.check_out_file(args.log, "--log")
     if args.world is None:
-        for flag, value in (("--gui", args.gui or None), ("--object", args.object), ("--pose", args.pose or None)):
+        for flag, value in (("--gui", args.gui or None), ("--object", args.object), ("--pose", args.pose or None),
+                            ("--faults", getattr(args, "faults", None))):
             if value is not None:
                 raise UserError(f"{flag} needs --world (the stand-in robot has no scene); add --world W or drop {flag}")
 
@@ -251,6 +255,12 @@ def trial_options(args: argparse.Namespace) -> dict[str, Any]:
         options["camera_size"] = [int(w), int(h)]
     if getattr(args, "main_tree", None):
         options["main_tree"] = args.main_tree
+    if getattr(args, "faults", None) is not None:
+        from capermoma_bt.faults import canonical, parse_faults
+
+        faults = canonical(parse_faults(args.faults, where="--faults"))
+        if faults:
+            options["faults"] = faults
     external = external_entries(getattr(args, "set_entries", []) or [])
     if external:
         options["external"] = dict(external)

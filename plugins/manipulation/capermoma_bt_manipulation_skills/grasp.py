@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from capermoma_bt.faults import planner_fails
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.grasping import GraspCandidate
 from capermoma_bt.planning.arm_motion import cartesian_approach, plan_joint_path
@@ -184,6 +185,8 @@ class GraspObject(Skill):
             joints = list(ARM) + (list(BASE) if moved > 0.005 else [])
             path = plan_joint_path(kin, q_now, ik.q, joints, check, time_limit=self.read("plan_time"),
                                    seed=int(self.rng.integers(1 << 30)))
+            if planner_fails(self.services, "arm"):  # an injected fault (docs/faults.md); False without faults
+                path = None
             if path is None:
                 reasons.append("plan_failed: no collision-free path to the pre-grasp")
                 continue

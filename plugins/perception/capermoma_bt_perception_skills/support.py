@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from capermoma_bt.faults import wrap_detector
 from capermoma_bt.framework.registry import load_group
 from capermoma_bt.perception.detection import Detector
 from capermoma_bt.perception.world_model import WorldModel
@@ -31,7 +32,8 @@ def make_detector(context: Any, labels: list[str] | None = None) -> Detector:
     if name not in entries:
         raise SkillSetupError(f"detector '{name}' is not installed (installed: {', '.join(entries) or 'none'})")
     params = dict(context.params.get("detector_params", {}))
-    return entries[name].obj(labels=labels, rng=context.rng, **params)
+    # a trial with detector faults gets the detector behind them (docs/faults.md); else it as it is
+    return wrap_detector(context, entries[name].obj(labels=labels, rng=context.rng, **params))
 
 
 def world_model(skill: Any, target_label: str | None = None) -> WorldModel:
