@@ -33,14 +33,14 @@ class GripFriction(Fault):
 
 #: Directions tried for a push, counted from the seeded one (a free spot on the table is needed).
 _PUSH_DIRECTIONS = 16
-#: The target must stay this far from every other object's centre after the push (m): no overlap.
-_CLEARANCE = 0.10
+#: The gap the target keeps to every other object after the push (m; sizes from their bounding boxes).
+_CLEARANCE = 0.01
 
 
 class TargetNudge(Fault):
     """``target_nudge``: once, while the base drives toward the target and is between ``near`` and a
     seeded distance in [``near``, ``far``] from it, the target is moved ``dist`` metres across its
-    table in a seeded direction (the first of 16 that keeps it on the table and clear of the others)."""
+    table in a seeded direction (the first of 16 that keeps it on its table and clear of the other objects)."""
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
@@ -64,15 +64,26 @@ class TargetNudge(Fault):
             return
         self.done = True
         client = session.client
-        others = [b for b in session.world.built.objects.values() if b != body]
-        centres = [np.asarray(p.getBasePositionAndOrientation(b, physicsClientId=client)[0][:2]) for b in others]
+        table = _table_under(session, np.asarray(pos[:2], float))
+        if table is None:
+            self.record("the target stands on no table: it stayed")
+            return
+        lo, hi = p.getAABB(body, physicsClientId=client)
+        margin = 0.5 * max(hi[0] - lo[0], hi[1] - lo[1]) + 0.02  # the whole object stays on the top
+        radius = margin - 0.02
+        others = []  # (centre, how near the target's centre may come) of every other object
+        for other in session.world.built.objects.values():
+            if other != body:
+                olo, ohi = p.getAABB(other, physicsClientId=client)
+                centre = np.asarray(p.getBasePositionAndOrientation(other, physicsClientId=client)[0][:2])
+                others.append((centre, radius + 0.5 * max(ohi[0] - olo[0], ohi[1] - olo[1]) + _CLEARANCE))
         dist = float(self.p["dist"])
         for k in range(_PUSH_DIRECTIONS):
             a = self.heading + 2.0 * math.pi * k / _PUSH_DIRECTIONS
             new = np.array([pos[0] + dist * math.cos(a), pos[1] + dist * math.sin(a), pos[2] + 0.001])
-            if any(np.linalg.norm(new[:2] - c) < _CLEARANCE for c in centres):
+            if any(np.linalg.norm(new[:2] - c) < keep for c, keep in others):
                 continue
-            if not _supported(client, new, body):
+            if not _on_table(session, new[:2], table["name"], margin):
                 continue
             p.resetBasePositionAndOrientation(body, new.tolist(), list(orn), physicsClientId=client)
             p.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=client)
@@ -83,25 +94,22 @@ class TargetNudge(Fault):
         self.record("no free spot on the table for the push: the target stayed")
 
 
-def _supported(client: int, at: np.ndarray, body: int, margin: float = 0.06) -> bool:
-    """Whether the surface under ``at`` and around it (``margin``) is the one the target stands on."""
-    aabb_lo, aabb_hi = p.getAABB(body, physicsClientId=client)
-    bottom = float(aabb_lo[2])
-    height = float(aabb_hi[2]) - bottom
-    z_from, z_to = at[2] + 0.5 * height, at[2] - height - 0.05
-    support = None
-    for dx, dy in ((0.0, 0.0), (margin, 0.0), (-margin, 0.0), (0.0, margin), (0.0, -margin)):
-        hits = p.rayTestBatch([[at[0] + dx, at[1] + dy, z_from]], [[at[0] + dx, at[1] + dy, z_to]],
-                              physicsClientId=client)
-        hit = hits[0]
-        if hit[0] == body:  # the ray met the target itself at its old place: look below it
-            hits = p.rayTestBatch([[at[0] + dx, at[1] + dy, bottom - 0.002]], [[at[0] + dx, at[1] + dy, z_to]],
-                                  physicsClientId=client)
-            hit = hits[0]
-        if hit[0] < 0:
-            return False
-        if support is None:
-            support = hit[0]
-        elif hit[0] != support:
-            return False
-    return True
+def _table_under(session: Any, xy: np.ndarray) -> dict | None:
+    """The table whose top holds point ``xy`` (its pose from the simulator, its size from the world)."""
+    client = session.client
+    for table in session.world.table_info():
+        centre, quat = p.getBasePositionAndOrientation(table["body"], physicsClientId=client)
+        yaw = p.getEulerFromQuaternion(quat)[2]
+        c, s = math.cos(-yaw), math.sin(-yaw)
+        dx, dy = xy[0] - centre[0], xy[1] - centre[1]
+        local = np.array([c * dx - s * dy, s * dx + c * dy])
+        half = np.asarray(table["size"], float)[:2] / 2.0
+        if np.all(np.abs(local) <= half):
+            return {"name": table["name"], "local": local, "half": half}
+    return None
+
+
+def _on_table(session: Any, xy: np.ndarray, table: str, margin: float) -> bool:
+    """Whether ``xy`` lies on table ``table`` at least ``margin`` inside its edges."""
+    under = _table_under(session, xy)
+    return under is not None and under["name"] == table and bool(np.all(np.abs(under["local"]) <= under["half"] - margin))
