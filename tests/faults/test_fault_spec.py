@@ -136,3 +136,27 @@ def test_the_faults_campaign_runs_each_fault_alone_on_the_reference_seeds():
 def test_faults_on_any_campaign_reach_every_trial():
     specs = build_campaign("exp1", resolve_tree=lambda name: name, options={"faults": "wheel_slip:loss=0.3"})
     assert {s.options["faults"] for s in specs} == {"wheel_slip:loss=0.3"}
+
+
+def test_docs_list_every_fault_with_its_parameters_and_defaults():
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "faults.md").read_text(encoding="utf-8")
+    for fault in FAULTS.values():
+        row = next((line for line in text.splitlines() if line.startswith(f"| `{fault.name}` |")), None)
+        assert row is not None, f"docs/faults.md has no row for {fault.name}"
+        for param in fault.params:
+            assert f"`{param.name}` ({param.default})" in row, f"{fault.name}: {param.name} ({param.default})"
+
+
+def test_help_names_the_flag():
+    import argparse
+
+    from capermoma_bt.cli import build_parser
+
+    parser = build_parser("run")
+    run = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices["run"]
+    assert any("--faults" in a.option_strings for a in run._actions)
+    bench = next(a for a in build_parser("bench")._actions
+                 if isinstance(a, argparse._SubParsersAction)).choices["bench"]
+    assert "faults" in next(a for a in bench._actions if a.dest == "campaign").choices
