@@ -28,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                             "reporting range), worlds written to OUT/generated/worlds/; faults: exp1's scenarios (pose 0) "
                             "fault-free and under each fault alone (docs/faults.md)")
     bench.add_argument("--trials", type=cli_args.number(minimum=1, integer=True), metavar="N",
-                       help="repetitions of each configuration (exp1-3, default 1) or layouts (random, default "
+                       help="repetitions of each configuration (exp1-3, faults; default 1) or layouts (random, default "
                             f"{campaigns.DEFAULT_RANDOM_TRIALS}; generated: worlds, default 10)")
     bench.add_argument("--workers", type=cli_args.number(minimum=1, maximum=1024, integer=True), default=2,
                        metavar="N", help="trials at once (default 2)")

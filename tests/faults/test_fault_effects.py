@@ -104,7 +104,8 @@ def test_detector_miss_drops_detections_at_its_rate():
 
 
 def test_false_positives_carry_the_target_label_and_lie_in_the_image():
-    det = FaultyDetector(FixedDetector(labels=["apple"]), [make(DetectorFalsePositive, "detector_false_positive:p=0.5")])
+    fp = make(DetectorFalsePositive, "detector_false_positive:p=0.5")
+    det = FaultyDetector(FixedDetector(labels=["apple"]), [fp])
     extra = 0
     for k in range(400):
         out = det.detect(frame(k * 0.1))

@@ -25,7 +25,8 @@ def test_no_section_without_faults():
 def test_the_section_shows_each_fault_beside_the_reference():
     results = [result("scenario1", "", "success"), result("scenario2", "", "success"),
                result("scenario1", "wheel_slip:loss=0.3", "success", placed=False),
-               result("scenario2", "wheel_slip:loss=0.3", "failure", placed=False, reason="target_lost: not seen for 10 s")]
+               result("scenario2", "wheel_slip:loss=0.3", "failure", placed=False,
+                      reason="target_lost: not seen for 10 s")]
     text = "\n".join(fault_lines(results))
     assert "## Faults" in text
     assert "| none (reference) | 2 | 2/2 (100 %) | 2/2 | – |" in text
