@@ -112,4 +112,5 @@ def _table_under(session: Any, xy: np.ndarray) -> dict | None:
 def _on_table(session: Any, xy: np.ndarray, table: str, margin: float) -> bool:
     """Whether ``xy`` lies on table ``table`` at least ``margin`` inside its edges."""
     under = _table_under(session, xy)
-    return under is not None and under["name"] == table and bool(np.all(np.abs(under["local"]) <= under["half"] - margin))
+    return (under is not None and under["name"] == table
+            and bool(np.all(np.abs(under["local"]) <= under["half"] - margin)))
