@@ -11,6 +11,7 @@ from capermoma_bt.errors import UserError
 from capermoma_bt.experiments import campaigns
 from capermoma_bt.experiments.executors import DEFAULT_TRIAL_FN
 from capermoma_bt.experiments.settings import DEFAULT_DETECTOR
+from capermoma_bt.faults import canonical, parse_faults
 from capermoma_bt.lazy_modules import lazy_module
 
 # the report draws with matplotlib, the runner draws progress bars: imported when they work, not for --help
@@ -27,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "Writes OUT/CAMPAIGN/results.csv and OUT/CAMPAIGN/REPORT.md at the end.")
     bench.add_argument("campaign", choices=campaigns.campaign_names(), help=campaigns.campaign_help())
     bench.add_argument("--trials", type=cli_args.number(minimum=1, integer=True), metavar="N",
-                       help="repetitions of each configuration (exp1-3, default 1) or layouts (random, default "
+                       help="repetitions of each configuration (exp1-3, faults; default 1) or layouts (random, default "
                             f"{campaigns.DEFAULT_RANDOM_TRIALS}; generated: worlds, default 10)")
     bench.add_argument("--workers", type=cli_args.number(minimum=1, maximum=1024, integer=True), default=2,
                        metavar="N", help="trials at once (default 2)")
@@ -50,6 +51,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                             "trial as options['sim_budget_s']; default: the trial function's)")
     bench.add_argument("--detector", default=None, metavar="NAME",
                        help=f"detector plugin the trials use (default {DEFAULT_DETECTOR}; also learned, color; see capermoma plugins list)")
+    bench.add_argument("--faults", default=None, metavar="SPEC",
+                       help="faults every trial injects, e.g. 'detector_miss:p=0.3,wheel_slip' (docs/faults.md); "
+                            "with the faults campaign: the faults it runs one by one (default: all of them)")
     bench.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
                        help="the function that runs one trial (default %(default)s)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -80,6 +84,10 @@ def bench_command(args: argparse.Namespace) -> int:
         options["sim_budget_s"] = args.sim_budget
     if args.detector is not None:
         options["detector"] = args.detector
+    if args.faults is not None:
+        faults = canonical(parse_faults(args.faults, where="--faults"))
+        if faults:
+            options["faults"] = faults
     out_dir = args.out / args.campaign
     include_reference = True
     if args.campaign == "exp2":

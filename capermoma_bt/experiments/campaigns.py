@@ -15,6 +15,8 @@ text (:func:`register_campaign`); ``capermoma bench`` lists the names and their 
 * ``perceive``, ``perceive_gaze``, ``utility``: the perception half and utility arbitration.
 * ``generated``: N procedurally generated worlds (world seeds ``seed .. seed + N - 1``), the full tree
   with placing; see :mod:`capermoma_bt.experiments.generated` (seed ranges, world features).
+* ``faults``: exp1's scenarios (pose 0), fault-free and under each fault alone, on the same seeds;
+  see :mod:`capermoma_bt.faults.campaign` (``options["faults"]`` picks the faults).
 
 ``trials`` repeats every configuration of exp1-3 that many times (``-r0``, ``-r1``... in the ids, each
 with its own seed); for ``random`` it is the number of layouts.
@@ -24,7 +26,7 @@ from __future__ import annotations
 
 import zlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +35,7 @@ import numpy as np
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments.generated import generated_specs
 from capermoma_bt.experiments.results import TrialSpec
+from capermoma_bt.faults.campaign import fault_specs
 
 SCENARIOS: tuple[str, ...] = ("scenario1", "scenario2", "scenario3", "scenario4")
 #: Target poses per scenario world (thesis Fig. 5.2); indices 0..4.
@@ -385,6 +388,15 @@ def _generated(ctx: BuildContext) -> list[TrialSpec]:
         worlds_dir=ctx.worlds_dir,
         trial_seed=trial_seed,
     )
+
+
+@register_campaign("faults", "exp1's scenarios (pose 0) fault-free and under each fault alone (docs/faults.md)")
+def _faults(ctx: BuildContext) -> list[TrialSpec]:
+    def make(world: str, pose: int, rep: int, fault: str, spec_options: dict[str, Any]) -> TrialSpec:
+        spec = _spec("faults", "full", world, pose, "apple", rep, ctx.seed, ctx.resolve_tree, spec_options)
+        return replace(spec, trial_id=f"{world}-pose{pose}-apple-{fault}-r{rep}")
+
+    return fault_specs(make, scenarios=SCENARIOS, trials=ctx.trials or 1, options=ctx.options)
 
 
 #: The registered campaigns' names (``capermoma bench``'s choices).

@@ -15,6 +15,8 @@ class TrialObserver:
     """The simulation the runner steps, with the ground truth sampled after every step."""
 
     session: Any
+    #: the trial's fault injector (:mod:`capermoma_bt.faults`), told of every step; None without faults
+    faults: Any = None
     lifted_ever: bool = False
     lifted_at: float | None = None
     path: list[tuple[float, float, float]] = field(default_factory=list)
@@ -32,6 +34,8 @@ class TrialObserver:
         robot = self.session.robot
         robot.camera_frame()
         robot.laser_scan()
+        if self.faults is not None:
+            self.faults.after_step(t)
         gt = self.session.world.ground_truth
         if gt.lifted():
             if not self.lifted_ever:

@@ -44,6 +44,7 @@ from capermoma_bt.experiments.stats import (
     result_detector,
     timed,
 )
+from capermoma_bt.faults.report import fault_lines
 
 CAMPAIGN_TITLES = {
     "exp1": "Experiment 1: four scenarios, five poses of the apple",
@@ -54,6 +55,7 @@ CAMPAIGN_TITLES = {
     "perceive_gaze": "The perception half with and without gaze (scenario 2)",
     "utility": "Experiment 1 with utility-based arbitration (trees/capermoma_utility.xml)",
     "generated": "Generated worlds: the full pipeline on worlds nobody tuned for",
+    "faults": "Fault injection: Experiment 1's scenarios, fault-free and under each fault (docs/faults.md)",
 }
 RESULTS_BEGIN = "<!-- capermoma-results:begin (written by `capermoma report --results-md`; do not edit) -->"
 RESULTS_END = "<!-- capermoma-results:end -->"
@@ -400,6 +402,7 @@ def render_report(results: Sequence[TrialResult], fig_dir: Path, fig_link: str, 
         if no_reach:
             lines += _reachability_lines(full, no_reach)
 
+    lines += fault_lines(results)  # success per fault beside the fault-free run, when any trial had faults
     lines += ["## All trials (s)", ""] + _trial_table(results)
     lines += _reproduce_lines(results)
     text = "\n".join(lines).rstrip() + "\n"

@@ -17,6 +17,7 @@ from typing import Any
 
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments.results import TrialSpec
+from capermoma_bt.faults.spec import canonical, parse_faults
 
 #: The project's trees/ folder; a tree given by name (``capermoma``) is looked up there.
 TREES_DIR = Path(__file__).resolve().parents[2] / "trees"
@@ -53,6 +54,7 @@ TRIAL_OPTIONS = (
     "randomize_layout",
     "main_tree",
     "external",
+    "faults",
 )
 
 
@@ -75,6 +77,8 @@ class TrialSettings:
     main_tree: str | None = None
     #: root blackboard entries set before the first tick (``--set KEY=VALUE``), as written
     external: Mapping[str, str] = field(default_factory=dict)
+    #: the faults to inject (``--faults``), as :func:`capermoma_bt.faults.canonical` writes them; "" for none
+    faults: str = ""
 
     @classmethod
     def from_options(cls, options: Mapping[str, Any], *, where: str | None = None) -> TrialSettings:
@@ -125,6 +129,9 @@ class TrialSettings:
             isinstance(external, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in external.items())
         ):
             raise UserError(f"option external must map blackboard keys to strings, not {external!r}", where=where)
+        faults = canonical(
+            parse_faults(options.get("faults"), where=f"{where}: option faults" if where else "option faults")
+        )
         return cls(
             detector=detector,
             detector_params=dict(params),
@@ -133,6 +140,7 @@ class TrialSettings:
             camera_size=(int(camera[0]), int(camera[1])),
             main_tree=main_tree,
             external=dict(external),
+            faults=faults,
         )
 
     def to_options(self) -> dict[str, Any]:
@@ -152,6 +160,8 @@ class TrialSettings:
             out["main_tree"] = self.main_tree
         if self.external:
             out["external"] = dict(self.external)
+        if self.faults:
+            out["faults"] = self.faults
         return out
 
 
@@ -200,4 +210,6 @@ def run_command(spec: TrialSpec) -> str:
         words += ["--main-tree", settings.main_tree]
     for key, value in sorted(settings.external.items()):
         words += ["--set", f"{key}={value}"]
+    if settings.faults:
+        words += ["--faults", settings.faults]
     return shlex.join(words)

@@ -15,6 +15,7 @@ import numpy as np
 
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments.results import STAGES, TOTAL, TrialResult, load_result
+from capermoma_bt.faults.report import fault_label
 
 #: Campaigns in the order the report shows them; others follow in name order.
 CAMPAIGN_ORDER = ("exp1", "exp2", "exp3", "random")
@@ -87,9 +88,11 @@ def result_detector(result: TrialResult) -> str:
 
 def group_key(result: TrialResult) -> GroupKey:
     s = result.spec
+    faults = fault_label(result)  # trials under faults (docs/faults.md) are a group of their own
+    variant = f"{s.variant}, faults {faults}" if faults else s.variant
     if s.campaign == "generated":  # one world per trial: the features tables break it down instead
-        return GroupKey(s.campaign, "generated worlds", s.variant, "any object", result_detector(result))
-    return GroupKey(s.campaign, s.scenario, s.variant, s.object_label or "apple", result_detector(result))
+        return GroupKey(s.campaign, "generated worlds", variant, "any object", result_detector(result))
+    return GroupKey(s.campaign, s.scenario, variant, s.object_label or "apple", result_detector(result))
 
 
 def detector_rank(name: str) -> int:

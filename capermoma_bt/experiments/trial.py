@@ -47,6 +47,7 @@ from capermoma_bt.experiments.settings import (
     resolve_tree,
     run_command,
 )
+from capermoma_bt.faults.inject import install_faults
 from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.registry import DETECTORS_GROUP, load_group, load_plugins
@@ -139,18 +140,21 @@ def run_trial(tree: str | Path, world: str | Path, *, pose: int = 0, seed: int =
               detector_params: dict | None = None, max_sim_time: float = DEFAULT_MAX_SIM_TIME,
               tick_rate_hz: float = DEFAULT_TICK_RATE_HZ, camera_size: tuple[int, int] = DEFAULT_CAMERA_SIZE,
               speed: float = 0.0, write_csv: bool = True, oracle_bound: bool = True, console=None,
-              main_tree: str | None = None, external: Mapping[str, str] | None = None) -> TrialResult:
+              main_tree: str | None = None, external: Mapping[str, str] | None = None,
+              faults: str = "") -> TrialResult:
     """Run ``tree`` in ``world`` once and return (and, with ``out_dir``, write) its result.
 
     ``main_tree`` picks the tree to execute (``--main-tree``); ``external`` sets root blackboard
-    entries before the first tick (``--set KEY=VALUE``). The keyword arguments become a :class:`TrialSpec` whose options hold the settings, and
+    entries before the first tick (``--set KEY=VALUE``); ``faults`` is a ``--faults`` spec
+    (docs/faults.md). The keyword arguments become a :class:`TrialSpec` whose options hold the settings, and
     :func:`run_spec` runs it: the very path a campaign's trial takes.
     """
     tree_path = resolve_tree(tree)
     settings = TrialSettings(detector=detector, detector_params=dict(detector_params or {}),
                              max_sim_time=float(max_sim_time), tick_rate_hz=float(tick_rate_hz),
                              camera_size=(int(camera_size[0]), int(camera_size[1])),
-                             main_tree=main_tree, external=dict(external or {}))
+                             main_tree=main_tree, external=dict(external or {}),
+                             faults=TrialSettings.from_options({"faults": faults}).faults)
     trial_id = trial_id or f"{Path(str(world)).stem}-pose{pose}-{object_label or 'target'}-{variant}-s{seed}"
     spec = TrialSpec(campaign=campaign, trial_id=trial_id, tree=str(tree_path), world=str(world), pose=pose,
                      object_label=object_label, seed=seed, variant=variant, options=settings.to_options())
@@ -182,6 +186,7 @@ def run_spec(spec: TrialSpec, out_dir: str | Path | None = None, *, viz: str = "
                                   camera_size=settings.camera_size)
     observer = TrialObserver(session)
     try:
+        observer.faults = install_faults(settings.faults, session=session, context=context, seed=seed)
         detector_info = describe_detector(settings.detector, session.world.target_label,
                                           dict(settings.detector_params))
         try:
@@ -189,6 +194,8 @@ def run_spec(spec: TrialSpec, out_dir: str | Path | None = None, *, viz: str = "
         except (Exception, WallClockGuard) as exc:  # noqa: BLE001 - the bound is a comparison, never a reason to lose a trial
             oracle = {"oracle_error": f"{type(exc).__name__}: {exc}"}
         built = build_tree(doc, plugins.catalog(), plugins.skill_classes(), context, external=dict(settings.external) or None)
+        if observer.faults is not None:
+            observer.faults.install_tree(built)
         session.robot.camera_frame()  # the first frame and scan arrive before the first tick
         session.robot.laser_scan()
         log_path = out / f"{trial_id}.ticklog.jsonl" if out is not None else None
@@ -203,6 +210,8 @@ def run_spec(spec: TrialSpec, out_dir: str | Path | None = None, *, viz: str = "
         metrics.update(oracle)
         metrics.update(detector_info)
         metrics["trajectory_sha256"] = observer.trajectory_sha256()
+        if observer.faults is not None:
+            metrics.update(observer.faults.metrics())
         stages = stage_times(built, result, 1.0 / settings.tick_rate_hz)
         artefacts: dict[str, str] = {}
         if out is not None:

@@ -60,7 +60,8 @@ def _seed(rng: np.random.Generator) -> int:
 def plan_grasp_motion(kin: Any, q_now: Mapping[str, float], base_pose: Pose2D, grasp: GraspCandidate,
                       check: Checker, rng: np.random.Generator, *, arm_seed: Mapping[str, float] | None = None,
                       pregrasp_distance: float = 0.10, base_motion: float = 0.12,
-                      plan_time: float = 1.0) -> GraspMotion | MotionFailure:
+                      plan_time: float = 1.0,
+                      veto_plan: Callable[[], bool] | None = None) -> GraspMotion | MotionFailure:
     """The motion to ``grasp`` or its flipped twin, whichever plans first; else the most advanced failure.
 
     Args:
@@ -74,6 +75,8 @@ def plan_grasp_motion(kin: Any, q_now: Mapping[str, float], base_pose: Pose2D, g
         pregrasp_distance: the pre-grasp's offset back along the approach, m.
         base_motion: how far the IK may move the base, m (0: arm only); the heading 3 times that, rad.
         plan_time: OMPL's budget for the path, s of compute.
+        veto_plan: asked after each planner call (its draws made); True drops the path found, as if the
+            planner had failed (fault injection's ``planner_fail``, docs/faults.md). None: never.
     """
     seed_arm = dict(arm_seed or {})
     dist = pregrasp_distance
@@ -107,6 +110,8 @@ def plan_grasp_motion(kin: Any, q_now: Mapping[str, float], base_pose: Pose2D, g
         moved = max(abs(ik.q[n] - q_now[n]) for n in BASE)
         joints = list(ARM) + (list(BASE) if moved > 0.005 else [])
         path = plan_joint_path(kin, q_now, ik.q, joints, check, time_limit=plan_time, seed=_seed(rng))
+        if veto_plan is not None and veto_plan():
+            path = None
         if path is None:
             reasons.append("plan_failed: no collision-free path to the pre-grasp")
             continue

@@ -14,10 +14,19 @@ A plugin imports this module, never another plugin.
 Layer: above the framework and the algorithm packages, below the plugins (skills).
 """
 
-from capermoma_bt.skilllib.robot_state import (EMPTY_WIDTH, PLACEMENT_FOOTPRINT, base_path_field, drive, holding,
-                                               look_at)
-from capermoma_bt.skilllib.services import (DETECTOR_GROUP, KINEMATICS, REACHABILITY_MAP, WORLD_MODEL, SkillSetupError,
-                                            kinematics, make_detector, reachability_map, sense, world_model)
+from capermoma_bt.skilllib.robot_state import EMPTY_WIDTH, PLACEMENT_FOOTPRINT, base_path_field, drive, holding, look_at
+from capermoma_bt.skilllib.services import (
+                                               DETECTOR_GROUP,
+                                               KINEMATICS,
+                                               REACHABILITY_MAP,
+                                               WORLD_MODEL,
+                                               SkillSetupError,
+                                               kinematics,
+                                               make_detector,
+                                               reachability_map,
+                                               sense,
+                                               world_model,
+)
 
 __all__ = [
     "DETECTOR_GROUP", "EMPTY_WIDTH", "KINEMATICS", "PLACEMENT_FOOTPRINT", "REACHABILITY_MAP", "WORLD_MODEL",

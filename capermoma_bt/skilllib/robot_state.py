@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from capermoma_bt.mapping.costfield import distance_field
 from capermoma_bt.planning.execution import TIGHT_CLEARANCE, BaseDriver
-from capermoma_bt.planning.navigator import NavStep
 from capermoma_bt.planning.head import solve_head
+from capermoma_bt.planning.navigator import NavStep
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.skilllib.services import kinematics
 

@@ -15,8 +15,14 @@ from typing import Any
 import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
-from capermoma_bt.planning.execution import CARRY_FOLLOWER, FAR_CLEARANCE, BaseMover, TrajectoryExecutor, scene_checker, \
-    whole_body_q
+from capermoma_bt.planning.execution import (
+    CARRY_FOLLOWER,
+    FAR_CLEARANCE,
+    BaseMover,
+    TrajectoryExecutor,
+    scene_checker,
+    whole_body_q,
+)
 from capermoma_bt.planning.grasp_motion import plan_carry_fold, stow_goal
 from capermoma_bt.planning.navigator import NavStatus
 from capermoma_bt.reachability.place_spots import nearest_in_region, stop_near

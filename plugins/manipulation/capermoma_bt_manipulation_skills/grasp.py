@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from capermoma_bt.faults import planner_fails
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.grasping import GraspCandidate
 from capermoma_bt.grasping.pads import centred_on_pads, pad_center_depth
@@ -129,7 +130,8 @@ class GraspObject(Skill):
         motion = plan_grasp_motion(kinematics(self), whole_body_q(self.robot), self.robot.base_pose(), grasp,
                                    scene_checker(self.robot), self.rng, arm_seed=self.read("arm_seed", None),
                                    pregrasp_distance=self.read("pregrasp_distance"),
-                                   base_motion=self.read("base_motion"), plan_time=self.read("plan_time"))
+                                   base_motion=self.read("base_motion"), plan_time=self.read("plan_time"),
+                                   veto_plan=lambda: planner_fails(self.services, "arm"))
         if isinstance(motion, MotionFailure):
             return self._failed(motion.reason, motion.detail)
         self.approach_path = motion.approach

@@ -21,7 +21,6 @@ from capermoma_bt.planning.navigator import NavStatus
 from capermoma_bt.reachability import place_base
 from capermoma_bt.reachability.place_spots import free_spots, region_spots
 from capermoma_bt.skilllib import PLACEMENT_FOOTPRINT, base_path_field, kinematics, look_at, reachability_map
-
 from capermoma_bt_manipulation_skills.carry import CarryStep
 
 #: Spots are kept this far inside the region's border (m): the judge and the check allow ~2-3 cm beyond.

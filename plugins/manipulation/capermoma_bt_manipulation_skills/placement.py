@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
-from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.planning.execution import BaseMover
 from capermoma_bt.planning.navigator import NavStatus
 from capermoma_bt.reachability import place_base

@@ -16,7 +16,6 @@ from capermoma_bt.planning.grasp_motion import stow_goal
 from capermoma_bt.planning.postures import STOW_POSE
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.skilllib import kinematics, look_at
-
 from capermoma_bt_manipulation_skills.carry import CarryStep, ExecuteStep
 
 #: A detection of the target label this far (m) from where the object was released is another object.

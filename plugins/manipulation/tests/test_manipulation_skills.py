@@ -10,17 +10,15 @@ import numpy as np
 import pytest
 
 from capermoma_bt.framework.builder import build_tree
+from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.framework.registry import load_plugins
 from capermoma_bt.framework.runner import run_built
 from capermoma_bt.framework.treefile import load_tree
 from capermoma_bt.grasping import GraspCandidate
-from capermoma_bt.framework.context import SkillContext
+from capermoma_bt.grasping.pads import centred_on_pads
 from capermoma_bt.robot.interface import GripperState, Pose2D
 from capermoma_bt.robot.standin import StandinRobot
 from capermoma_bt.testing import standin_context
-
-from capermoma_bt.grasping.pads import centred_on_pads
-
 from capermoma_bt_manipulation_skills.placement import excluded
 
 ROOT = Path(__file__).resolve().parents[3]
