@@ -73,6 +73,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="share of the crops centred near an apple, mustard bottle or coffee cup (default 0)")
     tr.add_argument("--class-weight-max", type=float, default=8.0, metavar="W",
                     help="cap of the object classes' loss weights (default 8)")
+    tr.add_argument("--output-stride", type=int, choices=(1, 2), default=2, metavar="S",
+                    help="1: full-resolution logits (a refinement on top of the 1/2 decoder); 2: half (default)")
+    tr.add_argument("--dice", type=float, default=0.0, metavar="W",
+                    help="weight of a soft Dice loss of the object classes, added to the cross-entropy (default 0)")
     tr.add_argument("--batch", type=_positive_int, default=8, metavar="N", help="crops per step (default 8)")
     tr.add_argument("--lr", type=float, default=4e-3, help="peak learning rate (default 4e-3)")
     tr.add_argument("--threads", type=_positive_int, default=2, metavar="N", help="torch threads (default 2)")
@@ -152,16 +156,18 @@ def dataset_command(args: argparse.Namespace) -> int:
 def train_command(args: argparse.Namespace) -> int:
     from capermoma_bt.perception import learning, segnet
 
-    data = learning.load_data(args.data, limit=args.limit)
-    val = learning.load_data([args.val]) if args.val is not None else None
+    data = learning.load_data(args.data, limit=args.limit, labels_only=True)
+    val = learning.load_data([args.val], labels_only=True) if args.val is not None else None
     settings = learning.TrainSettings(epochs=args.epochs, batch=args.batch, lr=args.lr, seed=args.seed,
                                       threads=args.threads, stop_after=args.stop_after,
                                       object_crops=args.object_crops, focus_crops=args.focus_crops,
-                                      class_weight_max=args.class_weight_max)
+                                      class_weight_max=args.class_weight_max, output_stride=args.output_stride,
+                                      dice_weight=args.dice)
     out = args.out or segnet.DEFAULT_WEIGHTS
     steps = (settings.stop_after or settings.epochs) * max(1, len(data) // settings.batch)
     with _Bar("training", steps, not args.no_progress) as bar:
-        meta = learning.train(data, out, settings, val=val, init=args.init, log=bar.log, progress=bar.advance)
+        meta = learning.train(data, out, settings, val=val, init=args.init, log=bar.log, progress=bar.advance,
+                              log_every=0 if not args.no_progress else 100)
     print(f"weights: {out} (sha256 {segnet.file_sha256(out)}); {meta['epochs_done']} epochs, "
           f"{meta['train_seconds']:.0f} s")
     return 0

@@ -49,6 +49,8 @@ class TrainSettings:
     focus: tuple[str, ...] = ("apple", "mustard_bottle", "coffee_cup")
     focus_crops: float = 0.0  # share of the crops centred near a pixel of a focus kind (when the frame has one)
     stop_after: int | None = None  # stop after this many epochs of the ``epochs``-long schedule
+    output_stride: int = 2  # 1: full-resolution logits (the refinement of :class:`segnet.SegNet`)
+    dice_weight: float = 0.0  # weight of the soft Dice loss of the object classes present in a batch
 
 
 @dataclass
@@ -67,8 +69,12 @@ class Data:
         return int(self.rgb.shape[0])
 
 
-def load_data(directories: Sequence[str | Path], limit: int | None = None) -> Data:
-    """Read one or more generated data sets (their class lists must agree)."""
+def load_data(directories: Sequence[str | Path], limit: int | None = None, *, labels_only: bool = False) -> Data:
+    """Read one or more generated data sets (their class lists must agree).
+
+    ``labels_only``: skip the instance maps (training needs only the class maps), which saves an
+    eighth of the memory; the instance fields are then empty arrays.
+    """
     from capermoma_bt.sim.perception_data import load_manifest
 
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("rgb", "depth", "classes", "instances", "inst_class",
@@ -82,11 +88,16 @@ def load_data(directories: Sequence[str | Path], limit: int | None = None) -> Da
         for shard in m["shards"]:
             with np.load(Path(d) / shard) as z:
                 for k in parts:
+                    if labels_only and k.startswith("inst"):
+                        continue
                     parts[k].append(z[k])
     assert manifest is not None
-    arrays = {k: np.concatenate(v) for k, v in parts.items()}
-    if limit is not None:
-        arrays = {k: v[:limit] for k, v in arrays.items()}
+    arrays = {}
+    for k in list(parts):  # one key at a time, so the peak memory is the data plus one array
+        v = parts.pop(k)
+        arrays[k] = np.concatenate(v) if v else np.zeros((0,), np.uint8)
+        if limit is not None:
+            arrays[k] = np.ascontiguousarray(arrays[k][:limit])
     return Data(**arrays, manifest={**manifest, "sources": [str(d) for d in directories]})
 
 
@@ -102,8 +113,10 @@ def class_weights(classes: np.ndarray, num_classes: int, power: float, cap: floa
 
 def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | None = None,
           init: str | Path | None = None, log: Callable[[str], None] = print,
-          progress: Callable[[int], None] | None = None) -> dict[str, Any]:
+          progress: Callable[[int], None] | None = None, log_every: int = 0) -> dict[str, Any]:
     """Train (from scratch, or on from the weights ``init``); write ``out`` after every epoch.
+
+    ``log_every``: also log the running loss every this many steps (0: only after each epoch).
 
     Returns:
         The metadata of the last epoch's weights.
@@ -112,13 +125,21 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
     torch.set_num_threads(max(1, settings.threads))
     rng = np.random.default_rng(settings.seed)
     classes = list(data.manifest["classes"])
-    net = segnet.SegNet(len(classes), widths=settings.widths)
+    net = segnet.SegNet(len(classes), widths=settings.widths, output_stride=settings.output_stride)
     history: list[dict[str, Any]] = []
     if init is not None:
         start = segnet.load_weights(init)
         if list(start.classes) != classes or list(start.meta["widths"]) != list(settings.widths):
             raise UserError(f"{init}: its classes or widths differ from this training's; train from scratch")
-        net.load_state_dict(start.net.state_dict())
+        if int(start.meta.get("output_stride", 2)) < settings.output_stride:
+            raise UserError(f"{init}: full-resolution weights cannot start a stride-{settings.output_stride} training")
+        # a stride-2 start grows into a stride-1 net: the refinement's layers are new (and start as identity)
+        missing, unexpected = net.load_state_dict(start.net.state_dict(), strict=False)
+        if unexpected or any(not k.startswith(("stem_full.", "refine.")) for k in missing):
+            raise UserError(f"{init}: its layers do not fit this network ({', '.join([*unexpected, *missing][:4])})")
+        if missing:
+            log(f"{init}: grown to output stride {settings.output_stride}; new layers: "
+                f"{len({k.split('.')[0] for k in missing})} ({len(missing)} tensors)")
         history = [*start.meta.get("history", []), {"sha256": start.sha256, "epochs": start.meta.get("epochs_done"),
                                                      "train_data": start.meta.get("train_data"),
                                                      "train_settings": start.meta.get("train_settings")}]
@@ -146,8 +167,11 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
             x = segnet.batch_tensor(torch.from_numpy(rgb), torch.from_numpy(depth.astype(np.int32)))
             y = torch.from_numpy(lab.astype(np.int64))
             logits = net(x)
-            logits = F.interpolate(logits, size=(ch, cw), mode="bilinear", align_corners=False)
+            if logits.shape[-2:] != (ch, cw):
+                logits = F.interpolate(logits, size=(ch, cw), mode="bilinear", align_corners=False)
             loss = F.cross_entropy(logits, y, weight=weights)
+            if settings.dice_weight > 0:
+                loss = loss + settings.dice_weight * dice_loss(logits, y)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
@@ -156,6 +180,9 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
             count += 1
             if progress is not None:
                 progress(1)
+            if log_every and (step + 1) % log_every == 0:
+                log(f"epoch {epoch + 1} step {step + 1}/{steps_per_epoch}: loss {total / count:.4f} "
+                    f"({time.perf_counter() - t_start:.0f} s)")
         net.eval()
         line = f"epoch {epoch + 1}/{settings.epochs}: loss {total / max(count, 1):.4f}"
         val_iou = None
@@ -168,10 +195,28 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
                                "seed": data.manifest["seed"], "preset": data.manifest["preset"]},
                 "class_weights": [float(v) for v in weights], "train_seconds": round(time.perf_counter() - t_start, 1),
                 "final_loss": round(total / max(count, 1), 5),
-                "input": "rgb+depth", "output_stride": 2, "image_size": [int(w), int(h)], "history": history}
+                "input": "rgb+depth", "output_stride": settings.output_stride, "image_size": [int(w), int(h)], "history": history}
         sha = segnet.save_weights(out, net, meta)
         log(line + f"; wrote {out} (sha256 {sha[:12]})")
     return meta
+
+
+def dice_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Soft Dice loss (1 - Dice) averaged over the object classes present in ``target``.
+
+    Each class's Dice is over the whole batch, so a class that covers a few pixels (a far apple)
+    counts as much as one that fills the crop; a batch without object pixels gives 0.
+    """
+    probs = torch.softmax(logits, 1)
+    present = [int(c) for c in torch.unique(target).tolist() if c > 0]
+    if not present:
+        return logits.new_zeros(())
+    idx = torch.tensor(present, dtype=torch.long)
+    p = probs[:, idx]
+    g = (target[:, None] == idx[None, :, None, None]).to(p.dtype)
+    inter = (p * g).sum((0, 2, 3))
+    denom = p.sum((0, 2, 3)) + g.sum((0, 2, 3))
+    return (1.0 - (2.0 * inter + 1.0) / (denom + 1.0)).mean()
 
 
 def _plain(value: Any) -> Any:
@@ -260,6 +305,11 @@ def match_frame(dets: Sequence[tuple[str, float, np.ndarray]], instances: np.nda
                 ) -> tuple[list[tuple[str, float, bool]], dict[str, int]]:
     """Greedy matching of one frame's detections to its ground-truth instances, per class.
 
+    A detection that matches no counted instance but lies at least half on ignored (tiny)
+    instances of its label is on an ignore region too (COCO's crowd rule: intersection over the
+    detection's area), so a blob on a 12-pixel far apple is not a false positive merely because
+    the IoU of two few-pixel masks is below 0.5.
+
     Returns:
         ``(label, score, hit)`` per detection that is not on an ignored instance, and the number
         of counted ground-truth instances per label.
@@ -291,6 +341,9 @@ def match_frame(dets: Sequence[tuple[str, float, np.ndarray]], instances: np.nda
                 continue  # on an ignored (tiny) instance: neither hit nor false positive
             out.append((label, score, True))
         else:
+            tiny = [i for i, n in gt_by_label.get(label, []) if n < min_gt_pixels]
+            if tiny and np.count_nonzero(mask & np.isin(instances, tiny)) >= 0.5 * np.count_nonzero(mask):
+                continue  # mostly on ignored instances: an ignore region as well
             out.append((label, score, False))
     return out, n_gt
 

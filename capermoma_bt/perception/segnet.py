@@ -52,16 +52,28 @@ class _SepConv(nn.Sequential):
 
 
 class SegNet(nn.Module):
-    """Compact U-Net: ``(N, 4, H, W)`` frames to ``(N, C, H/2, W/2)`` class logits.
+    """Compact U-Net: ``(N, 4, H, W)`` frames to ``(N, C, H/s, W/s)`` class logits, ``s`` = ``output_stride``.
+
+    With ``output_stride=1`` a full-resolution refinement follows the 1/2 decoder: its features are
+    upsampled to the frame and corrected by a residual branch that also sees the input through a
+    full-resolution stem (``full_width`` channels), so that small far objects (a few pixels) get
+    sharp masks. The branch's last batch norm starts at zero: a net grown from stride-2 weights
+    starts out exactly as those weights (upsampled) and learns the refinement on top.
 
     Args:
         num_classes: classes including background (index 0).
         widths: channels at 1/2, 1/4, 1/8 and 1/16 of the input size.
         in_channels: 4 (RGB-D).
+        output_stride: 2 (logits at 1/2 resolution) or 1 (full resolution).
+        full_width: channels of the full-resolution stem (``output_stride=1`` only).
     """
 
-    def __init__(self, num_classes: int, widths: Sequence[int] = (16, 24, 40, 64), in_channels: int = 4) -> None:
+    def __init__(self, num_classes: int, widths: Sequence[int] = (16, 24, 40, 64), in_channels: int = 4,
+                 output_stride: int = 2, full_width: int = 8) -> None:
         super().__init__()
+        if output_stride not in (1, 2):
+            raise ValueError(f"output_stride must be 1 or 2, not {output_stride}")
+        self.output_stride = int(output_stride)
         w0, w1, w2, w3 = (int(w) for w in widths)
         self.stem = _ConvBN(in_channels, w0, 3, 2)
         self.down1 = nn.Sequential(_SepConv(w0, w1, 2), _SepConv(w1, w1))
@@ -71,6 +83,12 @@ class SegNet(nn.Module):
         self.fuse1 = nn.Sequential(_ConvBN(w2 + w1, w1, 1), _SepConv(w1, w1))
         self.fuse0 = nn.Sequential(_ConvBN(w1 + w0, w0, 1), _SepConv(w0, w0))
         self.head = nn.Conv2d(w0, num_classes, 1)
+        if self.output_stride == 1:
+            wf = int(full_width)
+            self.stem_full = _ConvBN(in_channels, wf, 3, 1)
+            self.refine = nn.Sequential(_ConvBN(w0 + wf, w0, 1), _ConvBN(w0, w0, 3, groups=w0),
+                                        _ConvBN(w0, w0, 1, act=False))
+            nn.init.zeros_(self.refine[-1][1].weight)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         s0 = self.stem(x)
@@ -80,6 +98,9 @@ class SegNet(nn.Module):
         y = self.fuse2(torch.cat([_up(s3, s2), s2], 1))
         y = self.fuse1(torch.cat([_up(y, s1), s1], 1))
         y = self.fuse0(torch.cat([_up(y, s0), s0], 1))
+        if self.output_stride == 1:
+            y = _up(y, x)
+            y = torch.relu(y + self.refine(torch.cat([y, self.stem_full(x)], 1)))
         return self.head(y)
 
 
@@ -150,7 +171,8 @@ def load_weights(path: str | Path | None = None, *, fuse: bool = False) -> Loade
     if not isinstance(blob, dict) or blob.get("format") != FORMAT:
         raise ValueError(f"{path}: not a {FORMAT} weights file")
     meta = blob["meta"]
-    net = SegNet(len(meta["classes"]), widths=meta["widths"])
+    net = SegNet(len(meta["classes"]), widths=meta["widths"], output_stride=int(meta.get("output_stride", 2)),
+                 full_width=int(meta.get("full_width", 8)))
     net.load_state_dict(blob["state_dict"])
     net.eval()
     if fuse:
@@ -213,6 +235,8 @@ def instances_from_logits(logits: np.ndarray, size: tuple[int, int], wanted: Seq
     import cv2
 
     h, w = size
+    if logits.shape[1:] == (h, w):
+        return _full_res_instances(logits, wanted, min_pixels)
     z = logits - logits.max(0, keepdims=True)
     e = np.exp(z)
     probs = e / e.sum(0, keepdims=True)
@@ -222,10 +246,43 @@ def instances_from_logits(logits: np.ndarray, size: tuple[int, int], wanted: Seq
         margin = logits[c] - others
         if margin.max() <= 0.0:
             continue
-        up = cv2.resize(np.ascontiguousarray(margin, np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
-        p = cv2.resize(np.ascontiguousarray(probs[c], np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
+        if margin.shape == (h, w):  # full-resolution logits
+            up, p = margin, probs[c]
+        else:
+            up = cv2.resize(np.ascontiguousarray(margin, np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
+            p = cv2.resize(np.ascontiguousarray(probs[c], np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
         items.append((int(c), up > 0.0, p))
     return _components(items, min_pixels)
+
+
+def _full_res_instances(logits: np.ndarray, wanted: Sequence[int], min_pixels: int
+                        ) -> list[tuple[int, float, np.ndarray, int]]:
+    """:func:`instances_from_logits` of full-resolution logits (``output_stride`` 1).
+
+    A class wins a pixel where its logit reaches the maximum over the classes (one plane-wise
+    maximum, much faster than an arg-max along the class axis); each wanted class's components and
+    probabilities are taken only inside the bounding box of its pixels (a far apple costs a few
+    hundred pixels, not a frame).
+    """
+    top_all = logits.max(0)
+    h, w = top_all.shape
+    out = []
+    for c in wanted:
+        binary = logits[c] >= top_all
+        rows = np.flatnonzero(binary.any(1))
+        if rows.size == 0:
+            continue
+        cols = np.flatnonzero(binary[rows[0]:rows[-1] + 1].any(0))
+        y0, y1, x0, x1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+        sub = binary[y0:y1, x0:x1]
+        region = logits[:, y0:y1, x0:x1]
+        top = region.max(0)
+        prob = np.exp(region[c] - top) / np.exp(region - top).sum(0)
+        for cls, score, mask, count in _components([(int(c), sub, prob)], min_pixels):
+            full = np.zeros((h, w), bool)
+            full[y0:y1, x0:x1] = mask
+            out.append((cls, score, full, count))
+    return out
 
 
 def _components(items, min_pixels: int) -> list[tuple[int, float, np.ndarray, int]]:

@@ -182,6 +182,16 @@ def test_average_precision_and_matching():
                                      inst_class, CLASSES, min_gt_pixels=4)
     assert n_gt == {"apple": 1}
     assert out == [("apple", 0.9, True), ("apple", 0.4, False)]
+    # a detection at least half on an ignored instance is ignored too, whatever its IoU
+    inst[6, 7] = inst[7, 6] = 2  # the tiny apple: 3 px
+    blob = np.zeros((8, 8), bool)
+    blob[6, 6:8] = True
+    blob[5, 6:8] = True  # 4 px, 2 on the tiny apple: IoU 2/5, intersection over the blob 1/2
+    out, _ = learning.match_frame([("apple", 0.6, blob)], inst, inst_class, CLASSES, min_gt_pixels=4)
+    assert out == []
+    blob[4, 6:8] = True  # 6 px, 2 on it: a false positive
+    out, _ = learning.match_frame([("apple", 0.6, blob)], inst, inst_class, CLASSES, min_gt_pixels=4)
+    assert out == [("apple", 0.6, False)]
 
 
 def test_folding_the_batch_norms_keeps_the_outputs(tmp_path):
@@ -220,3 +230,53 @@ def test_train_and_evaluate_run_end_to_end_on_a_tiny_set(tmp_path):
     assert result["frames"] == 4 and set(result["classes"]) == set(data.manifest["classes"][1:])
     assert result["latency_ms"]["frames"] == 2 and result["latency_ms"]["one_label_median"] > 0
     assert "| apple |" in learning.format_report(result)
+
+
+def test_full_resolution_output_and_growing_from_stride_2_weights(tmp_path):
+    path = tmp_path / "w.pt"
+    torch.manual_seed(2)
+    half = segnet.SegNet(4, widths=(8, 8, 16, 16))
+    half.train()
+    with torch.no_grad():
+        for _ in range(2):
+            half(torch.randn(2, 4, 64, 64))
+    segnet.save_weights(path, half, {"classes": ["background", "a", "b", "c"], "widths": [8, 8, 16, 16]})
+    full = segnet.SegNet(4, widths=(8, 8, 16, 16), output_stride=1)
+    missing, unexpected = full.load_state_dict(segnet.load_weights(path).net.state_dict(), strict=False)
+    assert not unexpected and missing and all(k.startswith(("stem_full.", "refine.")) for k in missing)
+    full.eval()
+    x = torch.randn(1, 4, 64, 96)
+    with torch.inference_mode():
+        grown = full(x)
+        upsampled = torch.nn.functional.interpolate(segnet.load_weights(path).net(x), size=(64, 96),
+                                                    mode="bilinear", align_corners=False)
+    assert grown.shape == (1, 4, 64, 96)
+    # the refinement starts as the identity: the grown net is the stride-2 net, upsampled
+    assert torch.allclose(grown, upsampled, atol=1e-4)
+    with pytest.raises(ValueError, match="output_stride"):
+        segnet.SegNet(4, output_stride=4)
+
+
+def test_full_resolution_instances_match_the_arg_max_components():
+    rng = np.random.default_rng(0)
+    logits = rng.normal(0.0, 1.0, (4, 24, 32)).astype(np.float32)
+    logits[0] += 1.5
+    logits[2, 3:9, 4:12] += 6.0
+    logits[3, 15:20, 20:30] += 6.0
+    probs = np.exp(logits - logits.max(0)) / np.exp(logits - logits.max(0)).sum(0)
+    want = segnet.instances_from_probs(probs, [1, 2, 3], min_pixels=3)
+    got = segnet.instances_from_logits(logits, (24, 32), [1, 2, 3], min_pixels=3)
+    key = lambda items: sorted((c, n, round(s, 5), tuple(np.flatnonzero(m))) for c, s, m, n in items)  # noqa: E731
+    assert key(got) == key(want) and any(c == 2 for c, *_ in got) and any(c == 3 for c, *_ in got)
+
+
+def test_dice_loss_is_zero_when_right_and_near_one_when_wrong():
+    target = torch.zeros(1, 8, 8, dtype=torch.long)
+    target[0, 2:4, 2:4] = 1
+    right = torch.full((1, 3, 8, 8), -20.0)
+    right[:, 0] = 20.0
+    right[0, 0, 2:4, 2:4], right[0, 1, 2:4, 2:4] = -20.0, 20.0
+    wrong = right[:, [0, 2, 1]]
+    assert float(learning.dice_loss(right, target)) < 1e-3
+    assert float(learning.dice_loss(wrong, target)) > 0.7
+    assert float(learning.dice_loss(right, torch.zeros_like(target))) == 0.0
