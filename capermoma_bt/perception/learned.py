@@ -80,7 +80,7 @@ class LearnedDetector(Detector):
         return {"detector_weights_sha256": self.model.sha256}
 
     def logits(self, frame: CameraFrame) -> np.ndarray:
-        """``(C, H/2, W/2)`` class logits of a frame (RGB and depth only)."""
+        """``(C, H/s, W/s)`` class logits of a frame (RGB and depth only), ``s`` the weights' output stride."""
         import torch
 
         threads = torch.get_num_threads()

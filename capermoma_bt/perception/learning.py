@@ -202,13 +202,16 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
 
 
 def dice_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-    """Soft Dice loss (1 - Dice) averaged over the object classes present in ``target``.
+    """Soft Dice loss (1 - Dice) averaged over the object classes in ``target`` or in the arg-max.
 
     Each class's Dice is over the whole batch, so a class that covers a few pixels (a far apple)
-    counts as much as one that fills the crop; a batch without object pixels gives 0.
+    counts as much as one that fills the crop; a class that is predicted but absent costs
+    ``1 - 1 / (1 + its probability mass)``, so false positives weigh as much as misses. A batch
+    with no object pixels in either gives 0.
     """
     probs = torch.softmax(logits, 1)
-    present = [int(c) for c in torch.unique(target).tolist() if c > 0]
+    seen = torch.cat([torch.unique(target), torch.unique(logits.detach().argmax(1))])
+    present = [int(c) for c in torch.unique(seen).tolist() if c > 0]
     if not present:
         return logits.new_zeros(())
     idx = torch.tensor(present, dtype=torch.long)

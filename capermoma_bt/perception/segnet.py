@@ -2,7 +2,9 @@
 
 Written with ``torch.nn`` alone (no torchvision) and sized for one CPU core: a stride-2 stem,
 depthwise-separable convolutions, at most 64 channels, four scales (1/2 to 1/16) and a decoder
-back to 1/2 resolution whose class logits are upsampled bilinearly to the full frame. Input is
+back to 1/2 resolution; then either class logits at 1/2 that are upsampled bilinearly to the full
+frame (``output_stride`` 2), or a residual refinement at full resolution that also sees the input
+through a full-resolution stem, with logits at full resolution (``output_stride`` 1). Input is
 four channels: RGB and the depth image (metres / 4, 0 where invalid). Instances are the connected
 components of each class in the arg-max map (:func:`instances_from_probs`).
 
