@@ -77,6 +77,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="1: full-resolution logits (a refinement on top of the 1/2 decoder); 2: half (default)")
     tr.add_argument("--dice", type=float, default=0.0, metavar="W",
                     help="weight of a soft Dice loss of the object classes, added to the cross-entropy (default 0)")
+    tr.add_argument("--dice-present-only", action="store_true",
+                    help="the Dice counts only the classes a batch contains, not those predicted but absent")
     tr.add_argument("--batch", type=_positive_int, default=8, metavar="N", help="crops per step (default 8)")
     tr.add_argument("--lr", type=float, default=4e-3, help="peak learning rate (default 4e-3)")
     tr.add_argument("--threads", type=_positive_int, default=2, metavar="N", help="torch threads (default 2)")
@@ -162,7 +164,7 @@ def train_command(args: argparse.Namespace) -> int:
                                       threads=args.threads, stop_after=args.stop_after,
                                       object_crops=args.object_crops, focus_crops=args.focus_crops,
                                       class_weight_max=args.class_weight_max, output_stride=args.output_stride,
-                                      dice_weight=args.dice)
+                                      dice_weight=args.dice, dice_predicted=not args.dice_present_only)
     out = args.out or segnet.DEFAULT_WEIGHTS
     steps = (settings.stop_after or settings.epochs) * max(1, len(data) // settings.batch)
     with _Bar("training", steps, not args.no_progress) as bar:

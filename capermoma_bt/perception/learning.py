@@ -50,7 +50,8 @@ class TrainSettings:
     focus_crops: float = 0.0  # share of the crops centred near a pixel of a focus kind (when the frame has one)
     stop_after: int | None = None  # stop after this many epochs of the ``epochs``-long schedule
     output_stride: int = 2  # 1: full-resolution logits (the refinement of :class:`segnet.SegNet`)
-    dice_weight: float = 0.0  # weight of the soft Dice loss of the object classes present in a batch
+    dice_weight: float = 0.0  # weight of the soft Dice loss of the object classes in a batch
+    dice_predicted: bool = True  # the Dice also counts classes that are predicted but absent (False: stage 6)
 
 
 @dataclass
@@ -171,7 +172,7 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
                 logits = F.interpolate(logits, size=(ch, cw), mode="bilinear", align_corners=False)
             loss = F.cross_entropy(logits, y, weight=weights)
             if settings.dice_weight > 0:
-                loss = loss + settings.dice_weight * dice_loss(logits, y)
+                loss = loss + settings.dice_weight * dice_loss(logits, y, predicted=settings.dice_predicted)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
@@ -201,16 +202,18 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
     return meta
 
 
-def dice_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+def dice_loss(logits: torch.Tensor, target: torch.Tensor, *, predicted: bool = True) -> torch.Tensor:
     """Soft Dice loss (1 - Dice) averaged over the object classes in ``target`` or in the arg-max.
 
     Each class's Dice is over the whole batch, so a class that covers a few pixels (a far apple)
     counts as much as one that fills the crop; a class that is predicted but absent costs
     ``1 - 1 / (1 + its probability mass)``, so false positives weigh as much as misses. A batch
-    with no object pixels in either gives 0.
+    with no object pixels in either gives 0. ``predicted=False``: only the classes in ``target``.
     """
     probs = torch.softmax(logits, 1)
-    seen = torch.cat([torch.unique(target), torch.unique(logits.detach().argmax(1))])
+    seen = torch.unique(target)
+    if predicted:
+        seen = torch.cat([seen, torch.unique(logits.detach().argmax(1))])
     present = [int(c) for c in torch.unique(seen).tolist() if c > 0]
     if not present:
         return logits.new_zeros(())

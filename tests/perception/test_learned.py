@@ -281,6 +281,7 @@ def test_dice_loss_is_zero_when_right_and_near_one_when_wrong():
     assert float(learning.dice_loss(wrong, target)) > 0.7
     # predicting a class that is not there costs as much as missing one
     assert float(learning.dice_loss(right, torch.zeros_like(target))) > 0.7
+    assert float(learning.dice_loss(right, torch.zeros_like(target), predicted=False)) == 0.0
     background = torch.zeros(1, 3, 8, 8)
     background[:, 0] = 20.0
     assert float(learning.dice_loss(background, torch.zeros_like(target))) == 0.0
