@@ -71,6 +71,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="share of the training crops centred near an object (default 0.7)")
     tr.add_argument("--focus-crops", type=float, default=0.0, metavar="P",
                     help="share of the crops centred near an apple, mustard bottle or coffee cup (default 0)")
+    tr.add_argument("--decoy-crops", type=float, default=0.0, metavar="P",
+                    help="share of the crops centred near a red non-round decoy (default 0)")
     tr.add_argument("--class-weight-max", type=float, default=8.0, metavar="W",
                     help="cap of the object classes' loss weights (default 8)")
     tr.add_argument("--output-stride", type=int, choices=(1, 2), default=2, metavar="S",
@@ -158,13 +160,14 @@ def dataset_command(args: argparse.Namespace) -> int:
 def train_command(args: argparse.Namespace) -> int:
     from capermoma_bt.perception import learning, segnet
 
-    data = learning.load_data(args.data, limit=args.limit, labels_only=True)
+    data = learning.load_data(args.data, limit=args.limit, labels_only=args.decoy_crops <= 0)
     val = learning.load_data([args.val], labels_only=True) if args.val is not None else None
     settings = learning.TrainSettings(epochs=args.epochs, batch=args.batch, lr=args.lr, seed=args.seed,
                                       threads=args.threads, stop_after=args.stop_after,
                                       object_crops=args.object_crops, focus_crops=args.focus_crops,
                                       class_weight_max=args.class_weight_max, output_stride=args.output_stride,
-                                      dice_weight=args.dice, dice_predicted=not args.dice_present_only)
+                                      dice_weight=args.dice, dice_predicted=not args.dice_present_only,
+                                      decoy_crops=args.decoy_crops)
     out = args.out or segnet.DEFAULT_WEIGHTS
     steps = (settings.stop_after or settings.epochs) * max(1, len(data) // settings.batch)
     with _Bar("training", steps, not args.no_progress) as bar:

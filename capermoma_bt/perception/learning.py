@@ -49,6 +49,7 @@ class TrainSettings:
     focus: tuple[str, ...] = ("apple", "mustard_bottle", "coffee_cup")
     focus_crops: float = 0.0  # share of the crops centred near a pixel of a focus kind (when the frame has one)
     stop_after: int | None = None  # stop after this many epochs of the ``epochs``-long schedule
+    decoy_crops: float = 0.0  # share of the crops centred near a red non-round decoy (when the frame has one)
     output_stride: int = 2  # 1: full-resolution logits (the refinement of :class:`segnet.SegNet`)
     dice_weight: float = 0.0  # weight of the soft Dice loss of the object classes in a batch
     dice_predicted: bool = True  # the Dice also counts classes that are predicted but absent (False: stage 6)
@@ -164,7 +165,8 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
         total, count = 0.0, 0
         for step in range(steps_per_epoch):
             idx = np.sort(order[step * settings.batch:(step + 1) * settings.batch])
-            rgb, depth, lab = _crops(data, idx, ch, cw, rng, settings.object_crops, focus_ids, settings.focus_crops)
+            rgb, depth, lab = _crops(data, idx, ch, cw, rng, settings.object_crops, focus_ids, settings.focus_crops,
+                                     settings.decoy_crops)
             x = segnet.batch_tensor(torch.from_numpy(rgb), torch.from_numpy(depth.astype(np.int32)))
             y = torch.from_numpy(lab.astype(np.int64))
             logits = net(x)
@@ -234,7 +236,7 @@ def _plain(value: Any) -> Any:
 
 
 def _crops(data: Data, idx: np.ndarray, ch: int, cw: int, rng: np.random.Generator, object_crops: float,
-           focus_ids: np.ndarray | None = None, focus_crops: float = 0.0
+           focus_ids: np.ndarray | None = None, focus_crops: float = 0.0, decoy_crops: float = 0.0
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     n, h, w = len(idx), *data.classes.shape[1:]
     rgb = np.empty((n, ch, cw, 3), np.uint8)
@@ -244,7 +246,15 @@ def _crops(data: Data, idx: np.ndarray, ch: int, cw: int, rng: np.random.Generat
         # most crops are centred near an object pixel, so that small far objects are seen often
         v0, u0 = int(rng.integers(0, h - ch + 1)), int(rng.integers(0, w - cw + 1))
         r = rng.random()
-        if r < object_crops + focus_crops:
+        decoy = None
+        if decoy_crops > 0 and r >= 1.0 - decoy_crops and data.inst_decoy.ndim == 2 and data.inst_decoy[i].any():
+            decoy = np.isin(data.instances[i][::4, ::4], np.flatnonzero(data.inst_decoy[i]))
+        if decoy is not None and decoy.any():
+            ys, xs = np.nonzero(decoy)
+            j = int(rng.integers(ys.size))
+            v0 = int(np.clip(ys[j] * 4 - ch // 2 + rng.integers(-ch // 4, ch // 4 + 1), 0, h - ch))
+            u0 = int(np.clip(xs[j] * 4 - cw // 2 + rng.integers(-cw // 4, cw // 4 + 1), 0, w - cw))
+        elif r < object_crops + focus_crops:
             small = data.classes[i][::4, ::4]
             ys, xs = np.nonzero(np.isin(small, focus_ids) if r < focus_crops and focus_ids is not None else small)
             if ys.size == 0:

@@ -285,3 +285,24 @@ def test_dice_loss_is_zero_when_right_and_near_one_when_wrong():
     background = torch.zeros(1, 3, 8, 8)
     background[:, 0] = 20.0
     assert float(learning.dice_loss(background, torch.zeros_like(target))) == 0.0
+
+
+def test_decoy_crops_are_centred_on_a_red_decoy():
+    n, h, w = 2, 64, 96
+    classes = np.zeros((n, h, w), np.uint8)
+    instances = np.zeros((n, h, w), np.uint8)
+    classes[:, 4:8, 4:8] = 1  # an apple in one corner
+    instances[:, 4:8, 4:8] = 1
+    instances[:, 52:60, 80:92] = 2  # a decoy (class background) in the other
+    inst_class = np.zeros((n, 256), np.uint8)
+    inst_class[:, 1] = 1
+    inst_decoy = np.zeros((n, 256), bool)
+    inst_decoy[:, 2] = True
+    data = learning.Data(np.zeros((n, h, w, 3), np.uint8), np.zeros((n, h, w), np.uint16), classes, instances,
+                         inst_class, inst_decoy, {})
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        _, _, lab = learning._crops(data, np.arange(n), 32, 48, rng, 0.0, decoy_crops=1.0)
+        assert not (lab == 1).any()  # every crop near the decoy, none reaches the apple
+        lab_obj = learning._crops(data, np.arange(n), 32, 48, rng, 1.0)[2]
+        assert (lab_obj == 1).any()
