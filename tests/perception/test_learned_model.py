@@ -15,7 +15,7 @@ FOCUS = ("apple", "mustard_bottle", "coffee_cup")
 #: Pixel IoU floors of the shipped weights on these renders (about two thirds of what they measure here; see
 #: docs/perception-model.md). They are below the targets (0.8) because the shipped model is under-trained:
 #: raise them with the weights.
-FLOORS = {"apple": 0.37, "mustard_bottle": 0.75, "coffee_cup": 0.5}  # measured 0.56, 0.99, 0.77
+FLOORS = {"apple": 0.44, "mustard_bottle": 0.75, "coffee_cup": 0.55}  # measured 0.67, 0.99, 0.84
 
 
 def test_the_shipped_model_segments_the_experiment_objects_in_fresh_renders():
