@@ -2,7 +2,7 @@
 
 Each *scene* is built in one headless PyBullet client: one to three tables of random size, height
 (0.3-0.9 m), yaw, colour and build (solid or with legs); on them the catalogue's kinds
-(:data:`capermoma_bt.sim.world.CATALOG`), random distractors (spheres, boxes, cylinders and
+(:data:`capermoma_bt.sim.catalog.CATALOG`), random distractors (spheres, boxes, cylinders and
 two-part composites of many sizes and colours) and red decoys that are not round; a few more
 objects on the floor; walls behind. The HSR itself stands in the scene (the simulator's URDF),
 at a base pose 0.4-4 m from a point it looks at, with its head's pan/tilt and its arm lift within
@@ -28,9 +28,10 @@ import colorsys
 import hashlib
 import json
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 import pybullet as p
@@ -38,9 +39,10 @@ import pybullet as p
 from capermoma_bt.errors import UserError
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.sim import hsrb, sensors
-from capermoma_bt.sim import world as worldmod
+from capermoma_bt.sim.catalog import CATALOG, ObjectKind, PartSpec, part_half_height, part_volume
 from capermoma_bt.sim.robot import NEUTRAL_JOINTS
-from capermoma_bt.sim.world import CATALOG, ObjectKind, PartSpec
+from capermoma_bt.sim.world_build import FLOOR_RGBA, WALL_RGBA, object_body, static_box, table_body
+from capermoma_bt.sim.world_spec import TABLE_RGBA, TableSpec
 
 #: Most instances one image can label (instance ids are uint8, 0 = none).
 MAX_INSTANCES = 255
@@ -150,7 +152,7 @@ def _red(rng: np.random.Generator) -> tuple[float, float, float, float]:
 def _kind_signature(kind: ObjectKind) -> tuple[str, np.ndarray, np.ndarray]:
     """Shape, sorted dims and colour of a kind's biggest part (for look-alike checks)."""
     prims = kind.primitives()
-    vols = [worldmod._volume(q.shape, q.dims) for q in prims]
+    vols = [part_volume(q.shape, q.dims) for q in prims]
     big = prims[int(np.argmax(vols))]
     return big.shape, np.sort(np.asarray(big.dims, float)), np.asarray((big.rgba or kind.rgba)[:3], float)
 
@@ -210,7 +212,7 @@ def _is_red(rgba) -> bool:
 
 
 def _part_height(part: PartSpec) -> float:
-    return worldmod._half_height(part.shape, part.dims) * 2.0
+    return part_half_height(part.shape, part.dims) * 2.0
 
 
 class SceneRenderer:
@@ -256,7 +258,7 @@ class SceneRenderer:
         s = self.settings
         scene = _Scene()
         if rng.random() < 0.35:
-            scene.floor_rgb = (np.array(worldmod.FLOOR_RGBA[:3]) * 255 * 0.95).round().astype(np.uint8)
+            scene.floor_rgb = (np.array(FLOOR_RGBA[:3]) * 255 * 0.95).round().astype(np.uint8)
         else:
             scene.floor_rgb = (np.array(_rgba(rng, sat=(0.0, 0.45), val=(0.3, 0.9))[:3]) * 255).round().astype(np.uint8)
         n_tables = int(rng.integers(s.tables[0], s.tables[1] + 1))
@@ -273,9 +275,9 @@ class SceneRenderer:
             ang = rng.uniform(0, 2 * math.pi)
             r = rng.uniform(2.0, 6.0)
             length, height = rng.uniform(1.0, 6.0), rng.uniform(1.0, 2.6)
-            rgba = worldmod.WALL_RGBA if rng.random() < 0.4 else _rgba(rng, sat=(0.0, 0.5), val=(0.4, 0.95))
+            rgba = WALL_RGBA if rng.random() < 0.4 else _rgba(rng, sat=(0.0, 0.5), val=(0.4, 0.95))
             centre = (r * math.cos(ang), r * math.sin(ang), height / 2.0)
-            body = worldmod._static_box(p, cid, centre, (length / 2.0, 0.05, height / 2.0), ang + math.pi / 2.0,
+            body = static_box(p, cid, centre, (length / 2.0, 0.05, height / 2.0), ang + math.pi / 2.0,
                                         rgba)
             scene.bodies.append(body)
         self._scene = scene
@@ -300,10 +302,10 @@ class SceneRenderer:
                     break
             else:
                 return
-        rgba = worldmod.TABLE_RGBA if rng.random() < 0.35 else _rgba(rng, val=(0.2, 0.95))
-        spec = worldmod.TableSpec(name=f"t{len(scene.tables)}", center=centre, size=size, height=height, yaw=yaw,
+        rgba = TABLE_RGBA if rng.random() < 0.35 else _rgba(rng, val=(0.2, 0.95))
+        spec = TableSpec(name=f"t{len(scene.tables)}", center=centre, size=size, height=height, yaw=yaw,
                                   legs=bool(rng.random() < 0.5), rgba=tuple(rgba))
-        body = worldmod._table_body(p, self.client, spec)
+        body = table_body(p, self.client, spec)
         scene.bodies.append(body)
         scene.tables.append((centre, size, yaw, height))
         # what stands on it: catalogue kinds, distractors and (main table) red decoys
@@ -341,7 +343,7 @@ class SceneRenderer:
         scene.looks.append(np.array([centre[0], centre[1], height]))
 
     def _add_object(self, rng: np.random.Generator, scene: _Scene, kind: ObjectKind, xyz, *, decoy: bool) -> None:
-        body = worldmod.object_body(p, self.client, kind, xyz, float(rng.uniform(-math.pi, math.pi)), static=True)
+        body = object_body(p, self.client, kind, xyz, float(rng.uniform(-math.pi, math.pi)), static=True)
         scene.bodies.append(body)
         cls = self.classes.index(kind.label) if kind.label in self.catalog else 0
         # a decoy: red and not round (the random red decoys, and red catalogue kinds such as red_block)
