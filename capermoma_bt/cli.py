@@ -28,7 +28,7 @@ COMMAND_MODULES: dict[str, tuple[str, ...]] = {
     "capermoma_bt.sim.cli": ("world", "robot"),
     "capermoma_bt.app.cli_reachability": ("reachability",),
     "capermoma_bt.app.cli_bench": ("bench", "report"),
-    "capermoma_bt.perception.cli": ("perception",),
+    "capermoma_bt.app.cli_perception": ("perception",),
 }
 
 

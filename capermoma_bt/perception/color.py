@@ -18,7 +18,8 @@ of the candidate's solidity and circularity: large, clean blobs score high.
 from __future__ import annotations
 
 import copy
-from typing import Any, ClassVar, Mapping
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 

@@ -12,8 +12,9 @@ continuous image coordinates ``(u, v)``; boxes are half-open, ``mask[v0:v1, u0:u
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Mapping, Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 

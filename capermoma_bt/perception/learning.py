@@ -19,9 +19,10 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import torch
@@ -29,6 +30,9 @@ from torch.nn import functional as F
 
 from capermoma_bt.errors import UserError
 from capermoma_bt.perception import segnet
+from capermoma_bt.perception.dataset import load_manifest
+from capermoma_bt.robot.camera_model import xtion_intrinsics
+from capermoma_bt.robot.interface import CameraFrame
 
 
 @dataclass(frozen=True)
@@ -77,8 +81,6 @@ def load_data(directories: Sequence[str | Path], limit: int | None = None, *, la
     ``labels_only``: skip the instance maps (training needs only the class maps), which saves an
     eighth of the memory; the instance fields are then empty arrays.
     """
-    from capermoma_bt.sim.perception_data import load_manifest
-
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("rgb", "depth", "classes", "instances", "inst_class",
                                                           "inst_decoy")}
     manifest: dict[str, Any] | None = None
@@ -380,9 +382,6 @@ def evaluate(detector_factory: Callable[[], Any], data: Data, *, min_gt_pixels: 
         one_label_factory: makes the detector for one label, as a trial uses it; its latency is
             timed on the same frames (the evaluation itself asks for every class).
     """
-    from capermoma_bt.robot.interface import CameraFrame
-    from capermoma_bt.sim.sensors import xtion_intrinsics
-
     classes = list(data.manifest["classes"])
     detector = detector_factory()
     n, h, w = data.classes.shape

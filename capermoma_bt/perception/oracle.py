@@ -7,7 +7,8 @@ first and then against controlled faults: misses, false positives and box noise.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Mapping
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 

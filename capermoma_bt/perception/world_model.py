@@ -9,8 +9,8 @@ It holds no robot: the caller hands it each frame and scan, so it is tested on s
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Callable, Sequence
 
 import numpy as np
 

@@ -542,12 +542,3 @@ def generate(out_dir: str | Path, *, images: int, seed: int, settings: DatasetSe
                 "shards": shards, "intrinsics": asdict(renderer.intr)}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
     return manifest
-
-
-def load_manifest(directory: str | Path) -> dict[str, Any]:
-    """The manifest of a generated data set; :class:`UserError` when there is none."""
-    path = Path(directory) / "manifest.json"
-    if not path.is_file():
-        raise UserError(f"{directory}: no manifest.json; make the data set with 'capermoma perception dataset "
-                        f"--out {directory} --images N --seed S'")
-    return json.loads(path.read_text())

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from capermoma_bt.geometry import wrap_angle  # noqa: F401 - sensors.wrap_angle, for its users
-from capermoma_bt.robot import hsrb_model as hm
+from capermoma_bt.robot.camera_model import xtion_intrinsics  # noqa: F401 - sensors.xtion_intrinsics, for its users
 from capermoma_bt.robot.interface import CameraIntrinsics
 
 #: Render planes: nearer/farther than the sensor's valid range, so that close objects still
@@ -18,13 +18,6 @@ RENDER_FAR = 30.0
 
 #: GL camera (x right, y up, looking down -z) from the optical frame (x right, y down, z forward).
 _OPTICAL_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
-
-
-def xtion_intrinsics(width: int = hm.CAMERA_WIDTH, height: int = hm.CAMERA_HEIGHT) -> CameraIntrinsics:
-    """The head camera's intrinsics at 640x480, scaled to ``width`` x ``height``."""
-    full = CameraIntrinsics(hm.CAMERA_WIDTH, hm.CAMERA_HEIGHT, hm.CAMERA_FX, hm.CAMERA_FY, hm.CAMERA_CX,
-                            hm.CAMERA_CY, hm.CAMERA_NEAR, hm.CAMERA_FAR)
-    return full if (width, height) == (full.width, full.height) else full.scaled(width, height)
 
 
 def projection_matrix(intr: CameraIntrinsics, near: float = RENDER_NEAR, far: float = RENDER_FAR) -> list[float]:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from capermoma_bt.errors import UserError
+from capermoma_bt.perception.dataset import load_manifest
 from capermoma_bt.sim import perception_data as pdata
 from capermoma_bt.sim.catalog import CATALOG
 
@@ -113,4 +114,4 @@ def test_bad_counts_and_missing_manifests_are_user_errors(tmp_path):
     with pytest.raises(UserError, match="at least 1"):
         pdata.generate(tmp_path, images=0, seed=0, settings=SMALL)
     with pytest.raises(UserError, match="no manifest.json"):
-        pdata.load_manifest(tmp_path / "nothing")
+        load_manifest(tmp_path / "nothing")

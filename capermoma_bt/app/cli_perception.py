@@ -10,9 +10,18 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 
 from capermoma_bt.errors import UserError
+from capermoma_bt.framework.registry import load_group
+from capermoma_bt.lazy_modules import lazy_module
+from capermoma_bt.perception.detection import Detector
+
+# named here, imported on use: the renderer needs the simulator, training and evaluation need torch
+perception_data = lazy_module("capermoma_bt.sim.perception_data", cache=False)
+learning = lazy_module("capermoma_bt.perception.learning", cache=False)
+segnet = lazy_module("capermoma_bt.perception.segnet", cache=False)
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -117,13 +126,19 @@ class _Bar:
     def __init__(self, what: str, total: int, enabled: bool) -> None:
         self.enabled = enabled
         if enabled:
-            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
-                                       TimeRemainingColumn)
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
             self._progress = Progress(TextColumn(what), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                                       TimeRemainingColumn())
             self._task = self._progress.add_task(what, total=total)
 
-    def __enter__(self) -> "_Bar":
+    def __enter__(self) -> _Bar:
         if self.enabled:
             self._progress.__enter__()
         return self
@@ -144,13 +159,9 @@ class _Bar:
 
 
 def dataset_command(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-
-    from capermoma_bt.sim.perception_data import PRESETS, generate
-
-    settings = replace(PRESETS[args.preset], width=args.size[0], height=args.size[1])
+    settings = replace(perception_data.PRESETS[args.preset], width=args.size[0], height=args.size[1])
     with _Bar("rendering", args.images, not args.no_progress) as bar:
-        manifest = generate(args.out, images=args.images, seed=args.seed, settings=settings, preset=args.preset,
+        manifest = perception_data.generate(args.out, images=args.images, seed=args.seed, settings=settings, preset=args.preset,
                             progress=bar.advance)
     print(f"{manifest['images']} frames in {len(manifest['shards'])} shard(s) under {args.out}; classes: "
           f"{', '.join(manifest['classes'][1:])} (catalogue {manifest['catalog_hash']})")
@@ -158,8 +169,6 @@ def dataset_command(args: argparse.Namespace) -> int:
 
 
 def train_command(args: argparse.Namespace) -> int:
-    from capermoma_bt.perception import learning, segnet
-
     data = learning.load_data(args.data, limit=args.limit, labels_only=args.decoy_crops <= 0)
     val = learning.load_data([args.val], labels_only=True) if args.val is not None else None
     settings = learning.TrainSettings(epochs=args.epochs, batch=args.batch, lr=args.lr, seed=args.seed,
@@ -179,10 +188,6 @@ def train_command(args: argparse.Namespace) -> int:
 
 
 def eval_command(args: argparse.Namespace) -> int:
-    from capermoma_bt.framework.registry import load_group
-    from capermoma_bt.perception import learning
-    from capermoma_bt.perception.detection import Detector
-
     entries = load_group("capermoma_bt.detectors", Detector)
     if args.detector not in entries:
         raise UserError(f"detector '{args.detector}' is not installed (installed: {', '.join(entries) or 'none'})")
