@@ -71,12 +71,15 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser = ArgumentParser(
         prog="capermoma",
         description="capermoma_bt: behaviour trees for mobile manipulation with coupled active perception, "
-                    "driving a simulated Toyota HSR.",
+        "driving a simulated Toyota HSR.",
     )
     parser.add_argument("--version", action="version", version=f"capermoma_bt {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks for errors")
-    parser.add_argument("--plugins", metavar="NAMES",
-                        help="comma-separated plugin distributions to load (default: all; env CAPERMOMA_PLUGINS)")
+    parser.add_argument(
+        "--plugins",
+        metavar="NAMES",
+        help="comma-separated plugin distributions to load (default: all; env CAPERMOMA_PLUGINS)",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module_name in modules:
         try:
@@ -120,8 +123,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(words)
     if args.plugins is not None:
         if not args.plugins.strip():
-            parser.error("argument --plugins: an empty list; name the plugin distributions to load "
-                         "(see 'capermoma plugins list'), or leave --plugins out to load all")
+            parser.error(
+                "argument --plugins: an empty list; name the plugin distributions to load "
+                "(see 'capermoma plugins list'), or leave --plugins out to load all"
+            )
         os.environ["CAPERMOMA_PLUGINS"] = args.plugins
     if not getattr(args, "func", None):
         parser.print_help()
@@ -153,8 +158,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.debug:
             raise
         first = str(err).strip().splitlines()
-        _error(f"internal error {type(err).__name__}{': ' + first[0] if first else ''}; "
-               f"rerun with --debug for the traceback and report it")
+        _error(
+            f"internal error {type(err).__name__}{': ' + first[0] if first else ''}; "
+            f"rerun with --debug for the traceback and report it"
+        )
         return INTERNAL_ERROR
 
 

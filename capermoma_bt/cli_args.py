@@ -32,8 +32,9 @@ def seed(text: str) -> int:
     return value
 
 
-def number(*, minimum: float | None = None, above: float | None = None, maximum: float | None = None,
-           integer: bool = False) -> Callable[[str], float]:
+def number(
+    *, minimum: float | None = None, above: float | None = None, maximum: float | None = None, integer: bool = False
+) -> Callable[[str], float]:
     """An ``argparse`` type: a finite number (NaN and inf are refused) within the given bounds.
 
     Args:
@@ -57,8 +58,12 @@ def number(*, minimum: float | None = None, above: float | None = None, maximum:
             value = int(text) if integer else float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"must be {wanted}, not {text!r}") from None
-        if not math.isfinite(value) or (minimum is not None and value < minimum) or \
-                (above is not None and value <= above) or (maximum is not None and value > maximum):
+        if (
+            not math.isfinite(value)
+            or (minimum is not None and value < minimum)
+            or (above is not None and value <= above)
+            or (maximum is not None and value > maximum)
+        ):
             raise argparse.ArgumentTypeError(f"must be {wanted}, not {text}")
         return value
 
@@ -90,8 +95,10 @@ def _check_folder(out: Path, flag: str, shown: Path) -> None:
     if not base.is_dir():
         raise UserError(f"{flag} {shown}: '{base}' is a file, so no folder can be made there; choose another path")
     if not _writable_folder(base):
-        raise UserError(f"{flag} {shown}: cannot write in '{base}' (no permission, or a read-only file system); "
-                        f"choose a folder you can write to")
+        raise UserError(
+            f"{flag} {shown}: cannot write in '{base}' (no permission, or a read-only file system); "
+            f"choose a folder you can write to"
+        )
 
 
 def check_out_dir(path: str | os.PathLike[str], flag: str) -> Path:

@@ -50,8 +50,12 @@ _C0 = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f]")
 # surrogates and the non-characters U+FFFE/U+FFFF.
 _NOT_YAML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x84\x86-\x9f\ud800-\udfff\ufffe\uffff]")
 _XML_ENCODING = re.compile(r"""^\s*<\?xml[^>]*?\bencoding\s*=\s*["']([^"']*)["']""")
-_UTF_BOMS = ((b"\xff\xfe\x00\x00", "UTF-32"), (b"\x00\x00\xfe\xff", "UTF-32"), (b"\xff\xfe", "UTF-16"),
-             (b"\xfe\xff", "UTF-16"))
+_UTF_BOMS = (
+    (b"\xff\xfe\x00\x00", "UTF-32"),
+    (b"\x00\x00\xfe\xff", "UTF-32"),
+    (b"\xff\xfe", "UTF-16"),
+    (b"\xfe\xff", "UTF-16"),
+)
 
 
 def line_col(text: str, index: int) -> tuple[int, int]:
@@ -79,18 +83,29 @@ def read_bytes(path: str | os.PathLike[str], name: str, what: str) -> bytes:
             raise InputError(name, 0, 0, f"is a directory, not a {what}", f"name the {what} itself")
         size = p.stat().st_size
         if size > MAX_FILE_BYTES:
-            raise InputError(name, 0, 0, f"is {size / 1e6:.0f} MB, far too big for a {what} "
-                                         f"(limit {MAX_FILE_BYTES // 2**20} MiB)", f"check that this is a {what}")
+            raise InputError(
+                name,
+                0,
+                0,
+                f"is {size / 1e6:.0f} MB, far too big for a {what} (limit {MAX_FILE_BYTES // 2**20} MiB)",
+                f"check that this is a {what}",
+            )
         with p.open("rb") as handle:
             data = handle.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise InputError(name, 0, 0, "no such file", "check the path") from None
     except OSError as err:
-        raise InputError(name, 0, 0, f"cannot be read ({err.strerror or err})",
-                         "check that it is a file and that you may read it") from None
+        raise InputError(
+            name, 0, 0, f"cannot be read ({err.strerror or err})", "check that it is a file and that you may read it"
+        ) from None
     if len(data) > MAX_FILE_BYTES:  # it grew while we read it, or it is a device
-        raise InputError(name, 0, 0, f"is more than {MAX_FILE_BYTES // 2**20} MiB, far too big for a {what}",
-                         f"check that this is a {what}")
+        raise InputError(
+            name,
+            0,
+            0,
+            f"is more than {MAX_FILE_BYTES // 2**20} MiB, far too big for a {what}",
+            f"check that this is a {what}",
+        )
     return data
 
 
@@ -112,19 +127,30 @@ def decode_text(data: bytes, name: str, *, yaml_text: bool = False) -> str:
     if b"\x00" in data:
         at = data.index(b"\x00")
         if data.count(b"\x00") * 4 >= len(data):
-            raise InputError(name, 1, 1, "holds NUL bytes between its characters: it looks like UTF-16 or UTF-32 "
-                                         "text without a byte-order mark", "save it as UTF-8")
+            raise InputError(
+                name,
+                1,
+                1,
+                "holds NUL bytes between its characters: it looks like UTF-16 or UTF-32 text without a byte-order mark",
+                "save it as UTF-8",
+            )
         line = data.count(b"\n", 0, at) + 1
         column = at - (data.rfind(b"\n", 0, at) + 1) + 1
-        raise InputError(name, line, column, "NUL byte (U+0000); the file is binary or damaged",
-                         "remove it, or check that this is a text file")
+        raise InputError(
+            name,
+            line,
+            column,
+            "NUL byte (U+0000); the file is binary or damaged",
+            "remove it, or check that this is a text file",
+        )
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
         line = data.count(b"\n", 0, err.start) + 1
         column = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
-        raise InputError(name, line, column, f"byte 0x{data[err.start]:02x} is not UTF-8 text",
-                         "save the file as UTF-8") from None
+        raise InputError(
+            name, line, column, f"byte 0x{data[err.start]:02x} is not UTF-8 text", "save the file as UTF-8"
+        ) from None
     return check_text(text, name, yaml_text=yaml_text)
 
 
@@ -133,8 +159,13 @@ def check_text(text: str, name: str, *, yaml_text: bool = False) -> str:
     bad = (_NOT_YAML if yaml_text else _C0).search(text)
     if bad:
         line, column = line_col(text, bad.start())
-        raise InputError(name, line, column, f"control character {char_name(bad.group())} in the text",
-                         "remove it (inside quotes, write it as an escape sequence if it is meant)")
+        raise InputError(
+            name,
+            line,
+            column,
+            f"control character {char_name(bad.group())} in the text",
+            "remove it (inside quotes, write it as an escape sequence if it is meant)",
+        )
     return text
 
 
@@ -148,8 +179,13 @@ def check_xml_encoding(text: str, name: str) -> None:
     match = _XML_ENCODING.match(text)
     if match and match.group(1).strip().lower() not in ("utf-8", "utf8", "us-ascii", "ascii"):
         line, column = line_col(text, match.start(1))
-        raise InputError(name, line, column, f"the XML declaration names encoding '{match.group(1)}'",
-                         'save the file as UTF-8 and write encoding="UTF-8" (or drop the declaration)')
+        raise InputError(
+            name,
+            line,
+            column,
+            f"the XML declaration names encoding '{match.group(1)}'",
+            'save the file as UTF-8 and write encoding="UTF-8" (or drop the declaration)',
+        )
 
 
 @contextlib.contextmanager
@@ -171,6 +207,7 @@ def gc_paused() -> Iterator[None]:
 
 # --------------------------------------------------------------------------------------------- YAML
 
+
 class _PyParser(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser):
     """PyYAML's pure-Python event source (where libyaml is missing)."""
 
@@ -189,16 +226,17 @@ def _mark_error(name: str, err: yaml.YAMLError, text: str) -> InputError:
         mark = err.problem_mark or err.context_mark
         what = " ".join(p for p in (err.context, err.problem) if p)
         if mark is not None:
-            return InputError(name, mark.line + 1, mark.column + 1, f"malformed YAML: {what}",
-                              "fix the YAML syntax there")
+            return InputError(
+                name, mark.line + 1, mark.column + 1, f"malformed YAML: {what}", "fix the YAML syntax there"
+            )
         return InputError(name, 0, 0, f"malformed YAML: {what}", "fix the YAML syntax")
     if isinstance(err, yaml.reader.ReaderError):
         line, column = line_col(text, min(max(err.position, 0), len(text)))
-        return InputError(name, line, column, f"malformed YAML: character {char_name(chr(err.character))}: "
-                                              f"{err.reason}", "remove it")
+        return InputError(
+            name, line, column, f"malformed YAML: character {char_name(chr(err.character))}: {err.reason}", "remove it"
+        )
     first = str(err).strip().splitlines()
-    return InputError(name, 0, 0, f"malformed YAML: {first[0] if first else type(err).__name__}",
-                      "fix the YAML syntax")
+    return InputError(name, 0, 0, f"malformed YAML: {first[0] if first else type(err).__name__}", "fix the YAML syntax")
 
 
 def compose_yaml(text: str, name: str, *, max_depth: int, what: str = "file") -> Node | None:
@@ -253,8 +291,11 @@ def _compose(parser, resolver: yaml.resolver.Resolver, name: str, max_depth: int
             node: Node = ScalarNode(tag, event.value, event.start_mark, event.end_mark, style=event.style)
         elif isinstance(event, (SequenceStartEvent, MappingStartEvent)):
             if len(stack) >= max_depth:
-                raise InputError(*_where(name, event), f"mappings and lists nest more than {max_depth} levels deep",
-                                 f"a {what} is much flatter than that; check the file")
+                raise InputError(
+                    *_where(name, event),
+                    f"mappings and lists nest more than {max_depth} levels deep",
+                    f"a {what} is much flatter than that; check the file",
+                )
             kind = SequenceNode if isinstance(event, SequenceStartEvent) else MappingNode
             tag = event.tag
             if tag is None or tag == "!":
@@ -267,13 +308,17 @@ def _compose(parser, resolver: yaml.resolver.Resolver, name: str, max_depth: int
             pending.pop()
             node.end_mark = event.end_mark
         elif isinstance(event, AliasEvent):
-            raise InputError(*_where(name, event), f"YAML alias '*{event.anchor}' is refused",
-                             f"write the value out; a {what} needs no aliases")
+            raise InputError(
+                *_where(name, event),
+                f"YAML alias '*{event.anchor}' is refused",
+                f"write the value out; a {what} needs no aliases",
+            )
         elif isinstance(event, DocumentEndEvent):
             break
         else:  # pragma: no cover - the parser's grammar allows nothing else here
-            raise InputError(*_where(name, event), f"unexpected YAML event {type(event).__name__}",
-                             "fix the YAML syntax there")
+            raise InputError(
+                *_where(name, event), f"unexpected YAML event {type(event).__name__}", "fix the YAML syntax there"
+            )
         if not stack:
             root = node
             continue
@@ -287,7 +332,10 @@ def _compose(parser, resolver: yaml.resolver.Resolver, name: str, max_depth: int
             pending[-1] = None
     if parser.check_event(DocumentStartEvent):
         event = parser.peek_event()
-        raise InputError(*_where(name, event), "a second YAML document ('---') in the file",
-                         f"a {what} holds one document; remove the second")
+        raise InputError(
+            *_where(name, event),
+            "a second YAML document ('---') in the file",
+            f"a {what} holds one document; remove the second",
+        )
     parser.get_event()  # StreamEndEvent
     return root

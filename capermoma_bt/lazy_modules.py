@@ -26,8 +26,17 @@ from types import ModuleType
 from typing import Any
 
 #: Heavy libraries that tree tooling must not import (checked by the tests).
-HEAVY_MODULES = ("pybullet", "open3d", "torch", "ompl", "pinocchio", "cv2",
-                 "scipy.spatial", "scipy.sparse", "scipy.ndimage")
+HEAVY_MODULES = (
+    "pybullet",
+    "open3d",
+    "torch",
+    "ompl",
+    "pinocchio",
+    "cv2",
+    "scipy.spatial",
+    "scipy.sparse",
+    "scipy.ndimage",
+)
 
 
 class LazyModule:

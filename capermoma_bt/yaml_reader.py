@@ -64,8 +64,9 @@ class YamlReader:
         max_magnitude: the largest absolute value :meth:`number` accepts (a bigger one is a typo).
     """
 
-    def __init__(self, source: str, *, kind: str, collect: bool = False, fix: str = "",
-                 max_magnitude: float = math.inf) -> None:
+    def __init__(
+        self, source: str, *, kind: str, collect: bool = False, fix: str = "", max_magnitude: float = math.inf
+    ) -> None:
         self.source = source
         self.kind = kind
         self.collect = collect
@@ -114,13 +115,15 @@ class YamlReader:
         if not self.plain(node):
             return None
         if not isinstance(node, MappingNode):
-            self.report(node, f"{what} must be a mapping (key: value)",
-                        f"write it as {example}" if example else "check the indentation or the value")
+            self.report(
+                node,
+                f"{what} must be a mapping (key: value)",
+                f"write it as {example}" if example else "check the indentation or the value",
+            )
             return None
         return node
 
-    def sequence(self, node: Node, what: str, hint: str = "write it as '- item' lines or [a, b]"
-                 ) -> list[Node] | None:
+    def sequence(self, node: Node, what: str, hint: str = "write it as '- item' lines or [a, b]") -> list[Node] | None:
         """The items of ``node`` if it is a plain list; else a problem."""
         if not self.plain(node):
             return None
@@ -129,8 +132,9 @@ class YamlReader:
             return None
         return list(node.value)
 
-    def pairs(self, node: MappingNode, what: str, allowed: Sequence[str] = ()
-              ) -> Iterator[tuple[str, ScalarNode, Node]]:
+    def pairs(
+        self, node: MappingNode, what: str, allowed: Sequence[str] = ()
+    ) -> Iterator[tuple[str, ScalarNode, Node]]:
         """A mapping's (key, key node, value node); refuses keys that are no plain name, or twice there.
 
         With ``allowed``, an unknown key is a problem too (with a "did you mean").
@@ -140,8 +144,11 @@ class YamlReader:
             if not self.plain(key_node):
                 continue
             if not isinstance(key_node, ScalarNode):
-                self.report(key_node, f"a key in {what} must be a plain name, not {shown(key_node)}",
-                            f"use one of {', '.join(allowed)}" if allowed else "write one name")
+                self.report(
+                    key_node,
+                    f"a key in {what} must be a plain name, not {shown(key_node)}",
+                    f"use one of {', '.join(allowed)}" if allowed else "write one name",
+                )
                 continue
             if is_null(key_node) or key_node.value == "":
                 self.report(key_node, f"empty key in {what}", "give every entry a name")
@@ -150,8 +157,9 @@ class YamlReader:
             if key is None:  # reported
                 continue
             if key in seen:
-                self.report(key_node, f"'{key}' appears twice in {what} (first at {self.where(seen[key])})",
-                            "keep one of them")
+                self.report(
+                    key_node, f"'{key}' appears twice in {what} (first at {self.where(seen[key])})", "keep one of them"
+                )
                 continue
             seen[key] = key_node
             if allowed and key not in allowed:
@@ -159,8 +167,7 @@ class YamlReader:
                 continue
             yield key, key_node, value_node
 
-    def fields(self, node: Node, what: str, required: Sequence[str], optional: Sequence[str]
-               ) -> dict[str, Node] | None:
+    def fields(self, node: Node, what: str, required: Sequence[str], optional: Sequence[str]) -> dict[str, Node] | None:
         """A mapping of known keys as {key: value node}; unknown and missing keys are problems."""
         mapping = self.mapping(node, what)
         if mapping is None:
@@ -196,8 +203,11 @@ class YamlReader:
             return "true" if node.value.lower() in _TRUE else "false"
         bad = _NOT_TEXT.search(node.value)
         if bad:
-            self.report(node, f"{what} holds the control character U+{ord(bad.group()):04X}",
-                        f"{self.kind}s hold printable text; remove it")
+            self.report(
+                node,
+                f"{what} holds the control character U+{ord(bad.group()):04X}",
+                f"{self.kind}s hold printable text; remove it",
+            )
             return None
         return str(node.value)
 
@@ -213,12 +223,14 @@ class YamlReader:
         try:
             return _CONSTRUCTOR.yaml_constructors[node.tag](_CONSTRUCTOR, node)
         except (ValueError, OverflowError, KeyError, TypeError, IndexError, yaml.YAMLError):
-            self.report(node, f"{what}: {node.value!r} is not a valid {node.tag.replace(TAG, '')}",
-                        "write a plain value")
+            self.report(
+                node, f"{what}: {node.value!r} is not a valid {node.tag.replace(TAG, '')}", "write a plain value"
+            )
             return BAD
 
-    def number(self, node: Node, what: str, lo: float | None = None, hi: float | None = None,
-               positive: bool = False) -> float | None:
+    def number(
+        self, node: Node, what: str, lo: float | None = None, hi: float | None = None, positive: bool = False
+    ) -> float | None:
         """A finite number of at most ``max_magnitude``, > 0 when ``positive``, within [lo, hi]."""
         value = self.value(node, what)
         if value is BAD:
@@ -229,8 +241,11 @@ class YamlReader:
         value = float(value) if abs(value) <= self.max_magnitude else math.inf
         if not math.isfinite(value):
             text = node.value if len(node.value) <= MAX_NUMBER_CHARS else node.value[:MAX_NUMBER_CHARS] + "..."
-            self.report(node, f"{what} = {text} is not a finite number of at most {self.max_magnitude:g}",
-                        "give a real value (metres, kg, radians)")
+            self.report(
+                node,
+                f"{what} = {text} is not a finite number of at most {self.max_magnitude:g}",
+                "give a real value (metres, kg, radians)",
+            )
             return None
         if positive and value <= 0.0:
             self.report(node, f"{what} must be > 0, not {value:g}", "give a positive value")
@@ -241,8 +256,10 @@ class YamlReader:
         return value
 
     def integer(self, node: Node, what: str) -> int | None:
-        return cast("int | None", self._typed(node, what, lambda v: isinstance(v, int) and not isinstance(v, bool),
-                                             "an integer"))
+        return cast(
+            "int | None",
+            self._typed(node, what, lambda v: isinstance(v, int) and not isinstance(v, bool), "an integer"),
+        )
 
     def boolean(self, node: Node, what: str) -> bool | None:
         return cast("bool | None", self._typed(node, what, lambda v: isinstance(v, bool), "true or false"))
@@ -270,8 +287,7 @@ class YamlReader:
             return None
         return text
 
-    def vector(self, node: Node, what: str, n: int | Sequence[int], positive: bool = False
-               ) -> tuple[float, ...] | None:
+    def vector(self, node: Node, what: str, n: int | Sequence[int], positive: bool = False) -> tuple[float, ...] | None:
         """A list of ``n`` (or any count in ``n``) numbers."""
         counts = (n,) if isinstance(n, int) else tuple(n)
         items = self.sequence(node, what)
@@ -279,8 +295,9 @@ class YamlReader:
             return None
         if len(items) not in counts:
             want = " or ".join(str(c) for c in counts)
-            self.report(node, f"{what} must have {want} numbers, not {len(items)}",
-                        f"write [{', '.join(['0'] * counts[0])}]")
+            self.report(
+                node, f"{what} must have {want} numbers, not {len(items)}", f"write [{', '.join(['0'] * counts[0])}]"
+            )
             return None
         values = [self.number(item, f"{what}[{i}]", positive=positive) for i, item in enumerate(items)]
         if any(v is None for v in values):

@@ -12,8 +12,7 @@ import time
 import numpy as np
 
 from capermoma_bt.mapping import OccupancyGrid, TargetMapper, grid_frontiers, next_best_view
-from capermoma_bt.perception import (ColorDetector, EntropyHeadPolicy, OracleDetector, TargetTracker,
-                                     detection_point)
+from capermoma_bt.perception import ColorDetector, EntropyHeadPolicy, OracleDetector, TargetTracker, detection_point
 from capermoma_bt.perception.synthetic import Box, Sphere, SyntheticScene, look_at, render_frame, render_scan
 from capermoma_bt.robot.interface import Pose2D
 
@@ -33,11 +32,16 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=30)
     args = ap.parse_args()
     scene = SyntheticScene(
-        spheres=[Sphere((2.0, 0.0, 0.80), 0.04, (0.85, 0.1, 0.1), 5, "apple"),
-                 Sphere((2.0, 0.3, 0.82), 0.05, (0.9, 0.75, 0.1), 6, "mustard_bottle")],
-        boxes=[Box((1.7, -0.4, 0.0), (2.3, 0.6, 0.76), (0.5, 0.35, 0.2), 3, "table"),
-               Box((-1.0, 1.5, 0.0), (0.0, 2.5, 0.5), (0.3, 0.5, 0.3), 4, "sofa")],
-        room=((-4, -3, 0), (6, 4, 2.5)))
+        spheres=[
+            Sphere((2.0, 0.0, 0.80), 0.04, (0.85, 0.1, 0.1), 5, "apple"),
+            Sphere((2.0, 0.3, 0.82), 0.05, (0.9, 0.75, 0.1), 6, "mustard_bottle"),
+        ],
+        boxes=[
+            Box((1.7, -0.4, 0.0), (2.3, 0.6, 0.76), (0.5, 0.35, 0.2), 3, "table"),
+            Box((-1.0, 1.5, 0.0), (0.0, 2.5, 0.5), (0.3, 0.5, 0.3), 4, "sofa"),
+        ],
+        room=((-4, -3, 0), (6, 4, 2.5)),
+    )
     frame = render_frame(scene, look_at((0.5, 0.0, 1.1), (2.0, 0.0, 0.8)))
     T_laser = np.eye(4)
     T_laser[:3, 3] = (0.5, 0.0, 0.2)

@@ -35,11 +35,14 @@ def main() -> int:
     synth = []
     for seed in range(3):
         t = time.perf_counter()
-        grasps = synthesize_grasps(pts, nrm, table, rng=np.random.default_rng(seed),
-                                   approach_constraints=[AboveSurface(TABLE_Z)])
+        grasps = synthesize_grasps(
+            pts, nrm, table, rng=np.random.default_rng(seed), approach_constraints=[AboveSurface(TABLE_Z)]
+        )
         synth.append(time.perf_counter() - t)
-    print(f"grasp synthesis (apple, {len(pts)} object + {len(table)} scene points, 200 samples): "
-          f"median {statistics.median(synth) * 1e3:.0f} ms over {len(synth)}")
+    print(
+        f"grasp synthesis (apple, {len(pts)} object + {len(table)} scene points, 200 samples): "
+        f"median {statistics.median(synth) * 1e3:.0f} ms over {len(synth)}"
+    )
     blocked = room_grid()
     rng = np.random.default_rng(0)
     times, proposals = [], []
@@ -50,9 +53,11 @@ def main() -> int:
         times.append(time.perf_counter() - t)
         proposals.append(res.stats["proposals"])
     ms = np.array(times) * 1e3
-    print(f"placement ({len(grasps)} grasps + flipped twins, grid {blocked.shape}, "
-          f"~{int(np.median(proposals))} proposals): median {np.median(ms):.1f} ms, p90 {np.percentile(ms, 90):.1f} ms, "
-          f"max {ms.max():.1f} ms over {args.repeats}")
+    print(
+        f"placement ({len(grasps)} grasps + flipped twins, grid {blocked.shape}, "
+        f"~{int(np.median(proposals))} proposals): median {np.median(ms):.1f} ms, p90 {np.percentile(ms, 90):.1f} ms, "
+        f"max {ms.max():.1f} ms over {args.repeats}"
+    )
     return 0
 
 

@@ -28,16 +28,16 @@ def _room_grid(rng: np.random.Generator, size_m: float = 20.0, res: float = 0.05
     n = int(round(size_m / res))
     occ = np.zeros((n, n), dtype=bool)
     occ[:3, :] = occ[-3:, :] = occ[:, :3] = occ[:, -3:] = True
-    occ[:, n // 3 - 2:n // 3 + 2] = True
-    occ[int(0.7 * n):int(0.7 * n) + 24, n // 3 - 2:n // 3 + 2] = False    # door 1.2 m
-    occ[n // 2 - 2:n // 2 + 2, n // 3:] = True
-    occ[n // 2 - 2:n // 2 + 2, int(0.8 * n):int(0.8 * n) + 24] = False   # door
+    occ[:, n // 3 - 2 : n // 3 + 2] = True
+    occ[int(0.7 * n) : int(0.7 * n) + 24, n // 3 - 2 : n // 3 + 2] = False  # door 1.2 m
+    occ[n // 2 - 2 : n // 2 + 2, n // 3 :] = True
+    occ[n // 2 - 2 : n // 2 + 2, int(0.8 * n) : int(0.8 * n) + 24] = False  # door
     for _ in range(25):
         w, h = rng.integers(8, 30, size=2)
         x, y = rng.integers(5, n - 35, size=2)
-        occ[y:y + h, x:x + w] = True
+        occ[y : y + h, x : x + w] = True
     r = int(round((hsrb_model.NAV_ROBOT_RADIUS + hsrb_model.NAV_INFLATION) / res))
-    yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
+    yy, xx = np.mgrid[-r : r + 1, -r : r + 1]
     return ndimage.binary_dilation(occ, structure=(xx**2 + yy**2) <= r**2)
 
 
@@ -50,8 +50,10 @@ def _free_point(rng: np.random.Generator, blocked: np.ndarray, res: float) -> tu
 
 def _row(name: str, times: list[float], ok: int, total: int, note: str = "") -> str:
     t = np.array(times) * 1000.0
-    return (f"| {name:<28} | {np.median(t):9.2f} | {np.percentile(t, 90):9.2f} | {t.max():9.2f} | "
-            f"{ok:>4}/{total:<4} | {note}")
+    return (
+        f"| {name:<28} | {np.median(t):9.2f} | {np.percentile(t, 90):9.2f} | {t.max():9.2f} | "
+        f"{ok:>4}/{total:<4} | {note}"
+    )
 
 
 def main() -> int:
@@ -76,8 +78,15 @@ def main() -> int:
             lengths.append(result.path.length())
         elif result.failure.value != "no_path":
             raise AssertionError(result.failure)
-    rows.append(_row("plan_path 20x20 m, 0.05 m", times, ok, args.repeats,
-                     f"median length {np.median(lengths):.1f} m (unreachable pairs count as fails)"))
+    rows.append(
+        _row(
+            "plan_path 20x20 m, 0.05 m",
+            times,
+            ok,
+            args.repeats,
+            f"median length {np.median(lengths):.1f} m (unreachable pairs count as fails)",
+        )
+    )
 
     # ---- solve_head
     times, ok = [], 0
@@ -100,16 +109,26 @@ def main() -> int:
         for i in range(args.repeats * 4):
             q = {n: float(rng.uniform(*hsrb_model.joint_limits(n))) for n in hsrb_model.ARM_JOINTS}
             if use_base:
-                q.update(odom_x_joint=rng.uniform(-0.5, 0.5), odom_y_joint=rng.uniform(-0.5, 0.5),
-                         odom_t_joint=rng.uniform(-1, 1))
+                q.update(
+                    odom_x_joint=rng.uniform(-0.5, 0.5),
+                    odom_y_joint=rng.uniform(-0.5, 0.5),
+                    odom_t_joint=rng.uniform(-1, 1),
+                )
             target = kin.fk(q, "hand_palm_link")
             t0 = time.perf_counter()
             r = solve_ik(kin, target, q0=q0, use_base=use_base, seed=i)
             times.append(time.perf_counter() - t0)
             ok += r.success
             iters.append(r.iterations)
-        rows.append(_row(f"solve_ik {'whole body' if use_base else 'arm only'}", times, ok, args.repeats * 4,
-                         f"median {np.median(iters):.0f} iterations"))
+        rows.append(
+            _row(
+                f"solve_ik {'whole body' if use_base else 'arm only'}",
+                times,
+                ok,
+                args.repeats * 4,
+                f"median {np.median(iters):.0f} iterations",
+            )
+        )
 
     # ---- plan_joint_path around a box (synthetic validity: palm, wrist, arm-roll origins)
     lo, hi = np.array([0.5, -0.2, 0.5]), np.array([0.8, 0.3, 0.62])
@@ -118,8 +137,7 @@ def main() -> int:
 
     def is_valid(q) -> bool:
         checks[0] += 1
-        return not any(bool(np.all(p[:3, 3] > lo) and np.all(p[:3, 3] < hi))
-                       for p in kin.fk_frames(q, frames).values())
+        return not any(bool(np.all(p[:3, 3] > lo) and np.all(p[:3, 3] < hi)) for p in kin.fk_frames(q, frames).values())
 
     start = {"arm_lift_joint": 0.05, "arm_flex_joint": -1.57, "wrist_flex_joint": 0.0}
     goal = {"arm_lift_joint": 0.45, "arm_flex_joint": -1.57, "wrist_flex_joint": 0.0}
@@ -130,8 +148,15 @@ def main() -> int:
         path = plan_joint_path(kin, start, goal, list(hsrb_model.ARM_JOINTS), is_valid, seed=i)
         times.append(time.perf_counter() - t0)
         ok += path is not None
-    rows.append(_row("plan_joint_path 5-DOF, box", times, ok, max(args.repeats // 2, 1),
-                     f"~{checks[0]} validity checks in the last run"))
+    rows.append(
+        _row(
+            "plan_joint_path 5-DOF, box",
+            times,
+            ok,
+            max(args.repeats // 2, 1),
+            f"~{checks[0]} validity checks in the last run",
+        )
+    )
 
     print("| algorithm                    | median ms |    p90 ms |    max ms |  ok/total | note")
     print("|------------------------------|-----------|-----------|-----------|-----------|-----")

@@ -42,8 +42,15 @@ def bench(world: str, size: tuple[int, int], sim_seconds: float, tick: float = 0
             parts["laser"] += t3 - t2
         cpu = time.process_time() - t_start
     per_tick = {k: v / ticks * 1000.0 for k, v in parts.items()}
-    return {"world": world, "width": size[0], "height": size[1], "sim_s": sim_seconds, "cpu_s": cpu,
-            "rtf": sim_seconds / cpu, "ms_per_tick": per_tick}
+    return {
+        "world": world,
+        "width": size[0],
+        "height": size[1],
+        "sim_s": sim_seconds,
+        "cpu_s": cpu,
+        "rtf": sim_seconds / cpu,
+        "ms_per_tick": per_tick,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -57,12 +64,16 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(rows, indent=2))
         return 0
     print(f"world {args.world}, tick 10 Hz (camera + laser every tick), physics 240 Hz, {args.seconds:g} sim s each")
-    print(f"{'camera':>9} | {'RTF (sim s / CPU s)':>20} | {'physics ms/tick':>15} | {'camera ms/tick':>14} | "
-          f"{'laser ms/tick':>13}")
+    print(
+        f"{'camera':>9} | {'RTF (sim s / CPU s)':>20} | {'physics ms/tick':>15} | {'camera ms/tick':>14} | "
+        f"{'laser ms/tick':>13}"
+    )
     for r in rows:
         m = r["ms_per_tick"]
-        print(f"{r['width']:>4}x{r['height']:<4} | {r['rtf']:>20.1f} | {m['physics']:>15.2f} | {m['camera']:>14.2f} | "
-              f"{m['laser']:>13.2f}")
+        print(
+            f"{r['width']:>4}x{r['height']:<4} | {r['rtf']:>20.1f} | {m['physics']:>15.2f} | {m['camera']:>14.2f} | "
+            f"{m['laser']:>13.2f}"
+        )
     return 0
 
 

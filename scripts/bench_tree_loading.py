@@ -18,8 +18,10 @@ from pathlib import Path
 
 def _xml(n: int) -> str:
     body = "".join(f'      <Log name="log{i}" message="step {i} of the long patrol"/>\n' for i in range(n))
-    return (f'<root BTCPP_format="4" main_tree_to_execute="Main">\n  <BehaviorTree ID="Main">\n    <Sequence>\n'
-            f"{body}    </Sequence>\n  </BehaviorTree>\n</root>\n")
+    return (
+        f'<root BTCPP_format="4" main_tree_to_execute="Main">\n  <BehaviorTree ID="Main">\n    <Sequence>\n'
+        f"{body}    </Sequence>\n  </BehaviorTree>\n</root>\n"
+    )
 
 
 def _yaml(n: int) -> str:
@@ -54,8 +56,11 @@ def main() -> None:
             validate(doc, catalog, [])
             t2 = time.perf_counter()
             best_load, best_validate = min(best_load, t1 - t0), min(best_validate, t2 - t1)
-        print(f"{name:13s} {mb:6.2f} MB  load {best_load:6.2f} s ({best_load / mb:.2f} s/MB)  "
-              f"validate {best_validate:5.2f} s ({best_validate / mb:.2f} s/MB)", flush=True)
+        print(
+            f"{name:13s} {mb:6.2f} MB  load {best_load:6.2f} s ({best_load / mb:.2f} s/MB)  "
+            f"validate {best_validate:5.2f} s ({best_validate / mb:.2f} s/MB)",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -65,8 +65,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"... {i + 1} mutants, {time.perf_counter() - t_run:.0f} s", flush=True)
     worlds.close()
     findings = sum(v for k, v in counts.items() if k.startswith("finding"))
-    print(f"\n{args.mutants} mutants (seed {args.seed}) in {time.perf_counter() - t_run:.0f} s; "
-          f"slowest case {slowest[0]:.2f} s ({slowest[1]})")
+    print(
+        f"\n{args.mutants} mutants (seed {args.seed}) in {time.perf_counter() - t_run:.0f} s; "
+        f"slowest case {slowest[0]:.2f} s ({slowest[1]})"
+    )
     for key in sorted(counts):
         print(f"  {key}: {counts[key]}")
     for kind in ("traceback", "message", "accepted", "hang"):

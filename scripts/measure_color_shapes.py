@@ -54,8 +54,10 @@ def measure(world: str, obj: str) -> None:
                     fill = pixels / (math.pi * (radius + 0.5) ** 2)
                     circ = 4 * math.pi * area / cv2.arcLength(c, True) ** 2
                     sol = area / cv2.contourArea(cv2.convexHull(c))
-                    print(f"{obj:12s} {dist:.1f} m  dir {ang:.0f} rad  {pixels:4d} px  fill {fill:.2f}  "
-                          f"circularity {circ:.2f}  solidity {sol:.2f}")
+                    print(
+                        f"{obj:12s} {dist:.1f} m  dir {ang:.0f} rad  {pixels:4d} px  fill {fill:.2f}  "
+                        f"circularity {circ:.2f}  solidity {sol:.2f}"
+                    )
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Drive the simulated HSR through a short script (base, head, arm, gripper); headless unless --gui.
 
-    .venv/bin/python scripts/scripted_drive.py [--world scenario1] [--gui]
+.venv/bin/python scripts/scripted_drive.py [--world scenario1] [--gui]
 """
 
 from __future__ import annotations
@@ -23,11 +23,15 @@ def main(argv: list[str] | None = None) -> int:
         with open_session(args.world, seed=0, gui=args.gui) as sim:
             for row in run_scripted_drive(sim):
                 extra = {k: v for k, v in row.items() if k not in ("step", "sim_s", "ok")}
-                print(f"{row['step']:15s} {row['sim_s']:6.2f} sim s  {'ok' if row['ok'] else 'TIMED OUT'}  "
-                      f"{extra if extra else ''}")
+                print(
+                    f"{row['step']:15s} {row['sim_s']:6.2f} sim s  {'ok' if row['ok'] else 'TIMED OUT'}  "
+                    f"{extra if extra else ''}"
+                )
             b = sim.robot.base_pose()
-            print(f"end: base at ({b.x:.3f}, {b.y:.3f}, {b.theta:.3f}), sim time {sim.now():.2f} s, "
-                  f"base contact: {sim.robot.base_in_contact()}")
+            print(
+                f"end: base at ({b.x:.3f}, {b.y:.3f}, {b.theta:.3f}), sim time {sim.now():.2f} s, "
+                f"base contact: {sim.robot.base_in_contact()}"
+            )
     except UserError as err:
         print(f"scripted_drive: error: {err}", file=sys.stderr)
         return 2

@@ -39,24 +39,44 @@ def recorded_failures(tick_log: str | None, width: int = 110) -> list[str]:
 
 
 def run_one(tree: str, world: str, pose: int, seed: int, max_sim_time: float, out_dir: Path) -> dict:
-    trial = run_trial(tree, world, pose=pose, seed=seed, out_dir=out_dir, max_sim_time=max_sim_time,
-                      write_csv=False, oracle_bound=False)
+    trial = run_trial(
+        tree,
+        world,
+        pose=pose,
+        seed=seed,
+        out_dir=out_dir,
+        max_sim_time=max_sim_time,
+        write_csv=False,
+        oracle_bound=False,
+    )
     m = trial.metrics
-    return {"world": world, "pose": pose, "seed": seed, "outcome": trial.outcome, "reason": trial.failure_reason,
-            "lifted": bool(m.get("grasped")), "placed": m.get("placed"), "place_failure": m.get("place_failure", ""),
-            "sim_s": round(trial.total.sim_s, 1), "compute_s": round(trial.total.compute_s, 1),
-            "wall_s": round(trial.wall_s, 1),
-            "sim_stage": {k: round(trial.stage(k).sim_s, 1) for k in STAGES},
-            "failures": recorded_failures(trial.artefacts.get("tick_log")),
-            "base_contacts": m.get("base_contacts")}
+    return {
+        "world": world,
+        "pose": pose,
+        "seed": seed,
+        "outcome": trial.outcome,
+        "reason": trial.failure_reason,
+        "lifted": bool(m.get("grasped")),
+        "placed": m.get("placed"),
+        "place_failure": m.get("place_failure", ""),
+        "sim_s": round(trial.total.sim_s, 1),
+        "compute_s": round(trial.total.compute_s, 1),
+        "wall_s": round(trial.wall_s, 1),
+        "sim_stage": {k: round(trial.stage(k).sim_s, 1) for k in STAGES},
+        "failures": recorded_failures(trial.artefacts.get("tick_log")),
+        "base_contacts": m.get("base_contacts"),
+    }
 
 
 def row_markdown(r: dict) -> str:
     yes = {True: "yes", False: "**no**", None: "-"}
     st = r["sim_stage"]
     fails = "; ".join(r["failures"]) or "-"
-    return (f"| {r['world']} | {r['pose']} | {yes[r['lifted']]} | {yes[r['placed']]} | {r['sim_s']} | "
-            + " | ".join(str(st[k]) for k in STAGES) + f" | {r['compute_s']} | {r['wall_s']} | {fails} |")
+    return (
+        f"| {r['world']} | {r['pose']} | {yes[r['lifted']]} | {yes[r['placed']]} | {r['sim_s']} | "
+        + " | ".join(str(st[k]) for k in STAGES)
+        + f" | {r['compute_s']} | {r['wall_s']} | {fails} |"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -70,8 +90,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", help="append the results to this JSON-lines file")
     args = ap.parse_args(argv)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="try_grasp_"))
-    print("| world | pose | lifted | placed | total sim s | " + " | ".join(STAGES) + " | compute s | wall s | "
-          "failures recorded |")
+    print(
+        "| world | pose | lifted | placed | total sim s | " + " | ".join(STAGES) + " | compute s | wall s | "
+        "failures recorded |"
+    )
     print("|" + "---|" * (len(STAGES) + 8))
     rows = []
     for world in args.world:

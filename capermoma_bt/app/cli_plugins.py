@@ -31,12 +31,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sub = parser.add_subparsers(dest="plugins_command", metavar="ACTION")
     lister = sub.add_parser("list", help="list installed plugins with distribution, version and ports")
     lister.add_argument("--json", action="store_true", help="machine-readable output")
-    lister.add_argument("--group", default=SKILLS_GROUP,
-                        help=f"default: every node type plugins provide (groups {SKILLS_GROUP} and {NODES_GROUP}: "
-                             f"skills, controls, decorators); also {HOOKS_GROUP}, {ENUMS_GROUP}, "
-                             f"{DETECTORS_GROUP}, {GRASP_SCORERS_GROUP}")
-    lister.add_argument("--builtin", action="store_true",
-                        help="with the node types: also list the framework's own (BehaviorTree.CPP's built-in set)")
+    lister.add_argument(
+        "--group",
+        default=SKILLS_GROUP,
+        help=f"default: every node type plugins provide (groups {SKILLS_GROUP} and {NODES_GROUP}: "
+        f"skills, controls, decorators); also {HOOKS_GROUP}, {ENUMS_GROUP}, "
+        f"{DETECTORS_GROUP}, {GRASP_SCORERS_GROUP}",
+    )
+    lister.add_argument(
+        "--builtin",
+        action="store_true",
+        help="with the node types: also list the framework's own (BehaviorTree.CPP's built-in set)",
+    )
     lister.set_defaults(func=cmd_list)
     parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
 
@@ -74,8 +80,10 @@ def cmd_list(args: argparse.Namespace) -> int:
         if args.group == SKILLS_GROUP:
             rows = _skill_rows(args.builtin)
         else:
-            rows = [{"name": e.name, "distribution": e.distribution, "version": e.version, "object": e.value}
-                    for e in load_group(args.group).values()]
+            rows = [
+                {"name": e.name, "distribution": e.distribution, "version": e.version, "object": e.value}
+                for e in load_group(args.group).values()
+            ]
     print_plugin_warnings(caught)
     if args.json:
         try:
@@ -94,9 +102,12 @@ def cmd_list(args: argparse.Namespace) -> int:
         for row in rows:
             ports = "\n".join(
                 f"{'→' if p['direction'] == 'output' else '↔' if p['direction'] == 'inout' else '←'} "
-                f"{p['name']}: {p['type']}" + (f" = {p['default']}" if p["default"] is not None else "")
+                f"{p['name']}: {p['type']}"
+                + (f" = {p['default']}" if p["default"] is not None else "")
                 + (" (required)" if p["required"] else "")
-                for p in row["ports"] if p["name"] != "budget_s")
+                for p in row["ports"]
+                if p["name"] != "budget_s"
+            )
             table.add_row(row["id"], row["kind"], row["distribution"], row["version"], ports, row["description"])
     else:
         table = rich_table.Table(title=args.group)

@@ -21,11 +21,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("reachability", help="build or inspect the arm's reachability map")
     sub = parser.add_subparsers(dest="reachability_command", metavar="SUBCOMMAND")
     build = sub.add_parser("build", help="sample the arm with pinocchio and save the (inverse) reachability map")
-    build.add_argument("--samples", type=cli_args.number(minimum=1, maximum=10**9, integer=True), default=None,
-                       help="joint-space samples (default 1500000)")
+    build.add_argument(
+        "--samples",
+        type=cli_args.number(minimum=1, maximum=10**9, integer=True),
+        default=None,
+        help="joint-space samples (default 1500000)",
+    )
     build.add_argument("--seed", type=cli_args.seed, default=0, help="random seed (default 0)")
-    build.add_argument("--out", type=Path, default=None,
-                       help="output .npz (default: the cache, ~/.cache/capermoma_bt/hsrb_reachability_<hash>.npz)")
+    build.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output .npz (default: the cache, ~/.cache/capermoma_bt/hsrb_reachability_<hash>.npz)",
+    )
     build.set_defaults(func=_build)
     info = sub.add_parser("info", help="print a map's size and build information")
     info.add_argument("path", type=Path, nargs="?", default=None, help="map .npz (default: the default map)")

@@ -58,14 +58,26 @@ MAX_TICK_RATE = 1000.0
 
 
 def _add_view_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--viz", choices=VIEWS, default=None,
-                        help="terminal view: live (redraw the tree every tick), changes (one line per "
-                             "status change), none; default: live on a terminal, changes otherwise")
-    parser.add_argument("--watch", metavar="K,...", default="",
-                        help="blackboard keys to show (root keys by name, scoped ones as /Path/key)")
-    parser.add_argument("--speed", type=cli_args.number(minimum=0.0), default=None, metavar="X",
-                        help="sim time runs X times faster than wall time (0: as fast as possible; "
-                             "default 1 with --viz live, else 0)")
+    parser.add_argument(
+        "--viz",
+        choices=VIEWS,
+        default=None,
+        help="terminal view: live (redraw the tree every tick), changes (one line per "
+        "status change), none; default: live on a terminal, changes otherwise",
+    )
+    parser.add_argument(
+        "--watch",
+        metavar="K,...",
+        default="",
+        help="blackboard keys to show (root keys by name, scoped ones as /Path/key)",
+    )
+    parser.add_argument(
+        "--speed",
+        type=cli_args.number(minimum=0.0),
+        default=None,
+        metavar="X",
+        help="sim time runs X times faster than wall time (0: as fast as possible; default 1 with --viz live, else 0)",
+    )
 
 
 def _add_run_args(parser: argparse.ArgumentParser) -> None:
@@ -73,52 +85,104 @@ def _add_run_args(parser: argparse.ArgumentParser) -> None:
     _add_view_args(parser)
     parser.add_argument("--log", metavar="PATH", help="tick log to write (default: OUT/<tree>-seed<S>-<time>.jsonl)")
     parser.add_argument("--out", metavar="DIR", default="runs", help="folder for the run's files (default runs/)")
-    parser.add_argument("--seed", type=cli_args.seed, default=0,
-                        help=f"random seed of the run, 0..{cli_args.MAX_SEED} (default 0)")
-    parser.add_argument("--max-sim-time", type=cli_args.number(above=0.0, maximum=MAX_SIM_TIME), default=None,
-                        metavar="S",
-                        help="sim-time budget in seconds; then the tree is halted (default: with --world "
-                             f"{DEFAULT_MAX_SIM_TIME:g}, as in a campaign; else {STANDIN_MAX_SIM_TIME:g})")
-    parser.add_argument("--tick-rate", type=cli_args.number(above=0.0, maximum=MAX_TICK_RATE), default=None,
-                        metavar="HZ", help=f"ticks per second of sim time (default {DEFAULT_TICK_RATE_HZ:g})")
-    parser.add_argument("--world", metavar="W", help="run in the PyBullet simulator in world W "
-                                                     "(default: the stand-in robot, no simulator)")
+    parser.add_argument(
+        "--seed", type=cli_args.seed, default=0, help=f"random seed of the run, 0..{cli_args.MAX_SEED} (default 0)"
+    )
+    parser.add_argument(
+        "--max-sim-time",
+        type=cli_args.number(above=0.0, maximum=MAX_SIM_TIME),
+        default=None,
+        metavar="S",
+        help="sim-time budget in seconds; then the tree is halted (default: with --world "
+        f"{DEFAULT_MAX_SIM_TIME:g}, as in a campaign; else {STANDIN_MAX_SIM_TIME:g})",
+    )
+    parser.add_argument(
+        "--tick-rate",
+        type=cli_args.number(above=0.0, maximum=MAX_TICK_RATE),
+        default=None,
+        metavar="HZ",
+        help=f"ticks per second of sim time (default {DEFAULT_TICK_RATE_HZ:g})",
+    )
+    parser.add_argument(
+        "--world",
+        metavar="W",
+        help="run in the PyBullet simulator in world W (default: the stand-in robot, no simulator)",
+    )
     parser.add_argument("--gui", action="store_true", help="with --world: open PyBullet's window")
-    parser.add_argument("--pose", type=cli_args.number(minimum=0, integer=True), default=0, metavar="K",
-                        help="with --world: the target's pose, counted from 0 (default 0; the thesis' pose K+1)")
-    parser.add_argument("--object", metavar="NAME", default=None,
-                        help="with --world: the target object (default: the world's; e.g. mustard_bottle)")
-    parser.add_argument("--detector", metavar="NAME", default=None,
-                        help=f"with --world: the detector plugin (default {DEFAULT_DETECTOR}; also learned, color; see capermoma plugins list)")
-    parser.add_argument("--detector-params", metavar="JSON", default=None,
-                        help='with --world: the detector\'s parameters as a JSON object (e.g. \'{"miss_rate": 0.2}\')')
-    parser.add_argument("--camera", metavar="WxH", default=None,
-                        help=f"with --world: the head camera's resolution (default "
-                             f"{DEFAULT_CAMERA_SIZE[0]}x{DEFAULT_CAMERA_SIZE[1]})")
-    parser.add_argument("--faults", metavar="SPEC", default=None,
-                        help="with --world: faults to inject, e.g. 'detector_miss:p=0.3,depth_noise:scale=3' "
-                             "(NAME[:KEY=VALUE...], comma-separated; see docs/faults.md)")
-    parser.add_argument("--main-tree", metavar="NAME", default=None,
-                        help="the BehaviorTree to execute (default: the file's main_tree_to_execute, or its only tree)")
-    parser.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="set_entries",
-                        help="set root blackboard entry KEY before the first tick (repeatable); the ports that "
-                             "read {KEY} convert VALUE to their types, checked before anything ticks")
+    parser.add_argument(
+        "--pose",
+        type=cli_args.number(minimum=0, integer=True),
+        default=0,
+        metavar="K",
+        help="with --world: the target's pose, counted from 0 (default 0; the thesis' pose K+1)",
+    )
+    parser.add_argument(
+        "--object",
+        metavar="NAME",
+        default=None,
+        help="with --world: the target object (default: the world's; e.g. mustard_bottle)",
+    )
+    parser.add_argument(
+        "--detector",
+        metavar="NAME",
+        default=None,
+        help=f"with --world: the detector plugin (default {DEFAULT_DETECTOR}; also learned, color; see capermoma plugins list)",
+    )
+    parser.add_argument(
+        "--detector-params",
+        metavar="JSON",
+        default=None,
+        help="with --world: the detector's parameters as a JSON object (e.g. '{\"miss_rate\": 0.2}')",
+    )
+    parser.add_argument(
+        "--camera",
+        metavar="WxH",
+        default=None,
+        help=f"with --world: the head camera's resolution (default {DEFAULT_CAMERA_SIZE[0]}x{DEFAULT_CAMERA_SIZE[1]})",
+    )
+    parser.add_argument(
+        "--faults",
+        metavar="SPEC",
+        default=None,
+        help="with --world: faults to inject, e.g. 'detector_miss:p=0.3,depth_noise:scale=3' "
+        "(NAME[:KEY=VALUE...], comma-separated; see docs/faults.md)",
+    )
+    parser.add_argument(
+        "--main-tree",
+        metavar="NAME",
+        default=None,
+        help="the BehaviorTree to execute (default: the file's main_tree_to_execute, or its only tree)",
+    )
+    parser.add_argument(
+        "--set",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        dest="set_entries",
+        help="set root blackboard entry KEY before the first tick (repeatable); the ports that "
+        "read {KEY} convert VALUE to their types, checked before anything ticks",
+    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    run = subparsers.add_parser("run", help="run a tree file (XML or YAML)",
-                                description="Validate and run a tree; exit 0 success, 1 task failed, 2 bad input.")
+    run = subparsers.add_parser(
+        "run",
+        help="run a tree file (XML or YAML)",
+        description="Validate and run a tree; exit 0 success, 1 task failed, 2 bad input.",
+    )
     run.add_argument("tree", metavar="TREE", help="tree file (.xml BehaviorTree.CPP v4, or .yaml)")
     _add_run_args(run)
     run.set_defaults(func=cmd_run)
 
-    demo = subparsers.add_parser("demo", help="run one trial of the whole pipeline in scenario 2 with the live view",
-                                 description="Run trees/capermoma.xml on the simulated HSR in scenario 2 (pose 0) "
-                                             "and say where the outputs are; --standin runs the framework's "
-                                             "demonstration tree on the kinematic stand-in robot instead.")
+    demo = subparsers.add_parser(
+        "demo",
+        help="run one trial of the whole pipeline in scenario 2 with the live view",
+        description="Run trees/capermoma.xml on the simulated HSR in scenario 2 (pose 0) "
+        "and say where the outputs are; --standin runs the framework's "
+        "demonstration tree on the kinematic stand-in robot instead.",
+    )
     _add_run_args(demo)
-    demo.add_argument("--standin", action="store_true",
-                      help="run trees/demo.xml on the stand-in robot (no simulator)")
+    demo.add_argument("--standin", action="store_true", help="run trees/demo.xml on the stand-in robot (no simulator)")
     demo.set_defaults(func=cmd_demo, tree=None)
 
     rep = subparsers.add_parser("replay", help="play a tick log again in the terminal view")
@@ -162,12 +226,18 @@ def check_outputs(args: argparse.Namespace) -> None:
     cli_args.check_out_dir(args.out, "--out")
     if args.log is not None:
         if args.world is not None:
-            raise UserError("--log is for runs on the stand-in robot; with --world the trial writes its tick log "
-                            "into --out (OUT/run.ticklog.jsonl): drop --log")
+            raise UserError(
+                "--log is for runs on the stand-in robot; with --world the trial writes its tick log "
+                "into --out (OUT/run.ticklog.jsonl): drop --log"
+            )
         cli_args.check_out_file(args.log, "--log")
     if args.world is None:
-        for flag, value in (("--gui", args.gui or None), ("--object", args.object), ("--pose", args.pose or None),
-                            ("--faults", getattr(args, "faults", None))):
+        for flag, value in (
+            ("--gui", args.gui or None),
+            ("--object", args.object),
+            ("--pose", args.pose or None),
+            ("--faults", getattr(args, "faults", None)),
+        ):
             if value is not None:
                 raise UserError(f"{flag} needs --world (the stand-in robot has no scene); add --world W or drop {flag}")
 
@@ -191,11 +261,20 @@ def run_file(args: argparse.Namespace, tree: Path, *, live_speed: float = 1.0) -
     context, sim = make_context(args)
     log_path = _log_path(args, tree)
     try:
-        result = runner.run_tree(doc, context, sim, plugins=plugins,
-                          tick_rate_hz=args.tick_rate if args.tick_rate is not None else DEFAULT_TICK_RATE_HZ,
-                          max_sim_time=args.max_sim_time if args.max_sim_time is not None else STANDIN_MAX_SIM_TIME,
-                          viz=viz, log_path=log_path, watch=_watch(args),
-                          seed=args.seed, speed=speed, external=external or None)
+        result = runner.run_tree(
+            doc,
+            context,
+            sim,
+            plugins=plugins,
+            tick_rate_hz=args.tick_rate if args.tick_rate is not None else DEFAULT_TICK_RATE_HZ,
+            max_sim_time=args.max_sim_time if args.max_sim_time is not None else STANDIN_MAX_SIM_TIME,
+            viz=viz,
+            log_path=log_path,
+            watch=_watch(args),
+            seed=args.seed,
+            speed=speed,
+            external=external or None,
+        )
     finally:
         close = getattr(sim, "close", None)
         if callable(close):
@@ -208,9 +287,11 @@ def check_detector(name: str) -> None:
     """Refuse a ``--detector`` that no installed plugin provides (by entry-point name; nothing is imported)."""
     installed = {ep.name for ep in metadata.entry_points(group=DETECTORS_GROUP)}
     if name not in installed:
-        raise UserError(f"--detector {name!r}: no installed detector plugin has that name; "
-                        f"{did_you_mean(name, installed, listing='installed:')} (see 'capermoma plugins list "
-                        f"--group {DETECTORS_GROUP}')")
+        raise UserError(
+            f"--detector {name!r}: no installed detector plugin has that name; "
+            f"{did_you_mean(name, installed, listing='installed:')} (see 'capermoma plugins list "
+            f"--group {DETECTORS_GROUP}')"
+        )
 
 
 def trial_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -228,8 +309,10 @@ def trial_options(args: argparse.Namespace) -> dict[str, Any]:
         try:
             params = json.loads(args.detector_params)
         except json.JSONDecodeError as err:
-            raise UserError(f"--detector-params: not JSON ({err.msg} at column {err.colno}); "
-                            "give an object such as '{\"miss_rate\": 0.2}'") from None
+            raise UserError(
+                f"--detector-params: not JSON ({err.msg} at column {err.colno}); "
+                "give an object such as '{\"miss_rate\": 0.2}'"
+            ) from None
         if not isinstance(params, dict):
             raise UserError("--detector-params must be a JSON object such as '{\"miss_rate\": 0.2}'")
         options["detector_params"] = params
@@ -261,16 +344,26 @@ def run_world_trial(args: argparse.Namespace, tree: Path, *, live_speed: float =
     """
     object_label = args.object
     trial_id = f"{Path(str(args.world)).stem}-pose{args.pose}-{object_label or 'target'}-full-s{args.seed}"
-    spec = TrialSpec(campaign="run", trial_id=trial_id, tree=str(tree), world=args.world, pose=args.pose,
-                     object_label=object_label, seed=args.seed, options=trial_options(args))
+    spec = TrialSpec(
+        campaign="run",
+        trial_id=trial_id,
+        tree=str(tree),
+        world=args.world,
+        pose=args.pose,
+        object_label=object_label,
+        seed=args.seed,
+        options=trial_options(args),
+    )
     trial.validate_spec(spec)
     viz = _view_kind(args)
     speed = _speed(args, viz, live_speed)
     result = trial.run_spec(spec, args.out, viz=viz, watch=_watch(args), gui=bool(args.gui), speed=speed)
     total = result.total
-    print(f"{result.outcome}{': ' + result.failure_reason if result.failure_reason else ''}  "
-          f"total {total.total_s:.1f} s ({total.sim_s:.1f} s sim + {total.compute_s:.1f} s compute), "
-          f"wall {result.wall_s:.1f} s")
+    print(
+        f"{result.outcome}{': ' + result.failure_reason if result.failure_reason else ''}  "
+        f"total {total.total_s:.1f} s ({total.sim_s:.1f} s sim + {total.compute_s:.1f} s compute), "
+        f"wall {result.wall_s:.1f} s"
+    )
     for stage in ("exploration", "mapping", "placement", "navigation", "grasp", "place"):
         st = result.stages[stage]
         if st.total_s > 0:
@@ -278,8 +371,10 @@ def run_world_trial(args: argparse.Namespace, tree: Path, *, live_speed: float =
     for name, path in sorted(result.artefacts.items()):
         print(f"  {name}: {path}")
     if "placed" in result.metrics:
-        print(f"  placed: {'yes' if result.metrics['placed'] else 'no'}"
-              + (f" ({result.metrics['place_failure']})" if result.metrics.get("place_failure") else ""))
+        print(
+            f"  placed: {'yes' if result.metrics['placed'] else 'no'}"
+            + (f" ({result.metrics['place_failure']})" if result.metrics.get("place_failure") else "")
+        )
     # the task: the grasp (the thesis' criterion) and, for a tree that places, the placing too
     return 0 if result.succeeded and result.metrics.get("placed", True) else 1
 

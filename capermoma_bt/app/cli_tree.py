@@ -31,18 +31,32 @@ def _catalog() -> NodeCatalog:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``capermoma tree`` and its subcommands."""
-    tree = subparsers.add_parser("tree", help="validate, convert, show and export tree files",
-                                 description="Tree files: BehaviorTree.CPP v4 XML or YAML (docs/tree-files.md).")
+    tree = subparsers.add_parser(
+        "tree",
+        help="validate, convert, show and export tree files",
+        description="Tree files: BehaviorTree.CPP v4 XML or YAML (docs/tree-files.md).",
+    )
     sub = tree.add_subparsers(dest="tree_command", metavar="SUBCOMMAND")
     tree.set_defaults(func=lambda args: (tree.print_help(), 2)[1])
 
     p = sub.add_parser("validate", help="check a tree file against the installed nodes (exit 0 sound, 2 not)")
     p.add_argument("file", metavar="FILE", help="a .xml or .yaml tree file")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--external-key", metavar="KEY", action="append", default=[],
-                   help="a root blackboard key the runner sets before the first tick (repeatable)")
-    p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="set_entries",
-                   help="as 'capermoma run --set': an entry set before the first tick, checked against its readers")
+    p.add_argument(
+        "--external-key",
+        metavar="KEY",
+        action="append",
+        default=[],
+        help="a root blackboard key the runner sets before the first tick (repeatable)",
+    )
+    p.add_argument(
+        "--set",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        dest="set_entries",
+        help="as 'capermoma run --set': an entry set before the first tick, checked against its readers",
+    )
     _main_tree_arg(p)
     p.set_defaults(func=_validate)
 
@@ -77,10 +91,13 @@ def external_entries(pairs: list[str]) -> dict[str, str]:
     return out
 
 
-
 def _main_tree_arg(parser: argparse.ArgumentParser, what: str = "the BehaviorTree to execute") -> None:
-    parser.add_argument("--main-tree", metavar="NAME", default=None,
-                        help=f"{what} (default: the file's main_tree_to_execute, or its only tree)")
+    parser.add_argument(
+        "--main-tree",
+        metavar="NAME",
+        default=None,
+        help=f"{what} (default: the file's main_tree_to_execute, or its only tree)",
+    )
 
 
 def _validate(args: argparse.Namespace) -> int:
@@ -90,8 +107,11 @@ def _validate(args: argparse.Namespace) -> int:
     except TreeFileError as err:
         diagnostics = [err.diagnostic]
     if args.json:
-        print(json.dumps({"file": args.file, "ok": not diagnostics,
-                          "diagnostics": [d.to_dict() for d in diagnostics]}, indent=2))
+        print(
+            json.dumps(
+                {"file": args.file, "ok": not diagnostics, "diagnostics": [d.to_dict() for d in diagnostics]}, indent=2
+            )
+        )
     else:
         for diagnostic in diagnostics:
             print(diagnostic)
@@ -133,4 +153,3 @@ def _export_groot(args: argparse.Namespace) -> int:
     write_text_atomic(args.out, tree_nodes_model_xml(catalog))
     print(f"wrote {args.out} ({len(exported_specs(catalog))} node types for Groot2)")
     return 0
-

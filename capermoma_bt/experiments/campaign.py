@@ -60,12 +60,40 @@ from capermoma_bt.experiments.executors import (
 from capermoma_bt.experiments.results import TrialResult, TrialSpec, load_result, save_result, write_atomic, write_csv
 
 #: Names of the campaigns and executors modules that callers take from here (the older, single module).
-__all__ = ["CAMPAIGNS", "DEFAULT_RANDOM_TRIALS", "DEFAULT_TRIAL_FN", "MAX_ATTEMPTS", "REGISTRY", "SCENARIOS",
-           "VARIANT_TREES", "CampaignSummary", "Executor", "Finished", "LocalExecutor", "RayExecutor", "TrialFn",
-           "artefact_dir_of", "build_campaign", "campaign_help", "default_resolve_tree", "default_resolve_world",
-           "default_validate_spec", "execute_trial", "iter_results", "load_trial_fn", "make_executor",
-           "reference_in", "register_campaign", "result_path", "run_campaign", "run_command_of", "run_trials",
-           "trial_module_hook", "trial_seed", "validate_specs"]
+__all__ = [
+    "CAMPAIGNS",
+    "DEFAULT_RANDOM_TRIALS",
+    "DEFAULT_TRIAL_FN",
+    "MAX_ATTEMPTS",
+    "REGISTRY",
+    "SCENARIOS",
+    "VARIANT_TREES",
+    "CampaignSummary",
+    "Executor",
+    "Finished",
+    "LocalExecutor",
+    "RayExecutor",
+    "TrialFn",
+    "artefact_dir_of",
+    "build_campaign",
+    "campaign_help",
+    "default_resolve_tree",
+    "default_resolve_world",
+    "default_validate_spec",
+    "execute_trial",
+    "iter_results",
+    "load_trial_fn",
+    "make_executor",
+    "reference_in",
+    "register_campaign",
+    "result_path",
+    "run_campaign",
+    "run_command_of",
+    "run_trials",
+    "trial_module_hook",
+    "trial_seed",
+    "validate_specs",
+]
 
 ValidateSpec = Callable[[TrialSpec], None]
 
@@ -128,8 +156,10 @@ class CampaignSummary:
 
     def line(self) -> str:
         """One line for people."""
-        return (f"{len(self.results)} trials ({self.ran} run, {self.skipped} resumed): {self.successes} succeeded, "
-                f"{self.failures} failed, {self.errors} errors; {self.wall_s:.1f} s wall; results in {self.out_dir}")
+        return (
+            f"{len(self.results)} trials ({self.ran} run, {self.skipped} resumed): {self.successes} succeeded, "
+            f"{self.failures} failed, {self.errors} errors; {self.wall_s:.1f} s wall; results in {self.out_dir}"
+        )
 
 
 def validate_specs(specs: Sequence[TrialSpec], validate_spec: ValidateSpec) -> None:
@@ -151,8 +181,17 @@ def validate_specs(specs: Sequence[TrialSpec], validate_spec: ValidateSpec) -> N
 
 def _same_trial(a: TrialSpec, b: TrialSpec) -> bool:
     def key(s: TrialSpec) -> tuple:
-        return (s.trial_id, s.scenario, Path(s.tree).name, s.pose, s.object_label, s.seed, s.variant,
-                json.dumps(s.options, sort_keys=True))
+        return (
+            s.trial_id,
+            s.scenario,
+            Path(s.tree).name,
+            s.pose,
+            s.object_label,
+            s.seed,
+            s.variant,
+            json.dumps(s.options, sort_keys=True),
+        )
+
     return key(a) == key(b)
 
 
@@ -165,8 +204,9 @@ def _campaign_lock(out_dir: Path) -> Iterator[None]:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise UserError("another campaign is running in this directory; wait for it or choose another --out",
-                            where=str(out_dir)) from None
+            raise UserError(
+                "another campaign is running in this directory; wait for it or choose another --out", where=str(out_dir)
+            ) from None
         yield
     finally:
         handle.close()
@@ -187,19 +227,27 @@ class _Progress:
         if not enabled:
             return
         self._bar = Progress(
-            TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("[green]{task.fields[ok]} ok[/] [red]{task.fields[fail]} failed[/] "
-                       "[yellow]{task.fields[err]} errors[/]"),
-            TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-            console=Console(stderr=True), transient=False)
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn(
+                "[green]{task.fields[ok]} ok[/] [red]{task.fields[fail]} failed[/] [yellow]{task.fields[err]} errors[/]"
+            ),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+            transient=False,
+        )
         self._bar.start()
         self._task = self._bar.add_task(label, total=total, completed=done, ok=0, fail=0, err=0)
 
     def advance(self, result: TrialResult) -> None:
         self.counts[result.outcome] += 1
         if self._bar is not None:
-            self._bar.update(self._task, advance=1, ok=self.counts["success"], fail=self.counts["failure"],
-                             err=self.counts["error"])
+            self._bar.update(
+                self._task, advance=1, ok=self.counts["success"], fail=self.counts["failure"], err=self.counts["error"]
+            )
 
     def close(self) -> None:
         if self._bar is not None:
@@ -212,9 +260,16 @@ class _Progress:
 MAX_ATTEMPTS = 3
 
 
-def run_trials(executor: Executor, todo: Sequence[TrialSpec], trial_fn: str, out: Path, workers: int,
-               wall_budget_s: float | None, bar: _Progress, max_attempts: int = MAX_ATTEMPTS
-               ) -> dict[str, TrialResult]:
+def run_trials(
+    executor: Executor,
+    todo: Sequence[TrialSpec],
+    trial_fn: str,
+    out: Path,
+    workers: int,
+    wall_budget_s: float | None,
+    bar: _Progress,
+    max_attempts: int = MAX_ATTEMPTS,
+) -> dict[str, TrialResult]:
     """The campaign loop: at most ``workers`` trials at once on ``executor``; every result written at once.
 
     A trial whose worker died without a result runs again (up to ``max_attempts`` in all) in a
@@ -252,14 +307,20 @@ def run_trials(executor: Executor, todo: Sequence[TrialSpec], trial_fn: str, out
                 elif attempt < max_attempts:
                     pending.appendleft((spec, attempt + 1))  # a fresh worker, at once
                 else:
-                    record(spec, _error_result(spec, f"{end.reason} (attempt {attempt} of {max_attempts})",
-                                               now - began), False)
+                    record(
+                        spec,
+                        _error_result(spec, f"{end.reason} (attempt {attempt} of {max_attempts})", now - began),
+                        False,
+                    )
             for handle, (spec, began, _attempt) in list(running.items()):
                 if wall_budget_s is not None and now - began > wall_budget_s:
                     executor.cancel(handle)
                     del running[handle]
-                    record(spec, _error_result(spec, f"timeout: wall-clock budget of {wall_budget_s:g} s exceeded",
-                                               now - began), False)
+                    record(
+                        spec,
+                        _error_result(spec, f"timeout: wall-clock budget of {wall_budget_s:g} s exceeded", now - began),
+                        False,
+                    )
     finally:
         for handle in running:  # interrupted: leave no worker behind
             executor.cancel(handle)
@@ -345,18 +406,26 @@ def run_campaign(
             path = result_path(out, spec)
             if path.exists():
                 if not resume:
-                    raise UserError("already holds trial results; pass --resume to continue that campaign, "
-                                    "or choose another --out", where=str(out))
+                    raise UserError(
+                        "already holds trial results; pass --resume to continue that campaign, or choose another --out",
+                        where=str(out),
+                    )
                 stored = load_result(path)
                 if not _same_trial(stored.spec, spec):
-                    raise UserError(f"holds a result of trial {spec.trial_id} made with other settings "
-                                    "(seed, pose, object, tree or options); choose another --out", where=str(path))
+                    raise UserError(
+                        f"holds a result of trial {spec.trial_id} made with other settings "
+                        "(seed, pose, object, tree or options); choose another --out",
+                        where=str(path),
+                    )
                 if stored.outcome == "error" and retry_errors:
                     continue  # an error is no result: it runs again
                 done[spec.trial_id] = stored
         todo = [spec for spec in specs if spec.trial_id not in done]
-        manifest = {"campaign": sorted({s.campaign for s in specs}), "trial_fn": trial_fn,
-                    "specs": [s.to_dict() for s in specs]}
+        manifest = {
+            "campaign": sorted({s.campaign for s in specs}),
+            "trial_fn": trial_fn,
+            "specs": [s.to_dict() for s in specs],
+        }
         write_atomic(out / "campaign.json", json.dumps(manifest, indent=2) + "\n")
 
         label = ", ".join(sorted({s.campaign for s in specs}))
@@ -370,8 +439,9 @@ def run_campaign(
                 bar.close()
                 executor.close()
         done.update(finished)
-        summary = CampaignSummary(out_dir=out, results=[done[s.trial_id] for s in specs], ran=len(finished),
-                                  skipped=len(specs) - len(todo))
+        summary = CampaignSummary(
+            out_dir=out, results=[done[s.trial_id] for s in specs], ran=len(finished), skipped=len(specs) - len(todo)
+        )
         write_csv(summary.results, summary.csv_path)
     summary.wall_s = time.perf_counter() - start
     return summary

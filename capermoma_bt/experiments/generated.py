@@ -40,8 +40,15 @@ def seed_range(world_seed: int) -> str:
     return "reporting" if world_seed >= REPORT_SEED else "development"
 
 
-def generated_specs(*, trials: int | None, seed: int, tree: str, options: dict[str, Any],
-                    worlds_dir: Path | None, trial_seed: Callable[[int, str], int]) -> list[TrialSpec]:
+def generated_specs(
+    *,
+    trials: int | None,
+    seed: int,
+    tree: str,
+    options: dict[str, Any],
+    worlds_dir: Path | None,
+    trial_seed: Callable[[int, str], int],
+) -> list[TrialSpec]:
     """Generate the campaign's worlds (written to ``worlds_dir``) and return one spec per world.
 
     Args:
@@ -63,7 +70,17 @@ def generated_specs(*, trials: int | None, seed: int, tree: str, options: dict[s
             write_atomic(path, world.text)
         features = {**world.features, "seed_range": seed_range(world_seed)}
         trial_id = f"gen{world_seed:06d}-{features['object']}"
-        specs.append(TrialSpec(campaign="generated", trial_id=trial_id, tree=tree, world=str(path), pose=0,
-                               object_label=None, seed=trial_seed(seed, f"gen-s{world_seed}"), variant="full",
-                               options={**options, "world_seed": world_seed, "world_features": features}))
+        specs.append(
+            TrialSpec(
+                campaign="generated",
+                trial_id=trial_id,
+                tree=tree,
+                world=str(path),
+                pose=0,
+                object_label=None,
+                seed=trial_seed(seed, f"gen-s{world_seed}"),
+                variant="full",
+                options={**options, "world_seed": world_seed, "world_features": features},
+            )
+        )
     return specs

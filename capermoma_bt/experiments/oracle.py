@@ -61,13 +61,13 @@ def trapezoid_time(distance: float, v_max: float, a_max: float) -> float:
 def base_motion_time(path_length: float, rotation_rad: float, *, rotate_while_driving: bool = False) -> float:
     """Time of the base for a path of ``path_length`` metres and a heading change of ``rotation_rad``."""
     drive = trapezoid_time(path_length, hsrb_model.BASE_MAX_VEL_XY, hsrb_model.BASE_MAX_ACC_XY)
-    turn = trapezoid_time(abs(wrap_angle(rotation_rad)), hsrb_model.BASE_MAX_VEL_THETA,
-                          hsrb_model.BASE_MAX_ACC_THETA)
+    turn = trapezoid_time(abs(wrap_angle(rotation_rad)), hsrb_model.BASE_MAX_VEL_THETA, hsrb_model.BASE_MAX_ACC_THETA)
     return max(drive, turn) if rotate_while_driving else drive + turn
 
 
-def arm_motion_time(q_from: Mapping[str, float], q_to: Mapping[str, float],
-                    joints: Sequence[hsrb_model.JointSpec] = hsrb_model.JOINTS) -> float:
+def arm_motion_time(
+    q_from: Mapping[str, float], q_to: Mapping[str, float], joints: Sequence[hsrb_model.JointSpec] = hsrb_model.JOINTS
+) -> float:
     """Least time for a joint-space motion, all joints together, each at its velocity limit.
 
     Joints named in only one of the two configurations are taken as not moving; when ``arm_lift_joint``
@@ -124,8 +124,13 @@ class OracleBound:
 
     def to_metrics(self) -> dict[str, Any]:
         """The result metrics a trial records (``oracle_lower_bound_s`` is what the report uses)."""
-        return {"oracle_lower_bound_s": self.total_s, "oracle_base_s": self.base_s, "oracle_arm_s": self.arm_s,
-                "oracle_lift_s": self.lift_s, "oracle_path_length_m": self.path_length_m}
+        return {
+            "oracle_lower_bound_s": self.total_s,
+            "oracle_base_s": self.base_s,
+            "oracle_arm_s": self.arm_s,
+            "oracle_lift_s": self.lift_s,
+            "oracle_path_length_m": self.path_length_m,
+        }
 
 
 #: The planner's signature: plan_path(blocked, resolution, origin_xy, start_xy, goal_xy) -> Path2D | None,
@@ -238,7 +243,9 @@ def oracle_bound_for(session) -> dict[str, Any]:
         pose[:3, 3] = target - 0.06 * approach
         grasps.append(GraspCandidate(pose, 0.08, 1.0, approach, 1.0, {}))
     start = session.world.resolved.start
-    placement = place_base(grasps, default_map(), occupied, 0.05, origin, (start[0], start[1]), target_xyz=cast("Sequence[float]", target))  # an array indexes as a sequence
+    placement = place_base(
+        grasps, default_map(), occupied, 0.05, origin, (start[0], start[1]), target_xyz=cast("Sequence[float]", target)
+    )  # an array indexes as a sequence
     ranked = list(placement.ranked) or ([placement.best] if placement.best is not None else [])
     if not ranked:
         return {"oracle_error": f"no placement: {placement.reason}"}
@@ -246,8 +253,16 @@ def oracle_bound_for(session) -> dict[str, Any]:
     blocked = inflate_mask(occupied, hsrb_model.NAV_ROBOT_RADIUS + 0.02, 0.05)
     candidates = [OracleCandidate((c.base.x, c.base.y, c.base.theta), c.arm_seed) for c in ranked[:5]]
     stow = {j: v for j, v in session.robot.joint_positions().items() if j in hsrb_model.ARM_JOINTS}
-    bound = oracle_lower_bound(blocked=blocked, resolution=0.05, origin_xy=origin, start_pose=tuple(start),
-                               candidates=candidates, stow_q=stow, lift_m=0.05, rotate_while_driving=True)
+    bound = oracle_lower_bound(
+        blocked=blocked,
+        resolution=0.05,
+        origin_xy=origin,
+        start_pose=tuple(start),
+        candidates=candidates,
+        stow_q=stow,
+        lift_m=0.05,
+        rotate_while_driving=True,
+    )
     if bound is None:
         return {"oracle_error": "no candidate base pose is reachable on the true map"}
     return {k: round(v, 3) if isinstance(v, float) else v for k, v in bound.to_metrics().items()}

@@ -64,16 +64,39 @@ def stage_bars(groups: dict, path: Path, *, title: str) -> Path:
         ax.bar(x - width / 2, comp, width, bottom=sim, color=_OURS_COMPUTE, label="ours: compute")
         spread = [i for i, (_, sd) in enumerate(total) if sd > 0]  # no zero-length caps for a single trial
         if spread:
-            ax.errorbar(x[spread] - width / 2, [total[i][0] for i in spread], yerr=[total[i][1] for i in spread],
-                        fmt="none", ecolor="black", capsize=3, lw=1)
+            ax.errorbar(
+                x[spread] - width / 2,
+                [total[i][0] for i in spread],
+                yerr=[total[i][1] for i in spread],
+                fmt="none",
+                ecolor="black",
+                capsize=3,
+                lw=1,
+            )
         ref = thesis.reference_for(key.world, key.variant, key.object_label)
         if ref is not None and ref.mean:
             std = ref.std or {}
-            ax.bar(x + width / 2, [ref.mean[s] for s in THESIS_STAGES], width, color=_THESIS, label="thesis",
-                   yerr=[std.get(s, 0.0) for s in THESIS_STAGES] if std else None, capsize=3, error_kw={"lw": 1})
+            ax.bar(
+                x + width / 2,
+                [ref.mean[s] for s in THESIS_STAGES],
+                width,
+                color=_THESIS,
+                label="thesis",
+                yerr=[std.get(s, 0.0) for s in THESIS_STAGES] if std else None,
+                capsize=3,
+                error_kw={"lw": 1},
+            )
         else:
-            ax.text(0.98, 0.95, "no thesis times for this group", transform=ax.transAxes, ha="right", va="top",
-                    fontsize=9, color="dimgray")
+            ax.text(
+                0.98,
+                0.95,
+                "no thesis times for this group",
+                transform=ax.transAxes,
+                ha="right",
+                va="top",
+                fontsize=9,
+                color="dimgray",
+            )
         # up to the lift, as the thesis counted (our place stage is not in its bars either)
         ours_total = _ms([r.total.total_s - r.stages["place"].total_s for r in ran])[0]
         theirs = f", thesis {ref.mean['total']:.0f} s" if ref is not None and ref.mean else ""
@@ -83,7 +106,7 @@ def stage_bars(groups: dict, path: Path, *, title: str) -> Path:
         ax.set_ylim(bottom=0)
         ax.grid(axis="y", alpha=0.3)
         ax.set_axisbelow(True)
-    for ax in list(axes.flat)[len(keys):]:
+    for ax in list(axes.flat)[len(keys) :]:
         ax.set_visible(False)
     handles, labels = axes.flat[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="upper center", ncol=3, bbox_to_anchor=(0.5, 1.0), frameon=False)
@@ -104,11 +127,12 @@ def gaze_ablation(full: Sequence[TrialResult], no_gaze: Sequence[TrialResult], p
         pairs = [_ms([r.stages["mapping"].total_s for r in _timed(results) if r.spec.pose == p]) for p in poses]
         return [m for m, _ in pairs], [s for _, s in pairs]
 
-    for results, offset, colour, label in ((full, -width / 2, _OURS, "with gaze"),
-                                           (no_gaze, width / 2, _NO_GAZE, "without gaze")):
+    for results, offset, colour, label in (
+        (full, -width / 2, _OURS, "with gaze"),
+        (no_gaze, width / 2, _NO_GAZE, "without gaze"),
+    ):
         means, stds = per_pose(results)
-        ax_ours.bar(x + offset, means, width, yerr=stds, capsize=3, color=colour, label=label,
-                    error_kw={"lw": 1})
+        ax_ours.bar(x + offset, means, width, yerr=stds, capsize=3, color=colour, label=label, error_kw={"lw": 1})
     ax_ours.set_xticks(x, [str(p + 1) for p in poses])
     ax_ours.set_title("ours (simulated + compute)", fontsize=10)
     ax_ours.set_xlabel("pose (thesis trial number)")
@@ -123,16 +147,31 @@ def gaze_ablation(full: Sequence[TrialResult], no_gaze: Sequence[TrialResult], p
     ax_thesis.set_title("thesis (Tables 5.3, 5.9)", fontsize=10)
     ax_thesis.set_xlabel("trial")
 
-    for ax, (with_mean, without_mean) in ((ax_ours, (_ms([r.stages["mapping"].total_s for r in _timed(full)])[0],
-                                                      _ms([r.stages["mapping"].total_s for r in _timed(no_gaze)])[0])),
-                                          (ax_thesis, (float(np.mean(t_full)), float(np.mean(t_ng))))):
+    for ax, (with_mean, without_mean) in (
+        (
+            ax_ours,
+            (
+                _ms([r.stages["mapping"].total_s for r in _timed(full)])[0],
+                _ms([r.stages["mapping"].total_s for r in _timed(no_gaze)])[0],
+            ),
+        ),
+        (ax_thesis, (float(np.mean(t_full)), float(np.mean(t_ng)))),
+    ):
         ax.legend(fontsize=9, loc="upper left")
         ax.grid(axis="y", alpha=0.3)
         ax.set_axisbelow(True)
         if math.isfinite(with_mean) and math.isfinite(without_mean) and without_mean > 0:
-            ax.text(0.98, 0.95, f"means {with_mean:.1f} vs {without_mean:.1f} s\n"
-                    f"gaze saves {100 * (1 - with_mean / without_mean):.0f} %", transform=ax.transAxes,
-                    ha="right", va="top", fontsize=9, bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+            ax.text(
+                0.98,
+                0.95,
+                f"means {with_mean:.1f} vs {without_mean:.1f} s\n"
+                f"gaze saves {100 * (1 - with_mean / without_mean):.0f} %",
+                transform=ax.transAxes,
+                ha="right",
+                va="top",
+                fontsize=9,
+                bbox={"facecolor": "white", "alpha": 0.8, "lw": 0},
+            )
     fig.suptitle("Scenario 2: mapping time with and without gaze control", fontsize=12)
     fig.tight_layout()
     _save(fig, path)
@@ -152,11 +191,16 @@ def success_bars(groups: dict, path: Path, *, title: str) -> Path:
         ax.text(xi - width / 2, 100 * k / n + 2, f"{k}/{n}", ha="center", fontsize=9)
     theirs = [(r.successes, r.trials) if r is not None and r.successes is not None else None for r in refs]
     if any(t is not None for t in theirs):
-        ax.bar(x + width / 2, [100 * t[0] / t[1] if t else 0.0 for t in theirs], width, color=_THESIS,
-               label="thesis")
+        ax.bar(x + width / 2, [100 * t[0] / t[1] if t else 0.0 for t in theirs], width, color=_THESIS, label="thesis")
         for xi, t in zip(x, theirs, strict=True):
-            ax.text(xi + width / 2, (100 * t[0] / t[1] + 2) if t else 2, f"{t[0]}/{t[1]}" if t else "not\nreported",
-                    ha="center", fontsize=8 if t is None else 9, color="black" if t else "dimgray")
+            ax.text(
+                xi + width / 2,
+                (100 * t[0] / t[1] + 2) if t else 2,
+                f"{t[0]}/{t[1]}" if t else "not\nreported",
+                ha="center",
+                fontsize=8 if t is None else 9,
+                color="black" if t else "dimgray",
+            )
     ax.set_xticks(x, [k.label for k in keys], fontsize=9, rotation=15 if len(keys) > 4 else 0)
     ax.set_ylabel("success (%)")
     ax.set_ylim(0, 132)  # room above 100 % for the labels and the legend
@@ -181,8 +225,15 @@ def draw_trial_map(path: Path, context, observer: TrialObserver, title: str = ""
         img[grid.occupied()] = 0.0
         x0, y0 = grid.origin
         h, w = grid.shape
-        ax.imshow(img, origin="lower", cmap="gray", vmin=0, vmax=1,
-                  extent=(x0, x0 + w * grid.resolution, y0, y0 + h * grid.resolution), interpolation="nearest")
+        ax.imshow(
+            img,
+            origin="lower",
+            cmap="gray",
+            vmin=0,
+            vmax=1,
+            extent=(x0, x0 + w * grid.resolution, y0, y0 + h * grid.resolution),
+            interpolation="nearest",
+        )
     if observer.path:
         pts = np.array(observer.path)
         ax.plot(pts[:, 0], pts[:, 1], "-", color="tab:blue", lw=1.5, label="robot path")
@@ -200,8 +251,9 @@ def draw_trial_map(path: Path, context, observer: TrialObserver, title: str = ""
     if place:
         cx, cy = np.asarray(place["center"], float)[:2]
         sx, sy = np.asarray(place["size"], float)[:2]
-        ax.add_patch(plt.Rectangle((cx - sx / 2, cy - sy / 2), sx, sy, fill=False, ec="tab:green", lw=1.5,
-                                   label="place region"))
+        ax.add_patch(
+            plt.Rectangle((cx - sx / 2, cy - sy / 2), sx, sy, fill=False, ec="tab:green", lw=1.5, label="place region")
+        )
     if observer.path:
         pts = np.array(observer.path)
         lo = np.minimum(pts[:, :2].min(axis=0), pos[:2]) - 2.0

@@ -64,6 +64,7 @@ RESULTS_END = "<!-- capermoma-results:end -->"
 # Markdown
 # ---------------------------------------------------------------------------------------------
 
+
 def _num(value: float, digits: int = 2) -> str:
     return "–" if value is None or not math.isfinite(value) else f"{value:.{digits}f}"
 
@@ -104,8 +105,11 @@ def _thesis_reasons(ref: thesis.ThesisReference) -> str:
 
 def _stage_columns(groups: dict[GroupKey, list[TrialResult]]) -> list[str]:
     """The thesis' stages, plus ``place`` and ``other`` where any of our trials spent time in them."""
-    extra = [s for s in STAGES if s not in THESIS_STAGES
-             and any(r.stages[s].total_s > 0 for rs in groups.values() for r in rs)]
+    extra = [
+        s
+        for s in STAGES
+        if s not in THESIS_STAGES and any(r.stages[s].total_s > 0 for rs in groups.values() for r in rs)
+    ]
     return [*THESIS_STAGES, *extra]
 
 
@@ -123,31 +127,62 @@ def _section(title: str, groups: dict[GroupKey, list[TrialResult]], figures: lis
         ref = refs[key]
         if ref is not None and ref.mean:
             std = ref.std or {}
-            rows.append([f"{key.label}: thesis", str(ref.trials),
-                         *(_ms((ref.mean[s], std.get(s, math.nan))) if s in ref.mean else "–" for s in stages),
-                         _ms((ref.mean[TOTAL], std.get(TOTAL, math.nan)))])
+            rows.append(
+                [
+                    f"{key.label}: thesis",
+                    str(ref.trials),
+                    *(_ms((ref.mean[s], std.get(s, math.nan))) if s in ref.mean else "–" for s in stages),
+                    _ms((ref.mean[TOTAL], std.get(TOTAL, math.nan))),
+                ]
+            )
     lines += _table(header, rows)
 
     lines += ["### Where our time went (s, mean ± std)", ""]
-    lines += _table(["group", "simulated", "compute", "total", "wall clock"],
-                    [[k.label, _ms(st.sim_total), _ms(st.compute_total), _ms(st.stage[TOTAL]), _ms(st.wall)]
-                     for k, st in stats.items()])
+    lines += _table(
+        ["group", "simulated", "compute", "total", "wall clock"],
+        [
+            [k.label, _ms(st.sim_total), _ms(st.compute_total), _ms(st.stage[TOTAL]), _ms(st.wall)]
+            for k, st in stats.items()
+        ],
+    )
 
     lines += ["### Outcomes", ""]
     rows = []
     for key, st in stats.items():
         ref = refs[key]
-        thesis_success = (f"{ref.successes}/{ref.trials}" if ref is not None and ref.successes is not None
-                          else ("not reported" if ref is not None else "–"))
-        rows.append([key.label, f"{st.successes}/{st.n}", _reasons(st.reasons),
-                     f"{st.placed}/{st.n}" if st.placed is not None else "–", thesis_success,
-                     _thesis_reasons(ref) if ref is not None else "–"])
+        thesis_success = (
+            f"{ref.successes}/{ref.trials}"
+            if ref is not None and ref.successes is not None
+            else ("not reported" if ref is not None else "–")
+        )
+        rows.append(
+            [
+                key.label,
+                f"{st.successes}/{st.n}",
+                _reasons(st.reasons),
+                f"{st.placed}/{st.n}" if st.placed is not None else "–",
+                thesis_success,
+                _thesis_reasons(ref) if ref is not None else "–",
+            ]
+        )
     if any("grasped" in r.metrics for rs in groups.values() for r in rs):
-        lines += ["Success is the thesis' criterion: the object held and lifted at least 5 cm off the table "
-                  "(ground truth). Placed: it then rests in the place region (our addition; the thesis did "
-                  "not place).", ""]
-    lines += _table(["group", "successes (ours)", "failure reasons (ours)", "placed (ours)", "successes (thesis)",
-                     "failure reasons (thesis)"], rows)
+        lines += [
+            "Success is the thesis' criterion: the object held and lifted at least 5 cm off the table "
+            "(ground truth). Placed: it then rests in the place region (our addition; the thesis did "
+            "not place).",
+            "",
+        ]
+    lines += _table(
+        [
+            "group",
+            "successes (ours)",
+            "failure reasons (ours)",
+            "placed (ours)",
+            "successes (thesis)",
+            "failure reasons (thesis)",
+        ],
+        rows,
+    )
 
     lines += ["### Against the thesis and the oracle", ""]
     rows = []
@@ -155,13 +190,32 @@ def _section(title: str, groups: dict[GroupKey, list[TrialResult]], figures: lis
         ref = refs[key]
         ours = st.stage[TO_GRASP][0]
         theirs = ref.mean.get(TOTAL) if ref is not None and ref.mean else None
-        rows.append([key.label, _num(ours), _num(theirs) if theirs else "–",
-                     _num(ours / theirs) if theirs and math.isfinite(ours) else "–",
-                     _ms(st.oracle), _ms(st.over_oracle)])
-    lines += ["Totals up to the lift (the thesis' total ends there, and so does the oracle's bound); our place "
-              "stage, which the thesis did not have, is left out here.", ""]
-    lines += _table(["group", "total to the lift, ours (s)", "total thesis (s)", "ours / thesis", "oracle bound (s)",
-                     "ours / oracle"], rows)
+        rows.append(
+            [
+                key.label,
+                _num(ours),
+                _num(theirs) if theirs else "–",
+                _num(ours / theirs) if theirs and math.isfinite(ours) else "–",
+                _ms(st.oracle),
+                _ms(st.over_oracle),
+            ]
+        )
+    lines += [
+        "Totals up to the lift (the thesis' total ends there, and so does the oracle's bound); our place "
+        "stage, which the thesis did not have, is left out here.",
+        "",
+    ]
+    lines += _table(
+        [
+            "group",
+            "total to the lift, ours (s)",
+            "total thesis (s)",
+            "ours / thesis",
+            "oracle bound (s)",
+            "ours / oracle",
+        ],
+        rows,
+    )
     for caption, rel in figures:
         lines += [f"![{caption}]({rel})", "", f"*{caption}*", ""]
     return lines
@@ -209,10 +263,13 @@ def _generated_lines(results: Sequence[TrialResult]) -> list[str]:
     ranges = sorted({str(r.spec.options.get("world_features", {}).get("seed_range", "?")) for r in results})
     lifted = sum(r.succeeded for r in results)
     placed = sum(bool(r.metrics.get("placed")) for r in results)
-    lines += [f"{len(results)} worlds, world seeds {seeds[0]}..{seeds[-1]} ({', '.join(ranges)} range); "
-              f"lifted {lifted}/{len(results)}, placed {placed}/{len(results)}. A lift failure's class is the "
-              "trial's failure reason up to its first ':'; a lifted trial that did not place counts as "
-              "'place: ' + its place failure.", ""]
+    lines += [
+        f"{len(results)} worlds, world seeds {seeds[0]}..{seeds[-1]} ({', '.join(ranges)} range); "
+        f"lifted {lifted}/{len(results)}, placed {placed}/{len(results)}. A lift failure's class is the "
+        "trial's failure reason up to its first ':'; a lifted trial that did not place counts as "
+        "'place: ' + its place failure.",
+        "",
+    ]
 
     def klass(r: TrialResult) -> str | None:
         if not r.succeeded:
@@ -229,18 +286,31 @@ def _generated_lines(results: Sequence[TrialResult]) -> list[str]:
         for value in sorted(by, key=lambda v: (len(v), v) if v[:1].isdigit() else (99, v)):
             rs = by[value]
             reasons = Counter(c for c in map(klass, rs) if c is not None)
-            rows.append([value, str(len(rs)), f"{sum(r.succeeded for r in rs)}/{len(rs)}",
-                         f"{sum(bool(r.metrics.get('placed')) for r in rs)}/{len(rs)}", _reasons(reasons)])
+            rows.append(
+                [
+                    value,
+                    str(len(rs)),
+                    f"{sum(r.succeeded for r in rs)}/{len(rs)}",
+                    f"{sum(bool(r.metrics.get('placed')) for r in rs)}/{len(rs)}",
+                    _reasons(reasons),
+                ]
+            )
         lines += [f"#### {title}", ""]
         lines += _table([title, "worlds", "lifted", "placed", "failure classes"], rows)
     rows = []
     for r in sorted(results, key=lambda r: r.spec.trial_id):
         f = r.spec.options.get("world_features", {})
-        rows.append([r.spec.trial_id, str(f.get("rooms", "?")), f"{f.get('target_support', '?')} "
-                     f"{f.get('target_height', '?')} m ({f.get('target_placement', '?')})", str(f.get("clutter", "?")),
-                     "yes" if r.succeeded else "**no**",
-                     "yes" if r.metrics.get("placed") else "**no**",
-                     r.failure_reason or str(r.metrics.get("place_failure", "")) or ""])
+        rows.append(
+            [
+                r.spec.trial_id,
+                str(f.get("rooms", "?")),
+                f"{f.get('target_support', '?')} {f.get('target_height', '?')} m ({f.get('target_placement', '?')})",
+                str(f.get("clutter", "?")),
+                "yes" if r.succeeded else "**no**",
+                "yes" if r.metrics.get("placed") else "**no**",
+                r.failure_reason or str(r.metrics.get("place_failure", "")) or "",
+            ]
+        )
     lines += ["#### Per world", ""]
     lines += _table(["world", "rooms", "target table", "clutter", "lifted", "placed", "reason"], rows)
     return lines
@@ -252,10 +322,13 @@ def _gaze_ablation_lines(full: list[TrialResult], no_gaze: list[TrialResult]) ->
     ref_full, ref_ng = thesis.EXP1["scenario2"].mean["mapping"], thesis.ABLATION_NO_GAZE.mean["mapping"]
     ours_cut = 1.0 - with_gaze[0] / without[0] if without[0] and math.isfinite(without[0]) else math.nan
     lines = ["### Gaze ablation: mapping time, scenario 2", ""]
-    lines += _table(["", "with gaze (s)", "without gaze (s)", "saved by gaze"], [
-        ["ours", _ms(with_gaze), _ms(without), f"{_num(100 * ours_cut, 0)} %"],
-        ["thesis", _num(ref_full), _num(ref_ng), f"{_num(100 * (1 - ref_full / ref_ng), 0)} %"],
-    ])
+    lines += _table(
+        ["", "with gaze (s)", "without gaze (s)", "saved by gaze"],
+        [
+            ["ours", _ms(with_gaze), _ms(without), f"{_num(100 * ours_cut, 0)} %"],
+            ["thesis", _num(ref_full), _num(ref_ng), f"{_num(100 * (1 - ref_full / ref_ng), 0)} %"],
+        ],
+    )
     return lines
 
 
@@ -264,11 +337,17 @@ def _reachability_lines(full: list[TrialResult], no_reach: list[TrialResult]) ->
     t_n = len(thesis.ABLATION_NO_REACHABILITY_OUTCOMES)
     ref = thesis.EXP1["scenario2"]
     lines = ["### Reachability ablation: success rate, scenario 2", ""]
-    lines += _table(["", "with reachability", "without reachability"], [
-        ["ours", f"{sum(r.succeeded for r in full)}/{len(full)}" if full else "–",
-         f"{sum(r.succeeded for r in no_reach)}/{len(no_reach)}"],
-        ["thesis", f"{ref.successes}/{len(ref.trials)}", f"{t_ok}/{t_n}"],
-    ])
+    lines += _table(
+        ["", "with reachability", "without reachability"],
+        [
+            [
+                "ours",
+                f"{sum(r.succeeded for r in full)}/{len(full)}" if full else "–",
+                f"{sum(r.succeeded for r in no_reach)}/{len(no_reach)}",
+            ],
+            ["thesis", f"{ref.successes}/{len(ref.trials)}", f"{t_ok}/{t_n}"],
+        ],
+    )
     return lines
 
 
@@ -276,11 +355,18 @@ def _detector_line(results: Sequence[TrialResult]) -> str:
     """Which detector each group used (the learned one with its weights' hash)."""
     parts = []
     for name in sorted({result_detector(r) for r in results}, key=lambda n: (detector_rank(n), n)):
-        hashes = sorted({str(r.metrics.get("detector_weights_sha256")) for r in results
-                         if result_detector(r) == name and r.metrics.get("detector_weights_sha256")})
-        what = {"learned": "learned (our network, trained on our renders; the headline)",
-                "oracle": "oracle (ground-truth segmentation: an upper bound)",
-                "color": "color (colour thresholds: a baseline)"}.get(name, name)
+        hashes = sorted(
+            {
+                str(r.metrics.get("detector_weights_sha256"))
+                for r in results
+                if result_detector(r) == name and r.metrics.get("detector_weights_sha256")
+            }
+        )
+        what = {
+            "learned": "learned (our network, trained on our renders; the headline)",
+            "oracle": "oracle (ground-truth segmentation: an upper bound)",
+            "color": "color (colour thresholds: a baseline)",
+        }.get(name, name)
         if hashes:
             what += f", weights sha256 {', '.join(h[:12] for h in hashes)}"
         parts.append(what)
@@ -291,24 +377,56 @@ def _trial_table(results: Sequence[TrialResult]) -> list[str]:
     rows = []
     for r in sorted(results, key=lambda r: (campaign_rank(r.spec.campaign), r.spec.trial_id)):
         oracle = r.metrics.get("oracle_lower_bound_s")
-        rows.append([r.spec.campaign, r.spec.trial_id, result_detector(r), str(r.spec.seed), r.outcome,
-                     r.failure_reason or "",
-                     *(_num(r.stages[s].total_s) for s in THESIS_STAGES),
-                     _num(r.total.total_s), _num(r.total.sim_s), _num(r.total.compute_s), _num(r.wall_s, 1),
-                     _num(float(oracle)) if oracle else "–"])
-    return _table(["campaign", "trial", "detector", "seed", "outcome", "reason", *THESIS_STAGES, "total", "sim", "compute",
-                   "wall", "oracle"], rows)
+        rows.append(
+            [
+                r.spec.campaign,
+                r.spec.trial_id,
+                result_detector(r),
+                str(r.spec.seed),
+                r.outcome,
+                r.failure_reason or "",
+                *(_num(r.stages[s].total_s) for s in THESIS_STAGES),
+                _num(r.total.total_s),
+                _num(r.total.sim_s),
+                _num(r.total.compute_s),
+                _num(r.wall_s, 1),
+                _num(float(oracle)) if oracle else "–",
+            ]
+        )
+    return _table(
+        [
+            "campaign",
+            "trial",
+            "detector",
+            "seed",
+            "outcome",
+            "reason",
+            *THESIS_STAGES,
+            "total",
+            "sim",
+            "compute",
+            "wall",
+            "oracle",
+        ],
+        rows,
+    )
 
 
 def _reproduce_lines(results: Sequence[TrialResult]) -> list[str]:
     """Each trial's ``capermoma run`` line (those whose trial function records one)."""
-    with_line = [r for r in sorted(results, key=lambda r: (campaign_rank(r.spec.campaign), r.spec.trial_id))
-                 if r.run_command]
+    with_line = [
+        r for r in sorted(results, key=lambda r: (campaign_rank(r.spec.campaign), r.spec.trial_id)) if r.run_command
+    ]
     if not with_line:
         return []
-    lines = ["", "## Reproducing a trial", "",
-             "Each line runs that trial again, tick for tick (same seed, same settings), with `capermoma run`:", "",
-             "```sh"]
+    lines = [
+        "",
+        "## Reproducing a trial",
+        "",
+        "Each line runs that trial again, tick for tick (same seed, same settings), with `capermoma run`:",
+        "",
+        "```sh",
+    ]
     lines += [f"{r.run_command}   # {r.spec.trial_id}: {r.outcome}" for r in with_line]
     return lines + ["```", ""]
 
@@ -316,18 +434,32 @@ def _reproduce_lines(results: Sequence[TrialResult]) -> list[str]:
 def git_commit(cwd: Path | None = None) -> str:
     """``git rev-parse HEAD`` (with ``+dirty`` when tracked files changed), or ``unknown``."""
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True,
-                              timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=cwd,
-                               capture_output=True, text=True, check=True, timeout=10).stdout.strip()
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True, timeout=10
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=cwd,
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return head + ("+dirty" if dirty else "")
 
 
-def render_report(results: Sequence[TrialResult], fig_dir: Path, fig_link: str, *, source: str,
-                  commit: str | None = None, heading_level: int = 1,
-                  reference: Sequence[TrialResult] = ()) -> str:
+def render_report(
+    results: Sequence[TrialResult],
+    fig_dir: Path,
+    fig_link: str,
+    *,
+    source: str,
+    commit: str | None = None,
+    heading_level: int = 1,
+    reference: Sequence[TrialResult] = (),
+) -> str:
     """The report's Markdown; figures are written to ``fig_dir`` and linked as ``fig_link/NAME.png``.
 
     Args:
@@ -351,12 +483,17 @@ def render_report(results: Sequence[TrialResult], fig_dir: Path, fig_link: str, 
     meta = [f"{len(results)} trials from `{source}`", f"campaigns: {', '.join(campaigns)}", f"made {when}"]
     if commit:
         meta.insert(0, f"commit `{commit}`")
-    lines += ["; ".join(meta) + ".", "",
-              "Our times are simulated seconds (the robot moving at the real HSR's limits) plus compute seconds "
-              "(what a real robot would wait for); the thesis measured wall-clock time in Gazebo. Std is the "
-              "sample standard deviation (n − 1). Stage times count trials that ran to their end; trials that "
-              "ended in an error count in the outcomes only.", "",
-              f"Thesis numbers: {thesis.SOURCE}.", ""]
+    lines += [
+        "; ".join(meta) + ".",
+        "",
+        "Our times are simulated seconds (the robot moving at the real HSR's limits) plus compute seconds "
+        "(what a real robot would wait for); the thesis measured wall-clock time in Gazebo. Std is the "
+        "sample standard deviation (n − 1). Stage times count trials that ran to their end; trials that "
+        "ended in an error count in the outcomes only.",
+        "",
+        f"Thesis numbers: {thesis.SOURCE}.",
+        "",
+    ]
     lines += [_detector_line(results), ""]
 
     for campaign in campaigns:
@@ -364,8 +501,13 @@ def render_report(results: Sequence[TrialResult], fig_dir: Path, fig_link: str, 
         figures = []
         name = f"stage_bars_{campaign}.png"
         plots.stage_bars(groups, fig_dir / name, title=CAMPAIGN_TITLES.get(campaign, campaign))
-        figures.append((f"{campaign}: stage times per group, ours (simulated + compute) beside the thesis "
-                        "(cf. thesis Fig. 5.3)", f"{fig_link}/{name}"))
+        figures.append(
+            (
+                f"{campaign}: stage times per group, ours (simulated + compute) beside the thesis "
+                "(cf. thesis Fig. 5.3)",
+                f"{fig_link}/{name}",
+            )
+        )
         name = f"success_{campaign}.png"
         plots.success_bars(groups, fig_dir / name, title=f"{campaign}: grasp success")
         figures.append((f"{campaign}: success by group, ours beside the thesis", f"{fig_link}/{name}"))
@@ -374,8 +516,13 @@ def render_report(results: Sequence[TrialResult], fig_dir: Path, fig_link: str, 
             lines += _generated_lines(by_campaign[campaign])
 
     # The ablations compare with the full system on scenario 2: from exp2 itself or from exp1.
-    pool = [r for r in [*results, *reference] if r.spec.campaign != "random" and r.spec.scenario == "scenario2"
-            and (r.spec.object_label or "apple") == "apple"]
+    pool = [
+        r
+        for r in [*results, *reference]
+        if r.spec.campaign != "random"
+        and r.spec.scenario == "scenario2"
+        and (r.spec.object_label or "apple") == "apple"
+    ]
     full = [r for r in pool if r.spec.variant == "full"]
     full_exp2 = [r for r in full if r.spec.campaign == "exp2"]
     full = full_exp2 or full
@@ -396,8 +543,9 @@ def render_report(results: Sequence[TrialResult], fig_dir: Path, fig_link: str, 
                 lines += [f"Trees perceive.xml and perceive_no_gaze.xml{note}.", ""]
             lines += _gaze_ablation_lines(with_gaze, without_gaze)
             plots.gaze_ablation(with_gaze, without_gaze, fig_dir / png)
-            caption = (f"Mapping time with and without gaze control{note}, per pose, ours beside the thesis "
-                       "(cf. Fig. 5.18)")
+            caption = (
+                f"Mapping time with and without gaze control{note}, per pose, ours beside the thesis (cf. Fig. 5.18)"
+            )
             lines += [f"![{caption}]({fig_link}/{png})", "", f"*{caption}*", ""]
         if no_reach:
             lines += _reachability_lines(full, no_reach)
@@ -425,10 +573,18 @@ def write_report(results_dir: Path | str, out: Path | str | None = None) -> Path
     """Write ``REPORT.md`` (default: in ``results_dir``) with its figures in ``figures/`` beside it."""
     results_dir = Path(results_dir)
     results = load_results(results_dir)
-    out_path = Path(out) if out is not None else (results_dir if results_dir.is_dir() else results_dir.parent) / "REPORT.md"
+    out_path = (
+        Path(out) if out is not None else (results_dir if results_dir.is_dir() else results_dir.parent) / "REPORT.md"
+    )
     fig_dir = out_path.parent / "figures"
-    text = render_report(results, fig_dir, "figures", source=str(results_dir), commit=git_commit(),
-                         reference=_sibling_reference(results_dir, results))
+    text = render_report(
+        results,
+        fig_dir,
+        "figures",
+        source=str(results_dir),
+        commit=git_commit(),
+        reference=_sibling_reference(results_dir, results),
+    )
     write_atomic(out_path, text)
     return out_path
 
@@ -446,10 +602,13 @@ def write_results_md(results_dir: Path | str, results_md: Path | str) -> Path:
     results = load_results(results_dir)
     current = md.read_text(encoding="utf-8") if md.exists() else f"# Results\n\n{RESULTS_BEGIN}\n{RESULTS_END}\n"
     if RESULTS_BEGIN not in current or RESULTS_END not in current:
-        raise UserError(f"has no results markers; put the lines {RESULTS_BEGIN!r} and {RESULTS_END!r} "
-                        "where the results go", where=str(md))
-    body = render_report(results, md.parent / "results", "results", source=str(results_dir), commit=git_commit(),
-                         heading_level=2)
+        raise UserError(
+            f"has no results markers; put the lines {RESULTS_BEGIN!r} and {RESULTS_END!r} where the results go",
+            where=str(md),
+        )
+    body = render_report(
+        results, md.parent / "results", "results", source=str(results_dir), commit=git_commit(), heading_level=2
+    )
     head, _, rest = current.partition(RESULTS_BEGIN)
     _, _, tail = rest.partition(RESULTS_END)
     write_atomic(md, f"{head}{RESULTS_BEGIN}\n\n{body}\n{RESULTS_END}{tail}")

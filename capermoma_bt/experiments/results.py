@@ -126,18 +126,28 @@ class TrialSpec:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "campaign": self.campaign, "trial_id": self.trial_id, "tree": self.tree, "world": self.world,
-            "pose": self.pose, "object_label": self.object_label, "seed": self.seed, "variant": self.variant,
+            "campaign": self.campaign,
+            "trial_id": self.trial_id,
+            "tree": self.tree,
+            "world": self.world,
+            "pose": self.pose,
+            "object_label": self.object_label,
+            "seed": self.seed,
+            "variant": self.variant,
             "options": dict(self.options),
         }
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> TrialSpec:
         return cls(
-            campaign=str(data["campaign"]), trial_id=str(data["trial_id"]), tree=str(data["tree"]),
-            world=str(data["world"]), pose=int(data["pose"]),
+            campaign=str(data["campaign"]),
+            trial_id=str(data["trial_id"]),
+            tree=str(data["tree"]),
+            world=str(data["world"]),
+            pose=int(data["pose"]),
             object_label=None if data.get("object_label") is None else str(data["object_label"]),
-            seed=int(data["seed"]), variant=str(data.get("variant", "full")),
+            seed=int(data["seed"]),
+            variant=str(data.get("variant", "full")),
             options=dict(data.get("options") or {}),
         )
 
@@ -231,27 +241,38 @@ class TrialResult:
             raise UserError(f"not a capermoma trial result (schema {data.get('schema')!r})", where=where)
         version = data.get("schema_version")
         if version != SCHEMA_VERSION:
-            raise UserError(f"trial result schema version {version!r}, this capermoma reads version "
-                            f"{SCHEMA_VERSION}; re-run the campaign with this version", where=where)
+            raise UserError(
+                f"trial result schema version {version!r}, this capermoma reads version "
+                f"{SCHEMA_VERSION}; re-run the campaign with this version",
+                where=where,
+            )
         try:
             stages = {name: StageTime.from_dict(t) for name, t in data.get("stages", {}).items() if name != TOTAL}
             result = cls(
-                spec=TrialSpec.from_dict(data["spec"]), outcome=str(data["outcome"]),
-                failure_reason=str(data.get("failure_reason", "")), stages=stages,
-                wall_s=float(data.get("wall_s", 0.0)), metrics=dict(data.get("metrics") or {}),
+                spec=TrialSpec.from_dict(data["spec"]),
+                outcome=str(data["outcome"]),
+                failure_reason=str(data.get("failure_reason", "")),
+                stages=stages,
+                wall_s=float(data.get("wall_s", 0.0)),
+                metrics=dict(data.get("metrics") or {}),
                 artefacts={str(k): str(v) for k, v in (data.get("artefacts") or {}).items()},
-                traceback=data.get("traceback"), run_command=str(data.get("run_command") or ""),
+                traceback=data.get("traceback"),
+                run_command=str(data.get("run_command") or ""),
             )
         except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as err:
             raise UserError(f"malformed trial result: {type(err).__name__}: {err}", where=where) from None
         except UserError as err:  # a spec that TrialSpec refuses (a trial id that is no file name, ...)
             raise UserError(f"malformed trial result: {err}", where=where) from None
-        times = [("wall_s", result.wall_s)] + [(f"stages.{n}.{k}", v) for n, t in stages.items()
-                                               for k, v in (("sim_s", t.sim_s), ("compute_s", t.compute_s))]
+        times = [("wall_s", result.wall_s)] + [
+            (f"stages.{n}.{k}", v)
+            for n, t in stages.items()
+            for k, v in (("sim_s", t.sim_s), ("compute_s", t.compute_s))
+        ]
         for name, value in times:
             if not math.isfinite(value) or value < 0.0:
-                raise UserError(f"malformed trial result: {name} is {value}, not a time (a finite number >= 0)",
-                                where=where)
+                raise UserError(
+                    f"malformed trial result: {name} is {value}, not a time (a finite number >= 0)", where=where
+                )
         return result
 
     @classmethod
@@ -270,6 +291,7 @@ class TrialResult:
 # ---------------------------------------------------------------------------------------------
 # files
 # ---------------------------------------------------------------------------------------------
+
 
 def write_atomic(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` so that readers see the old file or the whole new one, never a part.
@@ -319,6 +341,7 @@ def load_result(path: Path) -> TrialResult:
 # stage attribution from the tick log
 # ---------------------------------------------------------------------------------------------
 
+
 @dataclass(frozen=True)
 class TickRecord:
     """What the stage attribution needs from one tick.
@@ -341,8 +364,11 @@ class TickRecord:
         """Accept a :class:`TickRecord` or a mapping with the same keys (a tick-log JSON line)."""
         if isinstance(record, TickRecord):
             return record
-        return cls(sim_dt=float(record["sim_dt"]), running=tuple(record.get("running", ())),
-                   compute_s=dict(record.get("compute_s", {})))
+        return cls(
+            sim_dt=float(record["sim_dt"]),
+            running=tuple(record.get("running", ())),
+            compute_s=dict(record.get("compute_s", {})),
+        )
 
 
 def stage_times_from_ticks(
@@ -404,17 +430,39 @@ def stage_times_from_ticks(
 
 #: The thesis' columns (appendix A, code listing A.1), in its order; times are sim + compute seconds.
 THESIS_CSV_COLUMNS: tuple[str, ...] = (
-    "run_number", "exploration_time", "mapping_time", "placement_time", "navigation_time", "grasp_time",
+    "run_number",
+    "exploration_time",
+    "mapping_time",
+    "placement_time",
+    "navigation_time",
+    "grasp_time",
     "total_time",
 )
 #: Our columns after the thesis' ones.
 EXTRA_CSV_COLUMNS: tuple[str, ...] = (
-    "place_time", "other_time",
-    "campaign", "trial_id", "scenario", "world", "pose", "object", "variant", "seed",
-    "outcome", "failure_reason",
+    "place_time",
+    "other_time",
+    "campaign",
+    "trial_id",
+    "scenario",
+    "world",
+    "pose",
+    "object",
+    "variant",
+    "seed",
+    "outcome",
+    "failure_reason",
     *(f"{stage}_{part}" for stage in (*STAGES, TOTAL) for part in ("sim_s", "compute_s")),
-    "wall_s", "oracle_lower_bound_s", "total_over_oracle", "base_contacts", "object_displacement_m",
-    "trajectory_sha256", "run_command", "detector", "detector_weights_sha256", "faults",
+    "wall_s",
+    "oracle_lower_bound_s",
+    "total_over_oracle",
+    "base_contacts",
+    "object_displacement_m",
+    "trajectory_sha256",
+    "run_command",
+    "detector",
+    "detector_weights_sha256",
+    "faults",
 )
 CSV_COLUMNS: tuple[str, ...] = THESIS_CSV_COLUMNS + EXTRA_CSV_COLUMNS
 
@@ -432,11 +480,21 @@ def csv_row(result: TrialResult, run_number: int) -> dict[str, str]:
         row[f"{stage}_sim_s"] = _fmt(t.sim_s)
         row[f"{stage}_compute_s"] = _fmt(t.compute_s)
     spec = result.spec
-    row.update({
-        "campaign": spec.campaign, "trial_id": spec.trial_id, "scenario": spec.scenario, "world": spec.world,
-        "pose": str(spec.pose), "object": spec.object_label or "", "variant": spec.variant, "seed": str(spec.seed),
-        "outcome": result.outcome, "failure_reason": result.failure_reason, "wall_s": _fmt(result.wall_s),
-    })
+    row.update(
+        {
+            "campaign": spec.campaign,
+            "trial_id": spec.trial_id,
+            "scenario": spec.scenario,
+            "world": spec.world,
+            "pose": str(spec.pose),
+            "object": spec.object_label or "",
+            "variant": spec.variant,
+            "seed": str(spec.seed),
+            "outcome": result.outcome,
+            "failure_reason": result.failure_reason,
+            "wall_s": _fmt(result.wall_s),
+        }
+    )
     oracle = result.metrics.get("oracle_lower_bound_s")
     row["oracle_lower_bound_s"] = _fmt(float(oracle)) if oracle is not None else ""
     row["total_over_oracle"] = _fmt(result.total.total_s / float(oracle)) if oracle else ""

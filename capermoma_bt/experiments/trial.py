@@ -60,9 +60,24 @@ from capermoma_bt.sim import world_file as worldmod
 from capermoma_bt.sim.session import open_session
 
 #: Names other modules and the tests read from here (they live in the modules named above).
-__all__ = ["DEFAULT_CAMERA_SIZE", "DEFAULT_DETECTOR", "DEFAULT_MAX_SIM_TIME", "DEFAULT_TICK_RATE_HZ", "TREES_DIR",
-           "TRIAL_OPTIONS", "TrialSettings", "describe_detector", "open_trial", "resolve_tree", "run_command",
-           "run_spec", "run_trial", "run_trial_spec", "stage_of_skills", "validate_spec"]
+__all__ = [
+    "DEFAULT_CAMERA_SIZE",
+    "DEFAULT_DETECTOR",
+    "DEFAULT_MAX_SIM_TIME",
+    "DEFAULT_TICK_RATE_HZ",
+    "TREES_DIR",
+    "TRIAL_OPTIONS",
+    "TrialSettings",
+    "describe_detector",
+    "open_trial",
+    "resolve_tree",
+    "run_command",
+    "run_spec",
+    "run_trial",
+    "run_trial_spec",
+    "stage_of_skills",
+    "validate_spec",
+]
 
 
 def validate_spec(spec: TrialSpec) -> None:
@@ -82,8 +97,7 @@ def validate_spec(spec: TrialSpec) -> None:
     if not 0 <= spec.pose < n:
         raise UserError(f"pose {spec.pose} out of range for {spec.world}: it has poses 0..{n - 1}", where=where)
     if spec.object_label is not None and spec.object_label not in world.catalog:
-        raise UserError(f"unknown object {spec.object_label!r}; known: {', '.join(sorted(world.catalog))}",
-                        where=where)
+        raise UserError(f"unknown object {spec.object_label!r}; known: {', '.join(sorted(world.catalog))}", where=where)
     settings = TrialSettings.from_options(spec.options, where=where)
     _check_plugins(str(tree), settings.detector, os.environ.get("CAPERMOMA_PLUGINS"), where)
 
@@ -108,8 +122,10 @@ def _plugin_problem(tree: str, detector: str, plugins_env: str | None) -> str | 
             plugins = load_plugins()
             detectors = load_group(DETECTORS_GROUP, Detector)
         if detector not in detectors:
-            return (f"detector {detector!r} is not installed; installed: {', '.join(detectors) or 'none'} "
-                    "(see capermoma plugins list)")
+            return (
+                f"detector {detector!r} is not installed; installed: {', '.join(detectors) or 'none'} "
+                "(see capermoma plugins list)"
+            )
         diagnostics = validate(load_tree(tree, strict=False), plugins.catalog())
     except UserError as err:
         return str(err)
@@ -119,29 +135,74 @@ def _plugin_problem(tree: str, detector: str, plugins_env: str | None) -> str | 
     return None
 
 
-def open_trial(world: str | Path, *, pose: int = 0, seed: int = 0, object_label: str | None = None,
-               gui: bool = False, detector: str = "oracle", detector_params: dict | None = None,
-               camera_size: tuple[int, int] = (320, 240), depth_noise: bool = True):
+def open_trial(
+    world: str | Path,
+    *,
+    pose: int = 0,
+    seed: int = 0,
+    object_label: str | None = None,
+    gui: bool = False,
+    detector: str = "oracle",
+    detector_params: dict | None = None,
+    camera_size: tuple[int, int] = (320, 240),
+    depth_noise: bool = True,
+):
     """The simulation session and the skills' context for one trial."""
-    session = open_session(world, pose=pose, seed=seed, gui=gui, object_label=object_label,
-                           camera_size=camera_size, depth_noise=depth_noise)
-    params = {"seed": seed, "world": str(world), "pose": pose, "target_label": session.world.target_label,
-              "place_target": session.world.place_target, "detector": detector,
-              "detector_params": dict(detector_params or {})}
-    context = SkillContext(robot=session.robot, clock=session, world=session.world,
-                           rng=np.random.default_rng(np.random.SeedSequence([seed, 7717])), params=params)
+    session = open_session(
+        world,
+        pose=pose,
+        seed=seed,
+        gui=gui,
+        object_label=object_label,
+        camera_size=camera_size,
+        depth_noise=depth_noise,
+    )
+    params = {
+        "seed": seed,
+        "world": str(world),
+        "pose": pose,
+        "target_label": session.world.target_label,
+        "place_target": session.world.place_target,
+        "detector": detector,
+        "detector_params": dict(detector_params or {}),
+    }
+    context = SkillContext(
+        robot=session.robot,
+        clock=session,
+        world=session.world,
+        rng=np.random.default_rng(np.random.SeedSequence([seed, 7717])),
+        params=params,
+    )
     return context, session
 
 
-def run_trial(tree: str | Path, world: str | Path, *, pose: int = 0, seed: int = 0,
-              object_label: str | None = None, variant: str = "full", campaign: str = "run",
-              trial_id: str | None = None, out_dir: str | Path | None = None, viz: str = "none",
-              watch: Iterable[str] = (), gui: bool = False, detector: str = DEFAULT_DETECTOR,
-              detector_params: dict | None = None, max_sim_time: float = DEFAULT_MAX_SIM_TIME,
-              tick_rate_hz: float = DEFAULT_TICK_RATE_HZ, camera_size: tuple[int, int] = DEFAULT_CAMERA_SIZE,
-              speed: float = 0.0, write_csv: bool = True, oracle_bound: bool = True, console=None,
-              main_tree: str | None = None, external: Mapping[str, str] | None = None,
-              faults: str = "") -> TrialResult:
+def run_trial(
+    tree: str | Path,
+    world: str | Path,
+    *,
+    pose: int = 0,
+    seed: int = 0,
+    object_label: str | None = None,
+    variant: str = "full",
+    campaign: str = "run",
+    trial_id: str | None = None,
+    out_dir: str | Path | None = None,
+    viz: str = "none",
+    watch: Iterable[str] = (),
+    gui: bool = False,
+    detector: str = DEFAULT_DETECTOR,
+    detector_params: dict | None = None,
+    max_sim_time: float = DEFAULT_MAX_SIM_TIME,
+    tick_rate_hz: float = DEFAULT_TICK_RATE_HZ,
+    camera_size: tuple[int, int] = DEFAULT_CAMERA_SIZE,
+    speed: float = 0.0,
+    write_csv: bool = True,
+    oracle_bound: bool = True,
+    console=None,
+    main_tree: str | None = None,
+    external: Mapping[str, str] | None = None,
+    faults: str = "",
+) -> TrialResult:
     """Run ``tree`` in ``world`` once and return (and, with ``out_dir``, write) its result.
 
     ``main_tree`` picks the tree to execute (``--main-tree``); ``external`` sets root blackboard
@@ -150,21 +211,53 @@ def run_trial(tree: str | Path, world: str | Path, *, pose: int = 0, seed: int =
     :func:`run_spec` runs it: the very path a campaign's trial takes.
     """
     tree_path = resolve_tree(tree)
-    settings = TrialSettings(detector=detector, detector_params=dict(detector_params or {}),
-                             max_sim_time=float(max_sim_time), tick_rate_hz=float(tick_rate_hz),
-                             camera_size=(int(camera_size[0]), int(camera_size[1])),
-                             main_tree=main_tree, external=dict(external or {}),
-                             faults=TrialSettings.from_options({"faults": faults}).faults)
+    settings = TrialSettings(
+        detector=detector,
+        detector_params=dict(detector_params or {}),
+        max_sim_time=float(max_sim_time),
+        tick_rate_hz=float(tick_rate_hz),
+        camera_size=(int(camera_size[0]), int(camera_size[1])),
+        main_tree=main_tree,
+        external=dict(external or {}),
+        faults=TrialSettings.from_options({"faults": faults}).faults,
+    )
     trial_id = trial_id or f"{Path(str(world)).stem}-pose{pose}-{object_label or 'target'}-{variant}-s{seed}"
-    spec = TrialSpec(campaign=campaign, trial_id=trial_id, tree=str(tree_path), world=str(world), pose=pose,
-                     object_label=object_label, seed=seed, variant=variant, options=settings.to_options())
-    return run_spec(spec, out_dir, viz=viz, watch=watch, gui=gui, speed=speed, write_csv=write_csv,
-                    oracle_bound=oracle_bound, console=console)
+    spec = TrialSpec(
+        campaign=campaign,
+        trial_id=trial_id,
+        tree=str(tree_path),
+        world=str(world),
+        pose=pose,
+        object_label=object_label,
+        seed=seed,
+        variant=variant,
+        options=settings.to_options(),
+    )
+    return run_spec(
+        spec,
+        out_dir,
+        viz=viz,
+        watch=watch,
+        gui=gui,
+        speed=speed,
+        write_csv=write_csv,
+        oracle_bound=oracle_bound,
+        console=console,
+    )
 
 
-def run_spec(spec: TrialSpec, out_dir: str | Path | None = None, *, viz: str = "none", watch: Iterable[str] = (),
-             gui: bool = False, speed: float = 0.0, write_csv: bool = True, oracle_bound: bool = True,
-             console=None) -> TrialResult:
+def run_spec(
+    spec: TrialSpec,
+    out_dir: str | Path | None = None,
+    *,
+    viz: str = "none",
+    watch: Iterable[str] = (),
+    gui: bool = False,
+    speed: float = 0.0,
+    write_csv: bool = True,
+    oracle_bound: bool = True,
+    console=None,
+) -> TrialResult:
     """Run one trial from its spec alone: world, pose, object, seed and ``spec.options`` fix it.
 
     ``capermoma run --world`` and the campaigns' :func:`run_trial_spec` both come here; what only
@@ -181,31 +274,56 @@ def run_spec(spec: TrialSpec, out_dir: str | Path | None = None, *, viz: str = "
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    context, session = open_trial(world, pose=spec.pose, seed=seed, object_label=spec.object_label, gui=gui,
-                                  detector=settings.detector, detector_params=dict(settings.detector_params),
-                                  camera_size=settings.camera_size)
+    context, session = open_trial(
+        world,
+        pose=spec.pose,
+        seed=seed,
+        object_label=spec.object_label,
+        gui=gui,
+        detector=settings.detector,
+        detector_params=dict(settings.detector_params),
+        camera_size=settings.camera_size,
+    )
     observer = TrialObserver(session)
     try:
         observer.faults = install_faults(settings.faults, session=session, context=context, seed=seed)
-        detector_info = describe_detector(settings.detector, session.world.target_label,
-                                          dict(settings.detector_params))
+        detector_info = describe_detector(settings.detector, session.world.target_label, dict(settings.detector_params))
         try:
             oracle = oracle_bound_for(session) if oracle_bound else {}
         except (Exception, WallClockGuard) as exc:  # noqa: BLE001 - the bound is a comparison, never a reason to lose a trial
             oracle = {"oracle_error": f"{type(exc).__name__}: {exc}"}
-        built = build_tree(doc, plugins.catalog(), plugins.skill_classes(), context, external=dict(settings.external) or None)
+        built = build_tree(
+            doc, plugins.catalog(), plugins.skill_classes(), context, external=dict(settings.external) or None
+        )
         if observer.faults is not None:
             observer.faults.install_tree(built)
         session.robot.camera_frame()  # the first frame and scan arrive before the first tick
         session.robot.laser_scan()
         log_path = out / f"{trial_id}.ticklog.jsonl" if out is not None else None
-        header = {"seed": seed, "world": str(world), "pose": spec.pose, "object": spec.object_label,
-                  "variant": spec.variant, "tree": str(tree_path), "options": settings.to_options(),
-                  "run_command": run_command(spec)}
+        header = {
+            "seed": seed,
+            "world": str(world),
+            "pose": spec.pose,
+            "object": spec.object_label,
+            "variant": spec.variant,
+            "tree": str(tree_path),
+            "options": settings.to_options(),
+            "run_command": run_command(spec),
+        }
         view = make_view(viz, console=console, watch=watch) if console is not None else make_view(viz, watch=watch)
-        result = run_built(built, observer, tick_rate_hz=settings.tick_rate_hz, max_sim_time=settings.max_sim_time,
-                           view=view, log_path=log_path, watch=watch, hooks=plugins.hooks, header=header, speed=speed,
-                           context=context)
+        result = run_built(
+            built,
+            observer,
+            tick_rate_hz=settings.tick_rate_hz,
+            max_sim_time=settings.max_sim_time,
+            view=view,
+            log_path=log_path,
+            watch=watch,
+            hooks=plugins.hooks,
+            header=header,
+            speed=speed,
+            context=context,
+        )
         outcome, reason, metrics = judge(built, result, observer, context)
         metrics.update(oracle)
         metrics.update(detector_info)
@@ -222,9 +340,16 @@ def run_spec(spec: TrialSpec, out_dir: str | Path | None = None, *, viz: str = "
                 artefacts["map_png"] = str(png)
             except Exception as exc:  # noqa: BLE001 - a picture must never lose a trial
                 metrics["map_png_error"] = f"{type(exc).__name__}: {exc}"
-        trial = TrialResult(spec=spec, outcome=outcome, failure_reason=reason, stages=stages,
-                            wall_s=time.perf_counter() - wall0, metrics=metrics, artefacts=artefacts,
-                            run_command=run_command(spec))
+        trial = TrialResult(
+            spec=spec,
+            outcome=outcome,
+            failure_reason=reason,
+            stages=stages,
+            wall_s=time.perf_counter() - wall0,
+            metrics=metrics,
+            artefacts=artefacts,
+            run_command=run_command(spec),
+        )
     finally:
         observer.close()
     if out is not None:
@@ -254,10 +379,16 @@ def run_trial_spec(spec: TrialSpec, artefact_dir: str | Path) -> TrialResult:
     try:
         return run_spec(spec, artefact_dir, write_csv=False)
     except WallClockGuard as guard:  # not the seed's doing: an error, which --resume runs again
-        return TrialResult(spec=spec, outcome="error", failure_reason=f"timeout: wall-clock guard: {guard.reason}",
-                           run_command=run_command(spec))
+        return TrialResult(
+            spec=spec,
+            outcome="error",
+            failure_reason=f"timeout: wall-clock guard: {guard.reason}",
+            run_command=run_command(spec),
+        )
     except Exception as exc:  # noqa: BLE001 - a crash is the trial's result, the campaign goes on
-        return TrialResult(spec=spec, outcome="error", failure_reason=f"crash: {type(exc).__name__}: {exc}",
-                           traceback=traceback.format_exc())
-
-
+        return TrialResult(
+            spec=spec,
+            outcome="error",
+            failure_reason=f"crash: {type(exc).__name__}: {exc}",
+            traceback=traceback.format_exc(),
+        )

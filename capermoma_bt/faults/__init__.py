@@ -18,8 +18,18 @@ from capermoma_bt.lazy_modules import lazy_module
 #: The injection machinery needs the simulator: named here, imported on first use.
 _inject = lazy_module("capermoma_bt.faults.inject")
 
-__all__ = ["FAULTS", "FaultType", "Param", "NO_FAULTS", "FaultSpec", "canonical", "parse_faults",
-           "install_faults", "planner_fails", "wrap_detector"]
+__all__ = [
+    "FAULTS",
+    "FaultType",
+    "Param",
+    "NO_FAULTS",
+    "FaultSpec",
+    "canonical",
+    "parse_faults",
+    "install_faults",
+    "planner_fails",
+    "wrap_detector",
+]
 
 
 def install_faults(*args, **kwargs):

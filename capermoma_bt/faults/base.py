@@ -17,8 +17,9 @@ FAULT_SEED_SALT = 0xFA175
 def fault_rng(seed: int, name: str) -> np.random.Generator:
     """The random stream of fault ``name`` in the trial of ``seed``: one per fault, so that adding a
     fault to a spec leaves the draws of the others unchanged."""
-    return np.random.default_rng(np.random.SeedSequence([int(seed) & 0xFFFFFFFF, FAULT_SEED_SALT,
-                                                         zlib.crc32(name.encode())]))
+    return np.random.default_rng(
+        np.random.SeedSequence([int(seed) & 0xFFFFFFFF, FAULT_SEED_SALT, zlib.crc32(name.encode())])
+    )
 
 
 class Fault:

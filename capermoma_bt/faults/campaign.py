@@ -26,8 +26,14 @@ def campaign_faults(spec: str | None) -> tuple[FaultSpec, ...]:
     return chosen or parse_faults(",".join(FAULTS))
 
 
-def fault_specs(make_spec: Callable[[str, int, int, str, dict[str, Any]], Any], *, scenarios: Sequence[str],
-                trials: int, options: dict[str, Any], poses: Sequence[int] = FAULT_POSES) -> list[Any]:
+def fault_specs(
+    make_spec: Callable[[str, int, int, str, dict[str, Any]], Any],
+    *,
+    scenarios: Sequence[str],
+    trials: int,
+    options: dict[str, Any],
+    poses: Sequence[int] = FAULT_POSES,
+) -> list[Any]:
     """The campaign's specs: per scenario, pose and repetition, the reference and one trial per fault.
 
     Args:

@@ -33,10 +33,16 @@ SERVICE = "faults"
 
 #: Fault name -> its class.
 FAULT_CLASSES: Mapping[str, type[Fault]] = {
-    "detector_miss": DetectorMiss, "detector_false_positive": DetectorFalsePositive,
-    "depth_noise": DepthNoise, "frame_drop": FrameDrop, "frame_delay": FrameDelay,
-    "grip_friction": GripFriction, "target_nudge": TargetNudge, "wheel_slip": WheelSlip,
-    "planner_fail": PlannerFail, "skill_raise": SkillRaise,
+    "detector_miss": DetectorMiss,
+    "detector_false_positive": DetectorFalsePositive,
+    "depth_noise": DepthNoise,
+    "frame_drop": FrameDrop,
+    "frame_delay": FrameDelay,
+    "grip_friction": GripFriction,
+    "target_nudge": TargetNudge,
+    "wheel_slip": WheelSlip,
+    "planner_fail": PlannerFail,
+    "skill_raise": SkillRaise,
 }
 
 
@@ -50,15 +56,22 @@ class FaultInjector:
         target_label: the label false detections carry.
     """
 
-    def __init__(self, faults: Iterable[FaultSpec] | str, *, seed: int, clock: Callable[[], float],
-                 target_label: str | None = None) -> None:
+    def __init__(
+        self,
+        faults: Iterable[FaultSpec] | str,
+        *,
+        seed: int,
+        clock: Callable[[], float],
+        target_label: str | None = None,
+    ) -> None:
         specs = parse_faults(faults) if isinstance(faults, str) else tuple(faults)
         self.spec = canonical(specs)
         self.clock = clock
         self.target_label = target_label
         self.events: list[str] = []
         self.faults: dict[str, Fault] = {
-            s.name: FAULT_CLASSES[s.name](s, fault_rng(seed, s.name), self._recorder(s.name)) for s in specs}
+            s.name: FAULT_CLASSES[s.name](s, fault_rng(seed, s.name), self._recorder(s.name)) for s in specs
+        }
         self.camera_stages = [self.faults[n] for n in CAMERA_ORDER if n in self.faults]
         self.detector_stages = [self.faults[n] for n in DETECTOR_ORDER if n in self.faults]
         self.channel: CameraChannel | None = None
@@ -67,6 +80,7 @@ class FaultInjector:
     def _recorder(self, name: str) -> Callable[[str], None]:
         def record(text: str) -> None:
             self.events.append(f"{self.clock():.2f} s {name}: {text}")
+
         return record
 
     # ---------------------------------------------------------------------------- installing
@@ -110,8 +124,11 @@ class FaultInjector:
     # ---------------------------------------------------------------------------- the record
     def metrics(self) -> dict[str, Any]:
         """What results record: the spec, how often each fault acted, and its notable events."""
-        return {"faults": self.spec, "fault_counts": {n: f.count for n, f in self.faults.items()},
-                "fault_events": list(self.events[:50])}
+        return {
+            "faults": self.spec,
+            "fault_counts": {n: f.count for n, f in self.faults.items()},
+            "fault_events": list(self.events[:50]),
+        }
 
 
 class FaultyRobot:
@@ -144,8 +161,7 @@ def install_faults(spec: str | None, *, session: Any, context: Any, seed: int) -
     faults = parse_faults(spec, where="faults")
     if not faults:
         return None
-    injector = FaultInjector(faults, seed=seed, clock=session.now,
-                             target_label=context.params.get("target_label"))
+    injector = FaultInjector(faults, seed=seed, clock=session.now, target_label=context.params.get("target_label"))
     injector.install(session=session, context=context)
     return injector
 

@@ -65,8 +65,11 @@ class SkillRaise(Fault):
         matched = [info for info in skills if want in (info.behaviour.name, info.node_id, info.path)]
         if not matched:
             names = sorted({info.behaviour.name for info in skills} | {info.node_id for info in skills})
-            raise UserError(f"fault skill_raise: the tree has no skill node '{want}'; "
-                            f"{did_you_mean(want, names, listing='its skill nodes:')}", where="--faults")
+            raise UserError(
+                f"fault skill_raise: the tree has no skill node '{want}'; "
+                f"{did_you_mean(want, names, listing='its skill nodes:')}",
+                where="--faults",
+            )
         for info in matched:
             skill = info.behaviour.skill
             skill.step = self._wrap(skill, skill.step, info.path)
@@ -79,4 +82,5 @@ class SkillRaise(Fault):
                 self.record(f"{path}: tick {self.ticks} raises")
                 raise InjectedFault(f"injected fault skill_raise in {path} (tick {self.ticks})")
             return step()
+
         return step_with_fault

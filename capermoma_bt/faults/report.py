@@ -49,30 +49,50 @@ def fault_lines(results: Sequence[Any]) -> list[str]:
         lifted = sum(r.outcome == "success" for r in group)
         placed_known = [r for r in group if "placed" in r.metrics]
         placed = sum(bool(r.metrics.get("placed")) for r in placed_known)
-        return (f"{lifted}/{n}" + (f" ({100.0 * lifted / n:.0f} %)" if n else ""),
-                f"{placed}/{len(placed_known)}" if placed_known else "–", str(n))
+        return (
+            f"{lifted}/{n}" + (f" ({100.0 * lifted / n:.0f} %)" if n else ""),
+            f"{placed}/{len(placed_known)}" if placed_known else "–",
+            str(n),
+        )
 
-    lines = ["## Faults", "",
-             "Each fault alone, on the same trials (same seeds) as the fault-free run; lifted is the thesis' "
-             "success criterion (held and lifted 5 cm, ground truth), placed our addition. The tree is never told "
-             f"of a fault: what it recovers, it recovers from what it senses. Target: at least "
-             f"{TARGET_LIFTED * 100:.0f} % lifted under each fault. Faults and parameters: docs/faults.md.", ""]
+    lines = [
+        "## Faults",
+        "",
+        "Each fault alone, on the same trials (same seeds) as the fault-free run; lifted is the thesis' "
+        "success criterion (held and lifted 5 cm, ground truth), placed our addition. The tree is never told "
+        f"of a fault: what it recovers, it recovers from what it senses. Target: at least "
+        f"{TARGET_LIFTED * 100:.0f} % lifted under each fault. Faults and parameters: docs/faults.md.",
+        "",
+    ]
     header = ["faults", "trials", "lifted", "placed", "lost vs fault-free", "failure reasons", "what the faults did"]
     rows = []
     for key in order:
         group = by_fault[key]
         lifted, placed, n = cell(group)
-        lost = [r for r in group if key and r.outcome != "success"
-                and reference.get((r.spec.scenario, r.spec.pose, r.spec.seed)) is not None
-                and reference[(r.spec.scenario, r.spec.pose, r.spec.seed)].outcome == "success"]
+        lost = [
+            r
+            for r in group
+            if key
+            and r.outcome != "success"
+            and reference.get((r.spec.scenario, r.spec.pose, r.spec.seed)) is not None
+            and reference[(r.spec.scenario, r.spec.pose, r.spec.seed)].outcome == "success"
+        ]
         reasons = Counter(_reason_class(r.failure_reason) for r in group if r.outcome != "success")
         counts: Counter = Counter()
         for r in group:
             counts.update({k: int(v) for k, v in (r.metrics.get("fault_counts") or {}).items()})
         acted = ", ".join(f"{k} {v}x" for k, v in sorted(counts.items())) or "–"
-        rows.append([f"`{specs[key]}`" if key else "none (reference)", n, lifted, placed,
-                     str(len(lost)) if key else "–",
-                     ", ".join(f"{k} ×{v}" for k, v in reasons.most_common()) or "–", acted])
+        rows.append(
+            [
+                f"`{specs[key]}`" if key else "none (reference)",
+                n,
+                lifted,
+                placed,
+                str(len(lost)) if key else "–",
+                ", ".join(f"{k} ×{v}" for k, v in reasons.most_common()) or "–",
+                acted,
+            ]
+        )
     lines += _table(header, rows)
     lines += ["### Lifted per scenario", ""]
     rows = []
@@ -87,15 +107,25 @@ def fault_lines(results: Sequence[Any]) -> list[str]:
     failed = [r for key in order if key for r in by_fault[key] if r.outcome != "success"]
     if failed:
         lines += ["### Trials that failed under a fault", ""]
-        lines += _table(["trial", "outcome", "reason", "fault events"],
-                        [[r.spec.trial_id, r.outcome, (r.failure_reason or "")[:160],
-                          "; ".join((r.metrics.get("fault_events") or [])[:3])[:200] or "–"] for r in failed])
+        lines += _table(
+            ["trial", "outcome", "reason", "fault events"],
+            [
+                [
+                    r.spec.trial_id,
+                    r.outcome,
+                    (r.failure_reason or "")[:160],
+                    "; ".join((r.metrics.get("fault_events") or [])[:3])[:200] or "–",
+                ]
+                for r in failed
+            ],
+        )
     return lines
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
     def esc(v: Any) -> str:
         return str(v).replace("|", "\\|").replace("\n", " ")
+
     out = ["| " + " | ".join(map(esc, header)) + " |", "|" + "---|" * len(header)]
     out += ["| " + " | ".join(map(esc, row)) + " |" for row in rows]
     return out + [""]

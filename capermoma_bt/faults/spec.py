@@ -69,8 +69,9 @@ def parse_faults(text: str | None, *, where: str = "--faults") -> tuple[FaultSpe
     seen: set[str] = set()
     for spec in out:
         if spec.name in seen:
-            raise UserError(f"fault '{spec.name}' is given twice; give each fault once, with all its parameters",
-                            where=where)
+            raise UserError(
+                f"fault '{spec.name}' is given twice; give each fault once, with all its parameters", where=where
+            )
         seen.add(spec.name)
     return tuple(out)
 
@@ -110,8 +111,7 @@ def _parse_one(part: str, column: int, where: str, whole: str) -> FaultSpec:
             raise fail(f"parameter '{key}' of fault '{name}' {err}", col) from None
         col += len(word) + 1
     if name == "target_nudge" and params["far"] < params["near"]:
-        raise fail(f"fault 'target_nudge' needs far >= near, not far={params['far']} < near={params['near']}",
-                   column)
+        raise fail(f"fault 'target_nudge' needs far >= near, not far={params['far']} < near={params['near']}", column)
     return FaultSpec(name, params)
 
 

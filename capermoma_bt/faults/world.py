@@ -25,8 +25,13 @@ class GripFriction(Fault):
         for finger in robot.finger_links:
             for link in finger:
                 info = p.getDynamicsInfo(robot.body, link, physicsClientId=client)
-                p.changeDynamics(robot.body, link, lateralFriction=info[1] * factor,
-                                 spinningFriction=info[7] * factor, physicsClientId=client)
+                p.changeDynamics(
+                    robot.body,
+                    link,
+                    lateralFriction=info[1] * factor,
+                    spinningFriction=info[7] * factor,
+                    physicsClientId=client,
+                )
         self.count += 1
         self.record(f"finger friction x{factor:g}")
 
@@ -88,8 +93,9 @@ class TargetNudge(Fault):
             p.resetBasePositionAndOrientation(body, new.tolist(), list(orn), physicsClientId=client)
             p.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=client)
             self.count += 1
-            self.record(f"target pushed {dist * 100:.1f} cm toward {math.degrees(a) % 360:.0f} deg with the base "
-                        f"{d:.2f} m away")
+            self.record(
+                f"target pushed {dist * 100:.1f} cm toward {math.degrees(a) % 360:.0f} deg with the base {d:.2f} m away"
+            )
             return
         self.record("no free spot on the table for the push: the target stayed")
 
@@ -112,5 +118,6 @@ def _table_under(session: Any, xy: np.ndarray) -> dict | None:
 def _on_table(session: Any, xy: np.ndarray, table: str, margin: float) -> bool:
     """Whether ``xy`` lies on table ``table`` at least ``margin`` inside its edges."""
     under = _table_under(session, xy)
-    return (under is not None and under["name"] == table
-            and bool(np.all(np.abs(under["local"]) <= under["half"] - margin)))
+    return (
+        under is not None and under["name"] == table and bool(np.all(np.abs(under["local"]) <= under["half"] - margin))
+    )

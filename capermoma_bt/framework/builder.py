@@ -72,9 +72,15 @@ class NodeInfo:
         return not self.behaviour.children
 
     def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"path": self.path, "id": self.model.id, "label": label_of(self.model),
-                               "kind": self.kind, "depth": self.depth, "parent": self.parent,
-                               "tree": self.tree_id}
+        out: dict[str, Any] = {
+            "path": self.path,
+            "id": self.model.id,
+            "label": label_of(self.model),
+            "kind": self.kind,
+            "depth": self.depth,
+            "parent": self.parent,
+            "tree": self.tree_id,
+        }
         if self.model.location is not None:
             out["location"] = str(self.model.location)
         return out
@@ -129,8 +135,13 @@ def label_of(model: NodeModel) -> str:
 class Scope:
     """Where keys of one tree instance live; see the module docstring."""
 
-    def __init__(self, namespace: str, parent: Scope | None = None,
-                 remap: Mapping[str, str] | None = None, autoremap: bool = False) -> None:
+    def __init__(
+        self,
+        namespace: str,
+        parent: Scope | None = None,
+        remap: Mapping[str, str] | None = None,
+        autoremap: bool = False,
+    ) -> None:
         self.namespace = namespace
         self.parent = parent
         self.remap = dict(remap or {})
@@ -150,8 +161,9 @@ def _where(model: NodeModel) -> str:
 
 _PATH_SAFE = re.compile(r"[^A-Za-z0-9_.\-\[\]/]")
 #: The pre/post-condition attributes (not ports): compiled and attached by the builder.
-CONDITION_ATTRS = frozenset({"_skipIf", "_failureIf", "_successIf", "_while", "_onSuccess", "_onFailure",
-                             "_onHalted", "_post"})
+CONDITION_ATTRS = frozenset(
+    {"_skipIf", "_failureIf", "_successIf", "_while", "_onSuccess", "_onFailure", "_onHalted", "_post"}
+)
 
 
 def _run_validation(doc: TreeDocument, catalog: NodeCatalog, external: Mapping[str, str] | None = None) -> None:
@@ -183,8 +195,9 @@ def compile_attribute(model: NodeModel, name: str, text: str, enums: Mapping[str
         return compile_script(text, enums=enums)
     except ScriptError as err:
         where = model.value_location(name, err.offset)
-        raise UserError(f"script in '{name}' of {model.id}: {err.message}",
-                        where=str(where) if where else _where(model)) from None
+        raise UserError(
+            f"script in '{name}' of {model.id}: {err.message}", where=str(where) if where else _where(model)
+        ) from None
 
 
 def unknown_node_message(model: NodeModel, catalog: NodeCatalog) -> str:
@@ -195,8 +208,15 @@ def unknown_node_message(model: NodeModel, catalog: NodeCatalog) -> str:
 
 
 class _Builder:
-    def __init__(self, doc: TreeDocument, catalog: NodeCatalog, skills: Mapping[str, type],
-                 context: SkillContext, blackboard: TreeBlackboard, events: EventSink) -> None:
+    def __init__(
+        self,
+        doc: TreeDocument,
+        catalog: NodeCatalog,
+        skills: Mapping[str, type],
+        context: SkillContext,
+        blackboard: TreeBlackboard,
+        events: EventSink,
+    ) -> None:
         self.doc, self.catalog, self.context = doc, catalog, context
         self.classes: dict[str, type] = dict(nodes.BUILTIN_NODES)
         self.classes.update(skills)
@@ -242,15 +262,18 @@ class _Builder:
                 key = port
             return KeyRef("/" + key if at_root else scope.key(key))
         if port_spec.direction != "input":
-            raise UserError(f"{port_spec.direction} port '{port}' of '{model.id}' needs a {{key}}, "
-                            f"not the literal {value!r}", where=_where(model))
+            raise UserError(
+                f"{port_spec.direction} port '{port}' of '{model.id}' needs a {{key}}, not the literal {value!r}",
+                where=_where(model),
+            )
         try:
             return Constant(convert_literal(value, port_spec.type))
         except ValueError as err:
             raise UserError(f"port '{port}' of '{model.id}': {err}", where=_where(model)) from None
 
-    def bindings(self, model: NodeModel, scope: Scope, spec: NodeSpec, skip: frozenset[str] = frozenset()
-                 ) -> dict[str, Binding]:
+    def bindings(
+        self, model: NodeModel, scope: Scope, spec: NodeSpec, skip: frozenset[str] = frozenset()
+    ) -> dict[str, Binding]:
         out: dict[str, Binding] = {}
         for port, value in model.params.items():
             if port in skip or port in CONDITION_ATTRS:
@@ -267,8 +290,16 @@ class _Builder:
         return f"{parent}/{label}" if parent else label
 
     # ---- building -------------------------------------------------------------------------------
-    def build(self, model: NodeModel, scope: Scope, path: str, parent: str | None, depth: int,
-              tree_id: str, skip_status: Status = Status.SUCCESS) -> Behaviour:
+    def build(
+        self,
+        model: NodeModel,
+        scope: Scope,
+        path: str,
+        parent: str | None,
+        depth: int,
+        tree_id: str,
+        skip_status: Status = Status.SUCCESS,
+    ) -> Behaviour:
         spec = self.spec(model)
         info_index = len(self.infos)
         self.infos.append(None)  # type: ignore[arg-type]  # a placeholder keeps the depth-first order
@@ -279,8 +310,11 @@ class _Builder:
         else:
             cls = self.class_of(model, spec)
             if cls is None:
-                raise UserError(f"node '{model.id}' is in the catalogue but no class is registered for it; "
-                                "is its plugin installed?", where=_where(model))
+                raise UserError(
+                    f"node '{model.id}' is in the catalogue but no class is registered for it; "
+                    "is its plugin installed?",
+                    where=_where(model),
+                )
             if issubclass(cls, Skill):
                 behaviour = self.build_skill(model, scope, path, spec, cls)
             else:
@@ -293,25 +327,33 @@ class _Builder:
         conditions = condition_scripts(model.params)
         if conditions:
             scripts = {name: compile_attribute(model, name, text, self.enums) for name, text in conditions.items()}
-            attach_conditions(behaviour, scripts, ScopeEnv(scope, self.blackboard, path), skip_status=skip_status,
-                              on_error=functools.partial(self.events.failure, path))
+            attach_conditions(
+                behaviour,
+                scripts,
+                ScopeEnv(scope, self.blackboard, path),
+                skip_status=skip_status,
+                on_error=functools.partial(self.events.failure, path),
+            )
         self.infos[info_index] = NodeInfo(path, model, tree_id, kind, depth, parent, behaviour)
         return behaviour
 
-    def build_children(self, model: NodeModel, scope: Scope, path: str, depth: int, tree_id: str,
-                       skip_status: Status = Status.SUCCESS) -> list[Behaviour]:
+    def build_children(
+        self, model: NodeModel, scope: Scope, path: str, depth: int, tree_id: str, skip_status: Status = Status.SUCCESS
+    ) -> list[Behaviour]:
         labels = [label_of(c) for c in model.children]
         seen: dict[str, int] = {}
         out = []
         for child, label in zip(model.children, labels, strict=True):
             seen[label] = seen.get(label, 0) + 1
             shown = f"{label}[{seen[label]}]" if labels.count(label) > 1 else label
-            out.append(self.build(child, scope, self.child_path(path, label, shown), path, depth + 1, tree_id,
-                                  skip_status))
+            out.append(
+                self.build(child, scope, self.child_path(path, label, shown), path, depth + 1, tree_id, skip_status)
+            )
         return out
 
-    def build_skill(self, model: NodeModel, scope: Scope, path: str, spec: NodeSpec,
-                    cls: type[Skill] | None = None) -> Behaviour:
+    def build_skill(
+        self, model: NodeModel, scope: Scope, path: str, spec: NodeSpec, cls: type[Skill] | None = None
+    ) -> Behaviour:
         cls = cls or self.classes[model.id]
         ports = Ports(cls.all_ports(), self.bindings(model, scope, spec), self.blackboard, path)
         skill = cls()
@@ -321,25 +363,40 @@ class _Builder:
         except UserError:
             raise
         except Exception as exc:  # noqa: BLE001 - a plugin bug or a missing service: one clear line
-            raise UserError(f"skill '{model.id}' ({cls.__module__}.{cls.__qualname__}) failed to set up: "
-                            f"{type(exc).__name__}: {exc}", where=_where(model)) from exc
+            raise UserError(
+                f"skill '{model.id}' ({cls.__module__}.{cls.__qualname__}) failed to set up: "
+                f"{type(exc).__name__}: {exc}",
+                where=_where(model),
+            ) from exc
         return SkillNode(label_of(model), skill, self.events)
 
-    def build_node(self, model: NodeModel, scope: Scope, path: str, spec: NodeSpec, cls: type,
-                   children: list[Behaviour]) -> Behaviour:
+    def build_node(
+        self, model: NodeModel, scope: Scope, path: str, spec: NodeSpec, cls: type, children: list[Behaviour]
+    ) -> Behaviour:
         """Any non-skill node type, built-in or a plugin's: the class builds itself."""
-        script_ports = {name: compile_attribute(model, name, value, self.enums)
-                        for name, value in model.params.items()
-                        if name in spec.ports and spec.ports[name].type_name == "ScriptCode"}
+        script_ports = {
+            name: compile_attribute(model, name, value, self.enums)
+            for name, value in model.params.items()
+            if name in spec.ports and spec.ports[name].type_name == "ScriptCode"
+        }
         bindings = self.bindings(model, scope, spec, skip=frozenset(script_ports))
         for port_name, port in spec.ports.items():
             if port.required and port_name not in bindings and port_name not in script_ports:
                 raise UserError(f"'{model.id}' needs port '{port_name}'", where=_where(model))
-        build = NodeBuild(node_id=model.id, name=label_of(model), path=path, children=children,
-                          ports=Ports(spec.ports, bindings, self.blackboard, path), blackboard=self.blackboard,
-                          events=self.events, now=self.context.clock.now, scripts=script_ports,
-                          script_env=ScopeEnv(scope, self.blackboard, path), context=self.context,
-                          where=_where(model))
+        build = NodeBuild(
+            node_id=model.id,
+            name=label_of(model),
+            path=path,
+            children=children,
+            ports=Ports(spec.ports, bindings, self.blackboard, path),
+            blackboard=self.blackboard,
+            events=self.events,
+            now=self.context.clock.now,
+            scripts=script_ports,
+            script_env=ScopeEnv(scope, self.blackboard, path),
+            context=self.context,
+            where=_where(model),
+        )
         build.enums = self.enums  # type: ignore[attr-defined]
         try:
             behaviour: Behaviour = cls.create(build)  # type: ignore[attr-defined]
@@ -349,8 +406,7 @@ class _Builder:
         except (ValueError, TypeError) as err:
             raise UserError(str(err), where=_where(model)) from None
 
-    def build_subtree(self, model: NodeModel, scope: Scope, path: str, depth: int, spec: NodeSpec
-                      ) -> Behaviour:
+    def build_subtree(self, model: NodeModel, scope: Scope, path: str, depth: int, spec: NodeSpec) -> Behaviour:
         tree_id = model.subtree_id or ""
         definition = self.doc.trees.get(tree_id)
         if definition is None or definition.root is None:
@@ -379,23 +435,34 @@ class _Builder:
             else:
                 self.blackboard.set(namespace + key, value, record=False)
         for port in definition.ports:  # declared tree inputs with defaults
-            if port.default is not None and port.name not in remap and not autoremap \
-                    and namespace + port.name not in self.blackboard:
+            if (
+                port.default is not None
+                and port.name not in remap
+                and not autoremap
+                and namespace + port.name not in self.blackboard
+            ):
                 self.blackboard.set(namespace + port.name, port.default, record=False)
         child_scope = Scope(namespace, scope, remap, autoremap)
         self.stack.append(tree_id)
         try:
             root = definition.root
-            child = self.build(root, child_scope, self.child_path(path, label_of(root), label_of(root)),
-                               path, depth + 1, tree_id)
+            child = self.build(
+                root, child_scope, self.child_path(path, label_of(root), label_of(root)), path, depth + 1, tree_id
+            )
         finally:
             self.stack.pop()
         return SubTreeNode(label_of(model), child, subtree_id=tree_id)
 
 
-def build_tree(doc: TreeDocument, catalog: NodeCatalog, skills: Mapping[str, type],
-               context: SkillContext, *, validate: bool = True,
-               external: Mapping[str, str] | None = None) -> BuiltTree:
+def build_tree(
+    doc: TreeDocument,
+    catalog: NodeCatalog,
+    skills: Mapping[str, type],
+    context: SkillContext,
+    *,
+    validate: bool = True,
+    external: Mapping[str, str] | None = None,
+) -> BuiltTree:
     """Validate ``doc`` and build its main tree.
 
     Args:
@@ -427,9 +494,9 @@ def build_tree(doc: TreeDocument, catalog: NodeCatalog, skills: Mapping[str, typ
     builder = _Builder(doc, catalog, skills, context, blackboard, events)
     builder.stack.append(main.id)
     root_scope = Scope("/")
-    root = builder.build(main.root, root_scope, builder.child_path(None, label_of(main.root),
-                                                                   label_of(main.root)),
-                         None, 0, main.id)
+    root = builder.build(
+        main.root, root_scope, builder.child_path(None, label_of(main.root), label_of(main.root)), None, 0, main.id
+    )
     tree = py_trees.trees.BehaviourTree(root)
     by_behaviour = {info.behaviour.id: info for info in builder.infos}
     return BuiltTree(tree, doc, blackboard, events, builder.infos, by_behaviour, catalog)

@@ -58,8 +58,10 @@ def _to_int(text: str) -> int:
 
 def _splitter(item: Callable[[str], Any]) -> Callable[[str], list[Any]]:
     """BT.CPP's convertFromString for sequences: items separated by ';'."""
+
     def convert(text: str) -> list[Any]:
         return [item(p) for p in text.split(";") if p.strip()]
+
     return convert
 
 
@@ -157,9 +159,14 @@ class PortSpec:
         return type_name(self.type)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "direction": self.direction, "type": self.type_name,
-                "default": None if self.default is None else repr_default(self.default),
-                "required": self.required, "description": self.description}
+        return {
+            "name": self.name,
+            "direction": self.direction,
+            "type": self.type_name,
+            "default": None if self.default is None else repr_default(self.default),
+            "required": self.required,
+            "description": self.description,
+        }
 
 
 def first_doc_line(obj: object) -> str:
@@ -205,9 +212,16 @@ class NodeSpec:
         return f"{self.min_children} to {self.max_children} children"
 
     def to_dict(self) -> dict[str, Any]:
-        out = {"id": self.id, "kind": self.kind, "distribution": self.distribution, "version": self.version,
-               "description": self.description, "min_children": self.min_children,
-               "max_children": self.max_children, "ports": [p.to_dict() for p in self.ports.values()]}
+        out = {
+            "id": self.id,
+            "kind": self.kind,
+            "distribution": self.distribution,
+            "version": self.version,
+            "description": self.description,
+            "min_children": self.min_children,
+            "max_children": self.max_children,
+            "ports": [p.to_dict() for p in self.ports.values()],
+        }
         if self.stage:
             out["stage"] = self.stage
         return out
@@ -234,8 +248,10 @@ class Clash:
 
     def hint(self) -> str:
         choices = " or ".join(f"'{s.distribution}{QUALIFIER}{self.id}'" for s in self.specs)
-        return (f"write {choices} (a qualified ID), or prefer one with "
-                f"CAPERMOMA_PREFER={self.id}={self.specs[0].distribution}")
+        return (
+            f"write {choices} (a qualified ID), or prefer one with "
+            f"CAPERMOMA_PREFER={self.id}={self.specs[0].distribution}"
+        )
 
 
 class NodeCatalog(Mapping[str, NodeSpec]):

@@ -14,8 +14,10 @@ from capermoma_bt.framework.registry import builtin_registry
 
 def _specs() -> tuple[NodeSpec, ...]:
     registry = builtin_registry()
-    return tuple(claims[0].obj.spec(name, distribution=claims[0].distribution, version=claims[0].version)
-                 for name, claims in registry.claims.items())
+    return tuple(
+        claims[0].obj.spec(name, distribution=claims[0].distribution, version=claims[0].version)
+        for name, claims in registry.claims.items()
+    )
 
 
 #: Every built-in node type, in the order the documentation lists them.

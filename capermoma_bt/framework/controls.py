@@ -129,14 +129,25 @@ def _threshold(count: int, n: int) -> int:
 class Parallel(Control):
     """Tick all children every tick; SUCCESS once success_count succeeded, FAILURE once failure_count failed (or success_count can no longer be reached)."""
 
-    ports = (InputPort("success_count", int, default=-1,
-                       description="children that must succeed; -1 means all of them"),
-             InputPort("failure_count", int, default=1,
-                       description="children that must fail for the Parallel to fail; -1 means all"))
+    ports = (
+        InputPort("success_count", int, default=-1, description="children that must succeed; -1 means all of them"),
+        InputPort(
+            "failure_count",
+            int,
+            default=1,
+            description="children that must fail for the Parallel to fail; -1 means all",
+        ),
+    )
 
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None, *,
-                 success_count: Any = None, failure_count: Any = None,
-                 blackboard: TreeBlackboard | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        children: SequenceT[Behaviour] | None = None,
+        *,
+        success_count: Any = None,
+        failure_count: Any = None,
+        blackboard: TreeBlackboard | None = None,
+    ) -> None:
         super().__init__(name, children)
         self.init_ports({"success_count": success_count, "failure_count": failure_count}, blackboard=blackboard)
         self._done: set[int] = set()
@@ -153,8 +164,10 @@ class Parallel(Control):
         self.success_count = _threshold(int(self.read("success_count")), n)
         self.failure_count = _threshold(int(self.read("failure_count")), n)
         if self.success_count > n or self.failure_count > n:
-            raise ValueError(f"Parallel '{self.name}': success_count {self.success_count} / failure_count "
-                             f"{self.failure_count} exceed its {n} children")
+            raise ValueError(
+                f"Parallel '{self.name}': success_count {self.success_count} / failure_count "
+                f"{self.failure_count} exceed its {n} children"
+            )
 
     def initialise(self) -> None:
         self._resolve()
@@ -182,8 +195,9 @@ class Parallel(Control):
 class ParallelAll(Control):
     """Tick every unfinished child each tick until all have finished; then FAILURE if at least max_failures failed, else SUCCESS."""
 
-    ports = (InputPort("max_failures", int, default=1,
-                       description="failed children that make the node fail; -1 means all"),)
+    ports = (
+        InputPort("max_failures", int, default=1, description="failed children that make the node fail; -1 means all"),
+    )
 
     def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
         super().__init__(name, children)
@@ -255,8 +269,14 @@ class TryCatch(Control):
     """Children 1..N-1 run as a Sequence (the try block); when one fails, the last child runs (the catch) and the node fails."""
 
     min_children = 2
-    ports = (InputPort("catch_on_halt", bool, default=False,
-                       description="also run the catch child when the node is halted during the try block"),)
+    ports = (
+        InputPort(
+            "catch_on_halt",
+            bool,
+            default=False,
+            description="also run the catch child when the node is halted during the try block",
+        ),
+    )
 
     def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
         super().__init__(name, children)
@@ -283,8 +303,12 @@ class TryCatch(Control):
         return Status.RUNNING if status == Status.RUNNING else Status.FAILURE
 
     def stop(self, new_status: Status = Status.INVALID) -> None:
-        if new_status == Status.INVALID and self.status == Status.RUNNING and not self.in_catch \
-                and bool(self.read("catch_on_halt")):
+        if (
+            new_status == Status.INVALID
+            and self.status == Status.RUNNING
+            and not self.in_catch
+            and bool(self.read("catch_on_halt"))
+        ):
             self.halt_children()
             catch = self.children[-1]
             for _ in catch.tick():  # the cleanup runs once, now; if it is still running it is halted
@@ -342,12 +366,24 @@ class _Switch(Control):
 def _switch(n: int) -> type[_Switch]:
     ports = (InputPort("variable", Any, required=False, description="the value to compare with the cases"),) + tuple(
         InputPort(f"case_{k}", str, required=False, description=f"the value that selects child {k}")
-        for k in range(1, n + 1))
-    doc = (f"Run the child whose case_K equals variable (strings, numbers or enum names), else child {n + 1} "
-           f"(the default); reactive: a change of variable halts the running child.")
-    return type(f"Switch{n}", (_Switch,), {"__doc__": doc, "cases": n, "ports": ports,
-                                           "min_children": n + 1, "max_children": n + 1,
-                                           "__module__": __name__})
+        for k in range(1, n + 1)
+    )
+    doc = (
+        f"Run the child whose case_K equals variable (strings, numbers or enum names), else child {n + 1} "
+        f"(the default); reactive: a change of variable halts the running child."
+    )
+    return type(
+        f"Switch{n}",
+        (_Switch,),
+        {
+            "__doc__": doc,
+            "cases": n,
+            "ports": ports,
+            "min_children": n + 1,
+            "max_children": n + 1,
+            "__module__": __name__,
+        },
+    )
 
 
 Switch2, Switch3, Switch4, Switch5, Switch6 = (_switch(n) for n in range(2, 7))
@@ -358,11 +394,20 @@ class RecoveryNode(Control):
 
     min_children, max_children = 2, 2
     children_help = ("the action, then its recovery", "give it the action to try and the recovery to run when it fails")
-    ports = (InputPort("number_of_retries", int, default=1,
-                       description="how many times the recovery (second child) may run"),)
+    ports = (
+        InputPort(
+            "number_of_retries", int, default=1, description="how many times the recovery (second child) may run"
+        ),
+    )
 
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None, *,
-                 number_of_retries: Any = None, blackboard: TreeBlackboard | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        children: SequenceT[Behaviour] | None = None,
+        *,
+        number_of_retries: Any = None,
+        blackboard: TreeBlackboard | None = None,
+    ) -> None:
         super().__init__(name, children)
         if len(self.children) != 2:
             raise ValueError(f"RecoveryNode '{name}' needs exactly 2 children, has {len(self.children)}")
@@ -426,13 +471,30 @@ class UtilitySelector(Control):
     """
 
     skipped_child_status = Status.FAILURE
-    ports = (InputPort("hysteresis", float, default=0.1,
-                       description="how much better another child must score to halt the running one"),
-             InputPort("min_utility", float, default=0.0,
-                       description="children scoring this or less are not run (unscored ones score this)"))
+    ports = (
+        InputPort(
+            "hysteresis",
+            float,
+            default=0.1,
+            description="how much better another child must score to halt the running one",
+        ),
+        InputPort(
+            "min_utility",
+            float,
+            default=0.0,
+            description="children scoring this or less are not run (unscored ones score this)",
+        ),
+    )
 
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None, *,
-                 hysteresis: Any = None, min_utility: Any = None, blackboard: TreeBlackboard | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        children: SequenceT[Behaviour] | None = None,
+        *,
+        hysteresis: Any = None,
+        min_utility: Any = None,
+        blackboard: TreeBlackboard | None = None,
+    ) -> None:
         super().__init__(name, children)
         self.init_ports({"hysteresis": hysteresis, "min_utility": min_utility}, blackboard=blackboard)
         self.hysteresis = self.min_utility = 0.0
@@ -461,8 +523,12 @@ class UtilitySelector(Control):
             if not open_:
                 return Status.FAILURE
             best = max(open_, key=lambda i: (scores[i], -i))
-            if self.current is not None and self.current in open_ and self.current != best \
-                    and scores[best] <= scores[self.current] + self.hysteresis:
+            if (
+                self.current is not None
+                and self.current in open_
+                and self.current != best
+                and scores[best] <= scores[self.current] + self.hysteresis
+            ):
                 best = self.current  # not better by enough: keep what is running
             if self.current is not None and self.current != best:
                 halt(self.children[self.current])
@@ -478,6 +544,25 @@ class UtilitySelector(Control):
         self.current = None
 
 
-__all__ = ["Sequence", "ReactiveSequence", "Fallback", "ReactiveFallback", "SequenceWithMemory", "AsyncSequence",
-           "AsyncFallback", "Parallel", "ParallelAll", "IfThenElse", "WhileDoElse", "TryCatch", "Switch2",
-           "Switch3", "Switch4", "Switch5", "Switch6", "RecoveryNode", "UtilitySelector", "utility_of"]
+__all__ = [
+    "Sequence",
+    "ReactiveSequence",
+    "Fallback",
+    "ReactiveFallback",
+    "SequenceWithMemory",
+    "AsyncSequence",
+    "AsyncFallback",
+    "Parallel",
+    "ParallelAll",
+    "IfThenElse",
+    "WhileDoElse",
+    "TryCatch",
+    "Switch2",
+    "Switch3",
+    "Switch4",
+    "Switch5",
+    "Switch6",
+    "RecoveryNode",
+    "UtilitySelector",
+    "utility_of",
+]

@@ -42,6 +42,7 @@ def _example(doc: TreeDocument, name: str, value: str) -> str:
 
 # --------------------------------------------------------------------------------- data-flow records
 
+
 @dataclass
 class _Scope:
     """One blackboard: the main tree's, or one SubTree instance's."""
@@ -127,20 +128,31 @@ class DataFlow:
         scope = self.new_scope(tree.id, None, None)
         for key in self.external_keys:
             value = self.external_values.get(key)
-            self.writes.append(_Write(("bb", scope.number, key), "any", None, key, literal=value,
-                                      given=f"--set {key}={value}" if value is not None else ""))
+            self.writes.append(
+                _Write(
+                    ("bb", scope.number, key),
+                    "any",
+                    None,
+                    key,
+                    literal=value,
+                    given=f"--set {key}={value}" if value is not None else "",
+                )
+            )
         for port in tree.ports:
             if port.direction == "output":
                 continue
             if port.default is not None:
-                self.writes.append(_Write(self.resolve(scope, port.name, False), "any", None, port.name,
-                                          literal=port.default))
+                self.writes.append(
+                    _Write(self.resolve(scope, port.name, False), "any", None, port.name, literal=port.default)
+                )
             elif not is_main or port.name in self.external_keys:
                 self.writes.append(_Write(self.resolve(scope, port.name, False), "any", None, port.name))
             else:
-                self.add(tree.location, f"main tree '{tree.id}' declares input port '{port.name}' with no default, "
-                                        "and nothing sets it",
-                         "give the port a default value")
+                self.add(
+                    tree.location,
+                    f"main tree '{tree.id}' declares input port '{port.name}' with no default, and nothing sets it",
+                    "give the port a default value",
+                )
                 self.writes.append(_Write(self.resolve(scope, port.name, False), "any", None, port.name))
         self.flow_tree(tree, scope, [tree.id])
 
@@ -210,10 +222,12 @@ class DataFlow:
             if port.default is not None:
                 self.writes.append(_Write(key, "any", call, port.name, literal=port.default))
             elif not child.autoremap:
-                self.add(call.location, f"SubTree '{target.id}' needs its input port '{port.name}' "
-                                        "(declared without a default)",
-                         f"pass it in, e.g. {_example(self.doc, port.name, '{' + port.name + '}')}, "
-                         "or give the port a default")
+                self.add(
+                    call.location,
+                    f"SubTree '{target.id}' needs its input port '{port.name}' (declared without a default)",
+                    f"pass it in, e.g. {_example(self.doc, port.name, '{' + port.name + '}')}, "
+                    "or give the port a default",
+                )
                 self.writes.append(_Write(key, "any", call, port.name))
         self.flow_tree(target, child, stack + [target.id])
 
@@ -232,15 +246,20 @@ class DataFlow:
             for write in found:
                 if write.literal is not None:
                     self.check_constant(read, write.literal, write)
-                elif write.type_name not in ("any", read.type_name) and read.type_name != "any" \
-                        and write.node is not None \
-                        and not (write.type_name == "str" and read.type_name in CONVERTERS):
+                elif (
+                    write.type_name not in ("any", read.type_name)
+                    and read.type_name != "any"
+                    and write.node is not None
+                    and not (write.type_name == "str" and read.type_name in CONVERTERS)
+                ):
                     # A string entry converts when read, as in BT.CPP; other mismatches fail at runtime.
-                    self.add(read.location,
-                             f"{_what(read.node)} reads {read.ref_text} as {read.type_name} (port '{read.port}'), "
-                             f"but {_what(write.node)} writes it as {write.type_name} "
-                             f"(port '{write.port}' at {write.node.location})",
-                             "connect ports of the same type, or use another key")
+                    self.add(
+                        read.location,
+                        f"{_what(read.node)} reads {read.ref_text} as {read.type_name} (port '{read.port}'), "
+                        f"but {_what(write.node)} writes it as {write.type_name} "
+                        f"(port '{write.port}' at {write.node.location})",
+                        "connect ports of the same type, or use another key",
+                    )
 
     def check_constant(self, read: _Read, literal: str, write: _Write | None = None) -> None:
         try:
@@ -251,9 +270,12 @@ class DataFlow:
                 origin = f" (given with {write.given})"
             elif write is not None and write.node is not None:
                 origin = f" (set by {_what(write.node)} at {write.node.param_locations.get(write.port, write.node.location)})"
-            self.add(read.location, f"{_what(read.node)} reads {read.ref_text} as {read.type_name} "
-                                    f"(port '{read.port}'), but its value '{literal}'{origin} does not convert: {err}",
-                     _LITERAL_HINTS.get(read.type_name, "pass a value of the right type"))
+            self.add(
+                read.location,
+                f"{_what(read.node)} reads {read.ref_text} as {read.type_name} "
+                f"(port '{read.port}'), but its value '{literal}'{origin} does not convert: {err}",
+                _LITERAL_HINTS.get(read.type_name, "pass a value of the right type"),
+            )
 
     def report_unwritten(self, read: _Read, writers: dict[_Key, list[_Write]]) -> None:
         scope_no, key = read.key[1], read.key[2]
@@ -270,10 +292,15 @@ class DataFlow:
         if read.scope.parent is not None:
             options.append(f"pass it in the SubTree call ({_example(self.doc, local, '{key}')})")
         options.append(f"declare it as an input port of tree '{tree_id}' with a default")
-        hint = (f"did you mean {{{guess}}}? Otherwise " if guess else "") + \
-            ", ".join(options[:-1]) + f", or {options[-1]}"
-        self.add(read.location, f"{_what(read.node)} reads {read.ref_text} (port '{read.port}'{via}), but nothing "
-                                "writes it (no output port, SetBlackboard, SubTree remapping or tree port)", hint)
+        hint = (
+            (f"did you mean {{{guess}}}? Otherwise " if guess else "") + ", ".join(options[:-1]) + f", or {options[-1]}"
+        )
+        self.add(
+            read.location,
+            f"{_what(read.node)} reads {read.ref_text} (port '{read.port}'{via}), but nothing "
+            "writes it (no output port, SetBlackboard, SubTree remapping or tree port)",
+            hint,
+        )
 
     def _scope_tree(self, scope: _Scope, number: int) -> str | None:
         current: _Scope | None = scope

@@ -21,8 +21,13 @@ NowFn = Any
 
 def status_named(name: str, skip: Status) -> Status:
     """A BT.CPP NodeStatus name as the py_trees status it stands for (SKIPPED: ``skip``)."""
-    return {"SUCCESS": Status.SUCCESS, "FAILURE": Status.FAILURE, "RUNNING": Status.RUNNING,
-            "SKIPPED": skip, "IDLE": skip}[name]
+    return {
+        "SUCCESS": Status.SUCCESS,
+        "FAILURE": Status.FAILURE,
+        "RUNNING": Status.RUNNING,
+        "SKIPPED": skip,
+        "IDLE": skip,
+    }[name]
 
 
 class Inverter(Decorator):
@@ -65,8 +70,9 @@ class _CountedLoop(Decorator):
     repeat_on: Status
     count_port = ""
 
-    def __init__(self, name: str, child: Behaviour, count: Any = None,
-                 blackboard: TreeBlackboard | None = None) -> None:
+    def __init__(
+        self, name: str, child: Behaviour, count: Any = None, blackboard: TreeBlackboard | None = None
+    ) -> None:
         super().__init__(name, child)
         self.init_ports({self.count_port: count}, blackboard=blackboard)
         self.limit = 0
@@ -92,11 +98,15 @@ class RetryUntilSuccessful(_CountedLoop):
 
     repeat_on = Status.FAILURE
     count_port = "num_attempts"
-    ports = (InputPort("num_attempts", int, required=True,
-                       description="attempts in all (the first one included); -1 means forever"),)
+    ports = (
+        InputPort(
+            "num_attempts", int, required=True, description="attempts in all (the first one included); -1 means forever"
+        ),
+    )
 
-    def __init__(self, name: str, child: Behaviour, *, num_attempts: Any = None,
-                 blackboard: TreeBlackboard | None = None) -> None:
+    def __init__(
+        self, name: str, child: Behaviour, *, num_attempts: Any = None, blackboard: TreeBlackboard | None = None
+    ) -> None:
         super().__init__(name, child, num_attempts, blackboard)
 
     @property
@@ -112,8 +122,9 @@ class Repeat(_CountedLoop):
     count_port = "num_cycles"
     ports = (InputPort("num_cycles", int, required=True, description="successful runs needed; -1 means forever"),)
 
-    def __init__(self, name: str, child: Behaviour, *, num_cycles: Any = None,
-                 blackboard: TreeBlackboard | None = None) -> None:
+    def __init__(
+        self, name: str, child: Behaviour, *, num_cycles: Any = None, blackboard: TreeBlackboard | None = None
+    ) -> None:
         super().__init__(name, child, num_cycles, blackboard)
 
     @property
@@ -127,9 +138,17 @@ class Timeout(Decorator):
 
     ports = (InputPort("msec", int, required=True, description="time limit in milliseconds of simulated time"),)
 
-    def __init__(self, name: str, child: Behaviour, *, msec: Any = None, now: NowFn = None,
-                 blackboard: TreeBlackboard | None = None, events: EventSink | None = None,
-                 path: str | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        child: Behaviour,
+        *,
+        msec: Any = None,
+        now: NowFn = None,
+        blackboard: TreeBlackboard | None = None,
+        events: EventSink | None = None,
+        path: str | None = None,
+    ) -> None:
         super().__init__(name, child)
         self.init_ports({"msec": msec}, blackboard=blackboard, now=now, events=events, path=path)
         self.msec = 0
@@ -151,11 +170,24 @@ class Timeout(Decorator):
 class Delay(Decorator):
     """Wait delay_msec milliseconds of sim time (RUNNING), then tick the child and return its status."""
 
-    ports = (InputPort("delay_msec", int, required=True,
-                       description="delay in milliseconds of simulated time before the child starts"),)
+    ports = (
+        InputPort(
+            "delay_msec",
+            int,
+            required=True,
+            description="delay in milliseconds of simulated time before the child starts",
+        ),
+    )
 
-    def __init__(self, name: str, child: Behaviour, *, delay_msec: Any = None, now: NowFn = None,
-                 blackboard: TreeBlackboard | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        child: Behaviour,
+        *,
+        delay_msec: Any = None,
+        now: NowFn = None,
+        blackboard: TreeBlackboard | None = None,
+    ) -> None:
         super().__init__(name, child)
         self.init_ports({"delay_msec": delay_msec}, blackboard=blackboard, now=now)
         self.delay_msec = 0
@@ -179,8 +211,14 @@ class Delay(Decorator):
 class RunOnce(Decorator):
     """Run the child once; afterwards return SKIPPED (then_skip) or the status it finished with, without ticking it."""
 
-    ports = (InputPort("then_skip", bool, default=True,
-                       description="after the first run: true, skip; false, repeat the first result"),)
+    ports = (
+        InputPort(
+            "then_skip",
+            bool,
+            default=True,
+            description="after the first run: true, skip; false, repeat the first result",
+        ),
+    )
 
     def __init__(self, name: str, child: Behaviour) -> None:
         super().__init__(name, child)
@@ -198,9 +236,15 @@ class RunOnce(Decorator):
 class Precondition(Decorator):
     """Tick the child when the script if is true (or the child is already running); else return the status else."""
 
-    ports = (InputPort("if", ScriptCode, required=True, description="a script; the child runs when it is true"),
-             InputPort("else", NodeStatusName, default="FAILURE",
-                       description="what to return when the condition is false (SUCCESS, FAILURE, SKIPPED, RUNNING)"))
+    ports = (
+        InputPort("if", ScriptCode, required=True, description="a script; the child runs when it is true"),
+        InputPort(
+            "else",
+            NodeStatusName,
+            default="FAILURE",
+            description="what to return when the condition is false (SUCCESS, FAILURE, SKIPPED, RUNNING)",
+        ),
+    )
 
     def decide(self) -> ChildTicks:
         if self.decorated.status != Status.RUNNING:
@@ -245,13 +289,25 @@ class _Loop(Decorator):
 
 def _loop(node_id: str, tp: type, type_word: str) -> type[_Loop]:
     list_type = {"int": list[int], "bool": list[bool], "float": list[float], "str": list[str]}[tp.__name__]
-    ports = (InputPort("queue", list_type, required=True,
-                       description=f"the {type_word} values to loop over: a literal 1;2;3 or a {{key}} holding a list"),
-             InputPort("if_empty", NodeStatusName, default="SUCCESS",
-                       description="what to return when the queue is empty (SUCCESS, FAILURE, SKIPPED)"),
-             OutputPort("value", tp, description="the value of this iteration"))
-    doc = (f"Pop the next {type_word} of queue into value and tick the child, one value per tick (RUNNING); "
-           f"FAILURE when the child fails; if_empty when no value is left.")
+    ports = (
+        InputPort(
+            "queue",
+            list_type,
+            required=True,
+            description=f"the {type_word} values to loop over: a literal 1;2;3 or a {{key}} holding a list",
+        ),
+        InputPort(
+            "if_empty",
+            NodeStatusName,
+            default="SUCCESS",
+            description="what to return when the queue is empty (SUCCESS, FAILURE, SKIPPED)",
+        ),
+        OutputPort("value", tp, description="the value of this iteration"),
+    )
+    doc = (
+        f"Pop the next {type_word} of queue into value and tick the child, one value per tick (RUNNING); "
+        f"FAILURE when the child fails; if_empty when no value is left."
+    )
     return type(node_id, (_Loop,), {"__doc__": doc, "ports": ports, "item_type": tp, "__module__": __name__})
 
 
@@ -299,9 +355,12 @@ class SubTreeNode(Decorator):
 
     kind = "SubTree"
     min_children, max_children = 0, 0
-    ports = (InputPort("ID", str, required=True, description="the BehaviorTree to include"),
-             InputPort("_autoremap", bool, default=False,
-                       description="map every key of the subtree to the same-named key here"))
+    ports = (
+        InputPort("ID", str, required=True, description="the BehaviorTree to include"),
+        InputPort(
+            "_autoremap", bool, default=False, description="map every key of the subtree to the same-named key here"
+        ),
+    )
 
     def __init__(self, name: str, child: Behaviour, *, subtree_id: str = "") -> None:
         super().__init__(name, child)

@@ -28,8 +28,12 @@ mpl_patches = lazy_module("matplotlib.patches")
 PICTURE_SUFFIXES = (".svg", ".png", ".pdf")
 
 _COLOURS = {  # fill colour by node kind
-    "Control": "#d6e6f5", "Decorator": "#eadcf5", "Action": "#dcefd8", "Condition": "#fbefc4",
-    "SubTree": "#e6e6e6", None: "#f6d5d8",  # None: unknown node type
+    "Control": "#d6e6f5",
+    "Decorator": "#eadcf5",
+    "Action": "#dcefd8",
+    "Condition": "#fbefc4",
+    "SubTree": "#e6e6e6",
+    None: "#f6d5d8",  # None: unknown node type
 }
 
 
@@ -41,7 +45,7 @@ class _Shown:
     kind: str | None
     children: list[_Shown] = field(default_factory=list)
     includes: str | None = None  # the tree a SubTree node expands into
-    note: str | None = None      # why a SubTree is not expanded
+    note: str | None = None  # why a SubTree is not expanded
     number: int = 0
 
 
@@ -161,6 +165,7 @@ def to_json(doc: TreeDocument) -> str:
 
 # ----------------------------------------------------------------------------------------- graphs
 
+
 def _graph_lines(shown: _Shown) -> list[str]:
     node = shown.node
     if node.is_subtree:
@@ -189,16 +194,20 @@ def to_dot(doc: TreeDocument, catalog: NodeCatalog | None = None) -> str:
     """The tree as a Graphviz DOT digraph; included subtrees are dashed clusters."""
     catalog = catalog or control_catalog()
     main, others = _shown_trees(doc)
-    out = [f"digraph {_dot_quote(doc.main_tree or 'tree')} {{",
-           '  graph [rankdir=TB, fontname="Helvetica", fontsize=10];',
-           '  node [fontname="Helvetica", fontsize=10, style="rounded,filled", shape=box];',
-           "  edge [arrowhead=none];"]
+    out = [
+        f"digraph {_dot_quote(doc.main_tree or 'tree')} {{",
+        '  graph [rankdir=TB, fontname="Helvetica", fontsize=10];',
+        '  node [fontname="Helvetica", fontsize=10, style="rounded,filled", shape=box];',
+        "  edge [arrowhead=none];",
+    ]
     offset = [0]
 
     def node_line(shown: _Shown, pad: str) -> str:
         shape = "ellipse" if shown.kind == "Condition" else "box"
-        return (f"{pad}n{offset[0] + shown.number} [label={_dot_quote(chr(10).join(_graph_lines(shown)))}, "
-                f'shape={shape}, fillcolor="{_COLOURS.get(shown.kind, _COLOURS[None])}"];')
+        return (
+            f"{pad}n{offset[0] + shown.number} [label={_dot_quote(chr(10).join(_graph_lines(shown)))}, "
+            f'shape={shape}, fillcolor="{_COLOURS.get(shown.kind, _COLOURS[None])}"];'
+        )
 
     def emit(shown: _Shown, pad: str, edges: list[str]) -> None:
         out.append(node_line(shown, pad))
@@ -233,7 +242,7 @@ def _safe(text: str) -> str:
 
 # ------------------------------------------------------------------------------ matplotlib pictures
 
-_FONT = 8.0          # points
+_FONT = 8.0  # points
 _CHAR_W = 0.62 * _FONT
 _LINE_H = 1.35 * _FONT
 _GAP_X = 14.0
@@ -318,26 +327,53 @@ def _draw(doc: TreeDocument, catalog: NodeCatalog, out_path: Path) -> None:
         x1 = max(b.x + b.width / 2 for b in members) + pad
         y0 = min(b.y for b in members) - pad - 10
         y1 = max(b.y + b.height for b in members) + pad
-        ax.add_patch(mpl_patches.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, linestyle="--", edgecolor="#777777",
-                               linewidth=0.8))
+        ax.add_patch(
+            mpl_patches.Rectangle(
+                (x0, y0), x1 - x0, y1 - y0, fill=False, linestyle="--", edgecolor="#777777", linewidth=0.8
+            )
+        )
         ax.text(x0 + 4, y0 + 2, f"SubTree {box.shown.includes}", fontsize=_FONT - 1, color="#555555", va="top")
         return inner + 1
 
     for tree, root in boxes:
-        ax.text(root.x, 6, tree.id + ("  (main tree)" if tree is main else ""), fontsize=_FONT + 2,
-                ha="center", va="top", weight="bold")
+        ax.text(
+            root.x,
+            6,
+            tree.id + ("  (main tree)" if tree is main else ""),
+            fontsize=_FONT + 2,
+            ha="center",
+            va="top",
+            weight="bold",
+        )
         clusters(root)
         for b in _all(root):
             for c in b.children:
                 ax.plot([b.x, c.x], [b.y + b.height, c.y], color="#444444", linewidth=0.8, zorder=1)
         for b in _all(root):
-            ax.add_patch(mpl_patches.FancyBboxPatch((b.x - b.width / 2, b.y), b.width, b.height,
-                                        boxstyle="round,pad=0,rounding_size=4",
-                                        facecolor=_COLOURS.get(b.shown.kind, _COLOURS[None]),
-                                        edgecolor="#333333", linewidth=0.8, zorder=2))
+            ax.add_patch(
+                mpl_patches.FancyBboxPatch(
+                    (b.x - b.width / 2, b.y),
+                    b.width,
+                    b.height,
+                    boxstyle="round,pad=0,rounding_size=4",
+                    facecolor=_COLOURS.get(b.shown.kind, _COLOURS[None]),
+                    edgecolor="#333333",
+                    linewidth=0.8,
+                    zorder=2,
+                )
+            )
             for i, line in enumerate(b.lines):
-                ax.text(b.x, b.y + 4 + (i + 0.5) * _LINE_H, line, fontsize=_FONT, ha="center", va="center",
-                        zorder=3, weight="bold" if i == 0 else "normal", family="DejaVu Sans")
+                ax.text(
+                    b.x,
+                    b.y + 4 + (i + 0.5) * _LINE_H,
+                    line,
+                    fontsize=_FONT,
+                    ha="center",
+                    va="center",
+                    zorder=3,
+                    weight="bold" if i == 0 else "normal",
+                    family="DejaVu Sans",
+                )
     fig.savefig(out_path, format=out_path.suffix.lstrip("."))
 
 

@@ -21,10 +21,12 @@ def exported_specs(catalog: NodeCatalog) -> list[NodeSpec]:
 def tree_nodes_model_xml(catalog: NodeCatalog) -> str:
     """A BT.CPP v4 XML file with a ``<TreeNodesModel>`` entry (``<Action ID=...>`` and its
     ``<input_port name= type= default=>description</input_port>`` children) for each exported type."""
-    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
-             "<!-- Node models of capermoma_bt for Groot2: written by `capermoma tree export-groot` -->",
-             f'<root BTCPP_format="{BTCPP_FORMAT}">',
-             "  <TreeNodesModel>"]
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        "<!-- Node models of capermoma_bt for Groot2: written by `capermoma tree export-groot` -->",
+        f'<root BTCPP_format="{BTCPP_FORMAT}">',
+        "  <TreeNodesModel>",
+    ]
     lines += node_model_entries(exported_specs(catalog), 2)
     lines += ["  </TreeNodesModel>", "</root>"]
     return "\n".join(lines) + "\n"

@@ -34,9 +34,14 @@ class AlwaysFailure(Leaf):
 class SetBlackboard(Leaf):
     """Write value to the blackboard entry output_key and return SUCCESS."""
 
-    ports = (InputPort("value", Any, required=True, description="the value to write: a literal or a {key} to copy"),
-             OutputPort("output_key", BlackboardKey,
-                        description="the entry to write, as {key} (a bare key name is accepted, as in BT.CPP)"))
+    ports = (
+        InputPort("value", Any, required=True, description="the value to write: a literal or a {key} to copy"),
+        OutputPort(
+            "output_key",
+            BlackboardKey,
+            description="the entry to write, as {key} (a bare key name is accepted, as in BT.CPP)",
+        ),
+    )
 
     # output_key is required in tree files although an output port
     @classmethod
@@ -45,11 +50,21 @@ class SetBlackboard(Leaf):
         ports["output_key"] = replace(ports["output_key"], required=True, value_from="value")
         return ports
 
-    def __init__(self, name: str, *, blackboard: TreeBlackboard | None = None, output_key: str | None = None,
-                 value: Constant | KeyRef | None = None, path: str | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        *,
+        blackboard: TreeBlackboard | None = None,
+        output_key: str | None = None,
+        value: Constant | KeyRef | None = None,
+        path: str | None = None,
+    ) -> None:
         super().__init__(name)
-        self.init_ports({"output_key": Constant(output_key) if output_key else None, "value": value},
-                        blackboard=blackboard, path=path)
+        self.init_ports(
+            {"output_key": Constant(output_key) if output_key else None, "value": value},
+            blackboard=blackboard,
+            path=path,
+        )
 
     def update(self) -> Status:
         key_binding = self.bound.bindings.get("output_key")

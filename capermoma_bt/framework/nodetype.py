@@ -49,8 +49,18 @@ from capermoma_bt.framework.catalog import KINDS, NodeSpec, PortSpec, convert_li
 from capermoma_bt.framework.script import Script, ScriptEnv
 from capermoma_bt.framework.skill import Constant, EventSink, KeyRef, Ports, Skill, TreeBlackboard, check_skill_class
 
-__all__ = ["TreeNode", "Control", "Decorator", "Leaf", "NodeBuild", "ChildTicks", "halt", "check_node_class",
-           "Status", "ports_from_values"]
+__all__ = [
+    "TreeNode",
+    "Control",
+    "Decorator",
+    "Leaf",
+    "NodeBuild",
+    "ChildTicks",
+    "halt",
+    "check_node_class",
+    "Status",
+    "ports_from_values",
+]
 
 ChildTicks = Generator[Behaviour, None, Status]
 NowFn = Callable[[], float]
@@ -84,10 +94,22 @@ class NodeBuild:
         where: ``file:line:col`` of the node, for messages.
     """
 
-    def __init__(self, *, node_id: str, name: str, path: str, children: SequenceT[Behaviour], ports: Ports,
-                 blackboard: TreeBlackboard, events: EventSink, now: NowFn = _zero,
-                 scripts: Mapping[str, Script] | None = None, script_env: ScriptEnv | None = None,
-                 context: Any = None, where: str = "") -> None:
+    def __init__(
+        self,
+        *,
+        node_id: str,
+        name: str,
+        path: str,
+        children: SequenceT[Behaviour],
+        ports: Ports,
+        blackboard: TreeBlackboard,
+        events: EventSink,
+        now: NowFn = _zero,
+        scripts: Mapping[str, Script] | None = None,
+        script_env: ScriptEnv | None = None,
+        context: Any = None,
+        where: str = "",
+    ) -> None:
         self.node_id, self.name, self.path = node_id, name, path
         self.children = list(children)
         self.ports, self.blackboard, self.events, self.now = ports, blackboard, events, now
@@ -97,8 +119,9 @@ class NodeBuild:
         self.where = where
 
 
-def ports_from_values(specs: Mapping[str, PortSpec], values: Mapping[str, Any],
-                      blackboard: TreeBlackboard | None, path: str) -> Ports:
+def ports_from_values(
+    specs: Mapping[str, PortSpec], values: Mapping[str, Any], blackboard: TreeBlackboard | None, path: str
+) -> Ports:
     """Ports bound to literal values or :class:`KeyRef`\\ s given in code (tests, nodes built by hand)."""
     bindings: dict[str, Any] = {}
     for name, value in values.items():
@@ -153,10 +176,18 @@ class TreeNode:
     @classmethod
     def spec(cls, node_id: str | None = None, *, distribution: str = "", version: str = "") -> NodeSpec:
         """The node type this class provides under ``node_id`` (default: the class name)."""
-        return NodeSpec(id=node_id or cls.__name__, kind=cls.kind, ports=cls.all_ports(),
-                        min_children=cls.min_children, max_children=cls.max_children,
-                        children_help=cls.children_help, description=cls.description(),
-                        distribution=distribution, version=version, cls=cls)
+        return NodeSpec(
+            id=node_id or cls.__name__,
+            kind=cls.kind,
+            ports=cls.all_ports(),
+            min_children=cls.min_children,
+            max_children=cls.max_children,
+            children_help=cls.children_help,
+            description=cls.description(),
+            distribution=distribution,
+            version=version,
+            cls=cls,
+        )
 
     # ---- building -----------------------------------------------------------------------------------
     @classmethod
@@ -181,8 +212,15 @@ class TreeNode:
         self.events = build.events
         self.now = build.now
 
-    def init_ports(self, values: Mapping[str, Any], *, blackboard: TreeBlackboard | None = None,
-                   now: NowFn | None = None, events: EventSink | None = None, path: str | None = None) -> None:
+    def init_ports(
+        self,
+        values: Mapping[str, Any],
+        *,
+        blackboard: TreeBlackboard | None = None,
+        now: NowFn | None = None,
+        events: EventSink | None = None,
+        path: str | None = None,
+    ) -> None:
         """Bind ports to values given in code (the constructors' keyword arguments)."""
         self.path = path or str(getattr(self, "name", type(self).__name__))
         self.bound = ports_from_values(self.all_ports(), values, blackboard, self.path)
@@ -304,8 +342,9 @@ def check_node_class(obj: Any, node_id: str) -> None:
         check_skill_class(obj, node_id)
         return
     if not (isinstance(obj, type) and issubclass(obj, TreeNode) and issubclass(obj, Behaviour)):
-        raise TypeError(f"'{node_id}' is {obj!r}, not a Skill nor a capermoma_bt.framework.nodetype "
-                        "Control/Decorator/Leaf class")
+        raise TypeError(
+            f"'{node_id}' is {obj!r}, not a Skill nor a capermoma_bt.framework.nodetype Control/Decorator/Leaf class"
+        )
     if obj.kind not in KINDS or obj.kind == "SubTree" and node_id != "SubTree":
         raise TypeError(f"'{node_id}' has kind {obj.kind!r}; use one of Action, Condition, Control, Decorator")
     names: set[str] = set()

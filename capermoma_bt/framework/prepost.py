@@ -32,8 +32,14 @@ PRECONDITIONS = ("_failureIf", "_successIf", "_skipIf", "_while")
 POSTCONDITIONS = ("_onSuccess", "_onFailure", "_post", "_onHalted")
 
 
-def attach_conditions(behaviour: Behaviour, scripts: Mapping[str, Script], env: ScriptEnv, *,
-                      skip_status: Status, on_error: Callable[[str], None]) -> None:
+def attach_conditions(
+    behaviour: Behaviour,
+    scripts: Mapping[str, Script],
+    env: ScriptEnv,
+    *,
+    skip_status: Status,
+    on_error: Callable[[str], None],
+) -> None:
     """Make ``behaviour`` honour the pre/post-condition ``scripts`` (attribute name -> compiled script).
 
     Args:
@@ -110,4 +116,3 @@ def attach_conditions(behaviour: Behaviour, scripts: Mapping[str, Script], env: 
 def condition_scripts(params: Mapping[str, str]) -> dict[str, str]:
     """The pre/post-condition attributes among a node's attributes."""
     return {k: v for k, v in params.items() if k in PRECONDITIONS or k in POSTCONDITIONS}
-

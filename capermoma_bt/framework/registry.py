@@ -150,9 +150,11 @@ def selected_distributions(spec: str | None = None) -> set[str] | None:
     installed = installed_plugin_distributions()
     for position, name in enumerate(wanted, start=1):
         if not name:
-            raise UserError(f"{ENV_VAR}/--plugins={raw!r}: name {position} is empty; write distribution names "
-                            f"separated by single commas (installed: {', '.join(sorted(installed.values())) or 'none'}),"
-                            f" or unset {ENV_VAR} to load every plugin")
+            raise UserError(
+                f"{ENV_VAR}/--plugins={raw!r}: name {position} is empty; write distribution names "
+                f"separated by single commas (installed: {', '.join(sorted(installed.values())) or 'none'}),"
+                f" or unset {ENV_VAR} to load every plugin"
+            )
         norm = normalize_dist(name)
         if norm not in installed and norm != FRAMEWORK_DIST:
             known = ", ".join(sorted(installed.values())) or "none"
@@ -173,11 +175,15 @@ def _warn(message: str, sink: list[str] | None) -> None:
     warnings.warn(message, PluginLoadWarning, stacklevel=3)
 
 
-def load_group(group: str, base_class: type | None = None, *,
-               check: Callable[[Any, str], None] | None = None,
-               only: set[str] | None | str = "env",
-               warnings_out: list[str] | None = None,
-               all_claims: list[PluginEntry] | None = None) -> dict[str, PluginEntry]:
+def load_group(
+    group: str,
+    base_class: type | None = None,
+    *,
+    check: Callable[[Any, str], None] | None = None,
+    only: set[str] | None | str = "env",
+    warnings_out: list[str] | None = None,
+    all_claims: list[PluginEntry] | None = None,
+) -> dict[str, PluginEntry]:
     """Load every entry point of ``group``: name -> :class:`PluginEntry`, sorted by name.
 
     Args:
@@ -198,8 +204,7 @@ def load_group(group: str, base_class: type | None = None, *,
     found: dict[str, PluginEntry] = {}
     for ep in _entry_points(group):
         dist, version = _ep_dist(ep)
-        if selected is not None and normalize_dist(dist) not in selected \
-                and normalize_dist(dist) != FRAMEWORK_DIST:
+        if selected is not None and normalize_dist(dist) not in selected and normalize_dist(dist) != FRAMEWORK_DIST:
             continue
         label = f"{group} entry point '{ep.name}' = {ep.value} of {dist} {version}".rstrip()
         try:
@@ -217,17 +222,22 @@ def load_group(group: str, base_class: type | None = None, *,
             continue
         entry = PluginEntry(ep.name, obj, group, dist, version, str(ep.value))
         previous = found.get(ep.name)
-        if previous is not None and normalize_dist(previous.distribution) == normalize_dist(dist) \
-                and previous.obj is obj:
+        if (
+            previous is not None
+            and normalize_dist(previous.distribution) == normalize_dist(dist)
+            and previous.obj is obj
+        ):
             continue  # the same distribution seen twice on sys.path
         if all_claims is not None:
             all_claims.append(entry)
             found.setdefault(ep.name, entry)
             continue
         if previous is not None:
-            raise UserError(f"{group}: '{ep.name}' is claimed by two distributions: "
-                            f"{previous.origin()} and {entry.origin()}; uninstall one, or choose with "
-                            f"{ENV_VAR}=<distribution,...>")
+            raise UserError(
+                f"{group}: '{ep.name}' is claimed by two distributions: "
+                f"{previous.origin()} and {entry.origin()}; uninstall one, or choose with "
+                f"{ENV_VAR}=<distribution,...>"
+            )
         found[ep.name] = entry
     return dict(sorted(found.items()))
 
@@ -235,8 +245,10 @@ def load_group(group: str, base_class: type | None = None, *,
 def _clash_message(name: str, claims: list[PluginEntry], outcome: str) -> str:
     origins = " and ".join(c.origin() for c in claims)
     choices = " or ".join(f"'{c.distribution}{QUALIFIER}{name}'" for c in claims)
-    return (f"node '{name}' is claimed by two distributions: {origins}; {outcome}; a tree picks one with the "
-            f"qualified ID {choices}, or {PREFER_VAR}={name}=<distribution> (or load one with {ENV_VAR})")
+    return (
+        f"node '{name}' is claimed by two distributions: {origins}; {outcome}; a tree picks one with the "
+        f"qualified ID {choices}, or {PREFER_VAR}={name}=<distribution> (or load one with {ENV_VAR})"
+    )
 
 
 class NodeRegistry:
@@ -260,8 +272,10 @@ class NodeRegistry:
     def _claim(self, entry: PluginEntry) -> None:
         claims = self.claims.setdefault(entry.name, [])
         for previous in claims:
-            if previous.obj is entry.obj or (normalize_dist(previous.distribution) == normalize_dist(entry.distribution)
-                                             and previous.value == entry.value):
+            if previous.obj is entry.obj or (
+                normalize_dist(previous.distribution) == normalize_dist(entry.distribution)
+                and previous.value == entry.value
+            ):
                 return  # the same class registered twice (or one distribution seen twice on sys.path)
         claims.append(entry)
 
@@ -275,8 +289,10 @@ class NodeRegistry:
         """A name scripts may use for ``value``; the same name with another value is a ``UserError``."""
         previous = self.enums.get(name)
         if previous is not None and previous[0] != int(value):
-            raise UserError(f"script enum '{name}' is registered twice with different values: {previous[0]} by "
-                            f"{previous[1]} and {int(value)} by {distribution}; rename one of them")
+            raise UserError(
+                f"script enum '{name}' is registered twice with different values: {previous[0]} by "
+                f"{previous[1]} and {int(value)} by {distribution}; rename one of them"
+            )
         self.enums[name] = (int(value), distribution)
 
     def add_enums(self, enum: Any, *, distribution: str = IN_CODE) -> None:
@@ -285,8 +301,9 @@ class NodeRegistry:
         for name, value in items:
             self.add_enum(str(name), int(value), distribution=distribution)
 
-    def resolve(self, prefer: str | None = None, notes: list[str] | None = None
-                ) -> tuple[dict[str, PluginEntry], dict[str, list[PluginEntry]]]:
+    def resolve(
+        self, prefer: str | None = None, notes: list[str] | None = None
+    ) -> tuple[dict[str, PluginEntry], dict[str, list[PluginEntry]]]:
         """``(winners, clashes)``: the entry each unqualified ID means, and the IDs left to a qualified ID."""
         by_id, by_dist = _preferences(prefer)
         winners: dict[str, PluginEntry] = {}
@@ -296,8 +313,11 @@ class NodeRegistry:
                 winners[name] = claims[0]
                 continue
             wanted = by_id.get(name)
-            chosen = [c for c in claims if normalize_dist(c.distribution) == wanted] if wanted else \
-                [c for c in claims if normalize_dist(c.distribution) in by_dist]
+            chosen = (
+                [c for c in claims if normalize_dist(c.distribution) == wanted]
+                if wanted
+                else [c for c in claims if normalize_dist(c.distribution) in by_dist]
+            )
             if len(chosen) == 1:
                 winners[name] = chosen[0]
                 continue
@@ -419,8 +439,13 @@ def _framework_version() -> str:
         return ""
 
 
-def load_plugins(pm: pluggy.PluginManager | None = None, *, entry_point_hooks: bool = True,
-                 only: set[str] | None | str = "env", prefer: str | None = None) -> PluginSet:
+def load_plugins(
+    pm: pluggy.PluginManager | None = None,
+    *,
+    entry_point_hooks: bool = True,
+    only: set[str] | None | str = "env",
+    prefer: str | None = None,
+) -> PluginSet:
     """Load node types (built-ins, entry points, register hooks), script enums and hook plugins.
 
     Args:
@@ -450,8 +475,7 @@ def load_plugins(pm: pluggy.PluginManager | None = None, *, entry_point_hooks: b
         try:
             registry.add_enums(entry.obj, distribution=entry.distribution)
         except (TypeError, ValueError, AttributeError) as exc:
-            _warn(f"{ENUMS_GROUP} entry point '{name}' of {entry.distribution} is skipped: {_first_line(exc)}",
-                  notes)
+            _warn(f"{ENUMS_GROUP} entry point '{name}' of {entry.distribution} is skipped: {_first_line(exc)}", notes)
     for hook in (pm.hook.capermoma_register_skills, pm.hook.capermoma_register_nodes):
         for impl in hook.get_hookimpls():
             # a plugin registered in code under a name of its own (pm.register(mod, name="nav2-stub"))
@@ -467,8 +491,15 @@ def load_plugins(pm: pluggy.PluginManager | None = None, *, entry_point_hooks: b
     winners, clashes = registry.resolve(prefer, notes)
     plugin_claims = [c for cs in registry.claims.values() for c in cs if not _is_builtin(c)]
     skills = {name: entry for name, entry in winners.items() if not _is_builtin(entry)}
-    return PluginSet(dict(sorted(skills.items())), pm, notes, clashes, builtins,
-                     {name: value for name, (value, _) in registry.enums.items()}, plugin_claims)
+    return PluginSet(
+        dict(sorted(skills.items())),
+        pm,
+        notes,
+        clashes,
+        builtins,
+        {name: value for name, (value, _) in registry.enums.items()},
+        plugin_claims,
+    )
 
 
 def _is_builtin(entry: PluginEntry) -> bool:

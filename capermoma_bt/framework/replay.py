@@ -12,8 +12,14 @@ from capermoma_bt.framework.ticklog import TickLog, read_tick_log
 from capermoma_bt.framework.viz import make_view
 
 
-def replay(log: TickLog | str | Path, *, viz: str = "changes", speed: float = 0.0, watch: Iterable[str] = (),
-           console: Console | None = None) -> TickLog:
+def replay(
+    log: TickLog | str | Path,
+    *,
+    viz: str = "changes",
+    speed: float = 0.0,
+    watch: Iterable[str] = (),
+    console: Console | None = None,
+) -> TickLog:
     """Show a recorded run again.
 
     Args:
@@ -37,9 +43,12 @@ def replay(log: TickLog | str | Path, *, viz: str = "changes", speed: float = 0.
                     time.sleep(ahead)
             view.tick(record)
     finally:
-        end = log.end or {"type": "end", "outcome": "INCOMPLETE (the log ends early)",
-                          "ticks": len(log.ticks),
-                          "sim_time": log.ticks[-1]["sim_time"] if log.ticks else 0.0,
-                          "wall_time": log.ticks[-1]["wall_time"] if log.ticks else 0.0}
+        end = log.end or {
+            "type": "end",
+            "outcome": "INCOMPLETE (the log ends early)",
+            "ticks": len(log.ticks),
+            "sim_time": log.ticks[-1]["sim_time"] if log.ticks else 0.0,
+            "wall_time": log.ticks[-1]["wall_time"] if log.ticks else 0.0,
+        }
         view.end(end)
     return log

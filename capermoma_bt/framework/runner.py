@@ -101,8 +101,9 @@ class _ChangeRecorder(py_trees.visitors.VisitorBase):
     def _see(self, behaviour: py_trees.behaviour.Behaviour) -> None:
         before = self.last.get(behaviour.id, Status.INVALID)
         if behaviour.status != before:
-            self.changes.append({"node": self.built.path_of(behaviour), "from": before.name,
-                                 "to": behaviour.status.name})
+            self.changes.append(
+                {"node": self.built.path_of(behaviour), "from": before.name, "to": behaviour.status.name}
+            )
             self.last[behaviour.id] = behaviour.status
 
     def run(self, behaviour: py_trees.behaviour.Behaviour) -> None:
@@ -122,11 +123,21 @@ def _round(values: dict[str, float], digits: int = 6) -> dict[str, float]:
     return {k: round(v, digits) for k, v in values.items() if v > 0}
 
 
-def run_built(built: BuiltTree, sim: Simulation, *, tick_rate_hz: float = 10.0, max_sim_time: float = 600.0,
-              max_ticks: int | None = None, view: View | None = None, log_path: str | Path | None = None,
-              watch: Iterable[str] = (), hooks: pluggy.PluginManager | None = None,
-              header: dict[str, Any] | None = None, speed: float = 0.0,
-              context: SkillContext | None = None) -> RunResult:
+def run_built(
+    built: BuiltTree,
+    sim: Simulation,
+    *,
+    tick_rate_hz: float = 10.0,
+    max_sim_time: float = 600.0,
+    max_ticks: int | None = None,
+    view: View | None = None,
+    log_path: str | Path | None = None,
+    watch: Iterable[str] = (),
+    hooks: pluggy.PluginManager | None = None,
+    header: dict[str, Any] | None = None,
+    speed: float = 0.0,
+    context: SkillContext | None = None,
+) -> RunResult:
     """Run an already built tree (see :func:`run_tree`, which builds one)."""
     if tick_rate_hz <= 0:
         raise ValueError("tick_rate_hz must be > 0")
@@ -137,10 +148,18 @@ def run_built(built: BuiltTree, sim: Simulation, *, tick_rate_hz: float = 10.0, 
     skill_ids = {info.path: info.node_id for info, _ in built.skill_nodes()}
     leaves = [(info.path, node) for info, node in built.skill_nodes()]
 
-    head = {"type": "header", "format": FORMAT, "tree_file": built.doc.source, "main_tree": built.doc.main.id,
-            "seed": None, "start": _dt.datetime.now().astimezone().isoformat(timespec="seconds"),
-            "tick_rate_hz": tick_rate_hz, "max_sim_time": max_sim_time, "watch": list(watch),
-            "nodes": [info.to_dict() for info in built.nodes]}
+    head = {
+        "type": "header",
+        "format": FORMAT,
+        "tree_file": built.doc.source,
+        "main_tree": built.doc.main.id,
+        "seed": None,
+        "start": _dt.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "tick_rate_hz": tick_rate_hz,
+        "max_sim_time": max_sim_time,
+        "watch": list(watch),
+        "nodes": [info.to_dict() for info in built.nodes],
+    }
     head.update(header or {})
     writer = TickLogWriter(log_path) if log_path is not None else None
     result = RunResult("ERROR", 0, 0.0, 0.0, log_path=str(log_path) if log_path is not None else None)
@@ -175,15 +194,21 @@ def run_built(built: BuiltTree, sim: Simulation, *, tick_rate_hz: float = 10.0, 
             failures, compute, messages = built.events.drain()
             running = tuple(path for path, node in leaves if node.status == Status.RUNNING)
             record = {
-                "type": "tick", "tick": tick, "sim_time": round(sim_time, 9),
+                "type": "tick",
+                "tick": tick,
+                "sim_time": round(sim_time, 9),
                 **({"state": state_digest()} if state_digest is not None else {}),
-                "wall_time": round(time.perf_counter() - t_wall0, 6), "root": built.root.status.name,
+                "wall_time": round(time.perf_counter() - t_wall0, 6),
+                "root": built.root.status.name,
                 "changes": recorder.drain(),
-                "writes": [{"node": w.node, "port": w.port, "key": w.key, "value": summarize_value(w.value)}
-                           for w in built.blackboard.drain_writes()],
+                "writes": [
+                    {"node": w.node, "port": w.port, "key": w.key, "value": summarize_value(w.value)}
+                    for w in built.blackboard.drain_writes()
+                ],
                 "failures": [f.to_dict() for f in failures],
                 "messages": [{"node": n, "text": t} for n, t in messages],
-                "running": list(running), "compute_s": _round(compute),
+                "running": list(running),
+                "compute_s": _round(compute),
             }
             for path, seconds in compute.items():
                 result.compute_time_by_node[path] = result.compute_time_by_node.get(path, 0.0) + seconds
@@ -231,11 +256,17 @@ def run_built(built: BuiltTree, sim: Simulation, *, tick_rate_hz: float = 10.0, 
                 result.compute_time_by_skill[skill] = result.compute_time_by_skill.get(skill, 0.0) + seconds
         result.sim_time = sim.now() - t_sim0
         result.wall_time = time.perf_counter() - t_wall0
-        end = {"type": "end", "outcome": result.outcome, "ticks": result.ticks,
-               "sim_time": round(result.sim_time, 9), "wall_time": round(result.wall_time, 6),
-               "compute_time_by_skill": _round(result.compute_time_by_skill),
-               "compute_time_by_node": _round(result.compute_time_by_node),
-               "sim_time_by_skill": _round(result.sim_time_by_skill), **end_extra}
+        end = {
+            "type": "end",
+            "outcome": result.outcome,
+            "ticks": result.ticks,
+            "sim_time": round(result.sim_time, 9),
+            "wall_time": round(result.wall_time, 6),
+            "compute_time_by_skill": _round(result.compute_time_by_skill),
+            "compute_time_by_node": _round(result.compute_time_by_node),
+            "sim_time_by_skill": _round(result.sim_time_by_skill),
+            **end_extra,
+        }
         if result.wall_guard is not None:
             end["wall_guard"] = result.wall_guard
         try:
@@ -250,13 +281,26 @@ def run_built(built: BuiltTree, sim: Simulation, *, tick_rate_hz: float = 10.0, 
     return result
 
 
-def run_tree(doc: TreeDocument, context: SkillContext, sim: Simulation, *, tick_rate_hz: float = 10.0,
-             max_sim_time: float = 600.0, max_ticks: int | None = None, viz: str = "changes",
-             log_path: str | Path | None = None, watch: Iterable[str] = (),
-             hooks: pluggy.PluginManager | None = None, plugins: PluginSet | None = None,
-             catalog: NodeCatalog | None = None, skills: dict[str, type[Skill]] | None = None,
-             seed: int | None = None, speed: float = 0.0, console: Console | None = None,
-             external: dict[str, str] | None = None) -> RunResult:
+def run_tree(
+    doc: TreeDocument,
+    context: SkillContext,
+    sim: Simulation,
+    *,
+    tick_rate_hz: float = 10.0,
+    max_sim_time: float = 600.0,
+    max_ticks: int | None = None,
+    viz: str = "changes",
+    log_path: str | Path | None = None,
+    watch: Iterable[str] = (),
+    hooks: pluggy.PluginManager | None = None,
+    plugins: PluginSet | None = None,
+    catalog: NodeCatalog | None = None,
+    skills: dict[str, type[Skill]] | None = None,
+    seed: int | None = None,
+    speed: float = 0.0,
+    console: Console | None = None,
+    external: dict[str, str] | None = None,
+) -> RunResult:
     """Validate, build and run a tree.
 
     Args:
@@ -290,10 +334,24 @@ def run_tree(doc: TreeDocument, context: SkillContext, sim: Simulation, *, tick_
         hooks = plugins.hooks
     built = build_tree(doc, catalog, skills, context, external=external)
     used = {info.node_id for info in built.nodes}
-    header = {"seed": seed,
-              "plugins": {nid: f"{catalog[nid].distribution} {catalog[nid].version}".strip()
-                          for nid in sorted(used) if nid in catalog}}
+    header = {
+        "seed": seed,
+        "plugins": {
+            nid: f"{catalog[nid].distribution} {catalog[nid].version}".strip() for nid in sorted(used) if nid in catalog
+        },
+    }
     view = make_view(viz, console=console, watch=watch)
-    return run_built(built, sim, tick_rate_hz=tick_rate_hz, max_sim_time=max_sim_time, max_ticks=max_ticks,
-                     view=view, log_path=log_path, watch=watch, hooks=hooks, header=header, speed=speed,
-                     context=context)
+    return run_built(
+        built,
+        sim,
+        tick_rate_hz=tick_rate_hz,
+        max_sim_time=max_sim_time,
+        max_ticks=max_ticks,
+        view=view,
+        log_path=log_path,
+        watch=watch,
+        hooks=hooks,
+        header=header,
+        speed=speed,
+        context=context,
+    )

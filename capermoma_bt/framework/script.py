@@ -66,6 +66,7 @@ class ScriptEnv(Protocol):
 
 # ------------------------------------------------------------------------------------------ lexer
 
+
 @dataclass(frozen=True)
 class _Token:
     kind: str  # num | str | name | op | end
@@ -74,9 +75,41 @@ class _Token:
     value: Any = None
 
 
-_OPS = sorted([":=", "+=", "-=", "*=", "/=", "==", "!=", "<=", ">=", "&&", "||", "..",
-               "=", "<", ">", "+", "-", "*", "/", "&", "|", "^", "~", "!", "?", ":", "(", ")", ";"],
-              key=len, reverse=True)
+_OPS = sorted(
+    [
+        ":=",
+        "+=",
+        "-=",
+        "*=",
+        "/=",
+        "==",
+        "!=",
+        "<=",
+        ">=",
+        "&&",
+        "||",
+        "..",
+        "=",
+        "<",
+        ">",
+        "+",
+        "-",
+        "*",
+        "/",
+        "&",
+        "|",
+        "^",
+        "~",
+        "!",
+        "?",
+        ":",
+        "(",
+        ")",
+        ";",
+    ],
+    key=len,
+    reverse=True,
+)
 _NUMBER = re.compile(r"0[xX][0-9a-fA-F]+|(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?")
 _NAME = re.compile(r"@?[A-Za-z_][A-Za-z0-9_]*")
 
@@ -93,14 +126,15 @@ def _lex(text: str) -> list[_Token]:
             end = text.find(ch, i + 1)
             if end < 0:
                 raise ScriptError(f"unterminated string (opened with {ch})", i)
-            out.append(_Token("str", text[i:end + 1], i, text[i + 1:end]))
+            out.append(_Token("str", text[i : end + 1], i, text[i + 1 : end]))
             i = end + 1
             continue
         m = _NUMBER.match(text, i)
         if m and (ch.isdigit() or (ch == "." and i + 1 < n and text[i + 1].isdigit())):
             raw = m.group(0)
-            value: Any = int(raw, 16) if raw[:2].lower() == "0x" else \
-                (float(raw) if any(c in raw for c in ".eE") else int(raw))
+            value: Any = (
+                int(raw, 16) if raw[:2].lower() == "0x" else (float(raw) if any(c in raw for c in ".eE") else int(raw))
+            )
             if m.end() < n and (text[m.end()].isalpha() or text[m.end()] == "_"):
                 raise ScriptError(f"malformed number '{raw}{text[m.end()]}'", i)
             out.append(_Token("num", raw, i, value))
@@ -236,8 +270,7 @@ class _Parser:
         self._families = {}
         node = self.level(_MATH_SUM | _BIT_OR, lambda: self.level(_MATH_PRODUCT | _BIT_AND, self.prefix))
         if len(self._families) > 1:
-            raise ScriptError("math and bitwise operators do not mix without parentheses",
-                              max(self._families.values()))
+            raise ScriptError("math and bitwise operators do not mix without parentheses", max(self._families.values()))
         return node
 
     def level(self, ops: set[str], operand: Callable[[], Node]) -> Node:
@@ -283,6 +316,7 @@ class _Parser:
 
 
 # ------------------------------------------------------------------------------------------ evaluation
+
 
 def truthy(value: Any) -> bool:
     """BT.CPP's truth of a script value: a non-empty string, or a non-zero number."""
@@ -332,8 +366,12 @@ def _text(value: Any) -> str:
 def _arith(op: str, left: Any, right: Any) -> Any:
     if op == "..":
         return _text(left) + _text(right)
-    if op == "+" and isinstance(left, str) and isinstance(right, str) \
-            and (_as_number(left) is None or _as_number(right) is None):
+    if (
+        op == "+"
+        and isinstance(left, str)
+        and isinstance(right, str)
+        and (_as_number(left) is None or _as_number(right) is None)
+    ):
         return left + right
     a, b = _number(left, op, "left"), _number(right, op, "right")
     if op in ("&", "|", "^"):
@@ -363,8 +401,11 @@ def _compare(op: str, left: Any, right: Any) -> bool:
     else:
         a, b = _number(left, op, "left"), _number(right, op, "right")
     if op in ("==", "!="):
-        same = abs(a - b) <= _FLOAT_EPS if isinstance(a, (int, float)) and (isinstance(a, float) or isinstance(b, float)) \
+        same = (
+            abs(a - b) <= _FLOAT_EPS
+            if isinstance(a, (int, float)) and (isinstance(a, float) or isinstance(b, float))
             else a == b
+        )
         return bool(same if op == "==" else not same)
     return bool({"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b}[op])
 
@@ -401,6 +442,7 @@ class Script:
                     for item in part:
                         if isinstance(item, tuple):
                             visit(item)
+
         for statement in self.statements:
             visit(statement)
         return out
@@ -456,8 +498,9 @@ class Script:
         shown = ("@" if at_root else "") + name
         exists = env.has(name, at_root)
         if not exists and op != ":=":
-            raise ScriptRuntimeError(f"blackboard entry '{shown}' does not exist yet; create it with "
-                                     f"'{shown} := ...' instead of '{op}'")
+            raise ScriptRuntimeError(
+                f"blackboard entry '{shown}' does not exist yet; create it with '{shown} := ...' instead of '{op}'"
+            )
         value = self._eval(rhs, env)
         if op in (":=", "="):
             new = value
@@ -496,4 +539,3 @@ class DictEnv:
 
     def set(self, name: str, at_root: bool, value: Any) -> None:
         self.values[name] = value
-

@@ -70,15 +70,29 @@ from capermoma_bt.framework.ports import (
 
 #: The names skills and the framework take from here (ports and events live in their own modules).
 __all__ = [
-    "Status", "Skill", "InputPort", "OutputPort", "InOutPort", "PortError", "SkillNode",
-    "TreeBlackboard", "KeyRef", "Constant", "Ports", "EventSink", "summarize_value", "check_skill_class",
-    "BUDGET_PORT", "LAST_FAILURE_KEY",
+    "Status",
+    "Skill",
+    "InputPort",
+    "OutputPort",
+    "InOutPort",
+    "PortError",
+    "SkillNode",
+    "TreeBlackboard",
+    "KeyRef",
+    "Constant",
+    "Ports",
+    "EventSink",
+    "summarize_value",
+    "check_skill_class",
+    "BUDGET_PORT",
+    "LAST_FAILURE_KEY",
 ]
 
 
 # ------------------------------------------------------------------------------------------------
 # the skill base class
 # ------------------------------------------------------------------------------------------------
+
 
 class Skill:
     """Base class of every skill (a leaf of the tree). See the module docstring for the pattern.
@@ -118,9 +132,13 @@ class Skill:
         """The declared ports plus ``budget_s``."""
         out = {p.name: p for p in cls.ports}
         if BUDGET_PORT not in out:
-            out[BUDGET_PORT] = InputPort(BUDGET_PORT, float, default=float(cls.budget_s),
-                                         description="sim-time budget in seconds; the skill fails with "
-                                                     "'timeout' when it runs longer (0: no budget)")
+            out[BUDGET_PORT] = InputPort(
+                BUDGET_PORT,
+                float,
+                default=float(cls.budget_s),
+                description="sim-time budget in seconds; the skill fails with "
+                "'timeout' when it runs longer (0: no budget)",
+            )
         return out
 
     @classmethod
@@ -131,9 +149,18 @@ class Skill:
     @classmethod
     def spec(cls, node_id: str | None = None, *, distribution: str = "", version: str = "") -> NodeSpec:
         """The node type this class provides, under ``node_id`` (default: the class name)."""
-        return NodeSpec(id=node_id or cls.__name__, kind=cls.kind, ports=cls.all_ports(),
-                        min_children=0, max_children=0, description=cls.description(),
-                        distribution=distribution, version=version, stage=cls.stage, cls=cls)
+        return NodeSpec(
+            id=node_id or cls.__name__,
+            kind=cls.kind,
+            ports=cls.all_ports(),
+            min_children=0,
+            max_children=0,
+            description=cls.description(),
+            distribution=distribution,
+            version=version,
+            stage=cls.stage,
+            cls=cls,
+        )
 
     # ---- the life cycle a skill author fills in --------------------------------------------------
     def setup(self, context: SkillContext) -> None:
@@ -184,8 +211,9 @@ class Skill:
         if self._events is not None:
             self._events.failure(self.path, reason, exception=exception, sim_time=self._now_or_none())
         if self._ports is not None:
-            self._ports.blackboard.set(LAST_FAILURE_KEY, {"node": self.path, "reason": reason},
-                                       node=self.path, port=None)
+            self._ports.blackboard.set(
+                LAST_FAILURE_KEY, {"node": self.path, "reason": reason}, node=self.path, port=None
+            )
 
     def log(self, message: str) -> None:
         """A message for people (terminal view and tick log)."""
@@ -260,6 +288,7 @@ def check_skill_class(obj: Any, node_id: str) -> None:
 # the py_trees behaviour that runs a skill
 # ------------------------------------------------------------------------------------------------
 
+
 class SkillNode(py_trees.behaviour.Behaviour):
     """A py_trees leaf that runs a :class:`Skill`: ``initialise`` -> ``start``, ``update`` -> ``step``,
     ``terminate`` -> ``stop``.
@@ -285,11 +314,11 @@ class SkillNode(py_trees.behaviour.Behaviour):
         try:
             return True, getattr(self.skill, method)(*args)
         except Exception as exc:  # noqa: BLE001 - a skill's bug fails its node, not the program
-            reason = f"{method}() raised {type(exc).__name__}: {exc}" if not isinstance(exc, PortError) \
-                else str(exc)
+            reason = f"{method}() raised {type(exc).__name__}: {exc}" if not isinstance(exc, PortError) else str(exc)
             self.feedback_message = reason
             self.skill._record_failure(  # noqa: SLF001
-                reason, exception=None if isinstance(exc, PortError) else traceback.format_exc())
+                reason, exception=None if isinstance(exc, PortError) else traceback.format_exc()
+            )
             return False, None
         finally:
             self.events.add_compute(self.path, time.perf_counter() - t0)

@@ -104,7 +104,9 @@ _ITEM_FIELDS: dict[str, dict[str, _Check]] = {
 _NODE_FIELDS = {"path": _STR, "label": _STR, "id": _STR}
 
 
-def _check_fields(record: dict[str, Any], fields: dict[str, _Check], required: tuple[str, ...], what: str) -> str | None:
+def _check_fields(
+    record: dict[str, Any], fields: dict[str, _Check], required: tuple[str, ...], what: str
+) -> str | None:
     for key in required:
         if key not in record:
             return f"{what} has no '{key}'"
@@ -126,16 +128,21 @@ def _record_problem(kind: str, record: dict[str, Any]) -> str | None:
         for i, node in enumerate(record.get("nodes", [])):
             if not isinstance(node, dict):
                 return f"header node {i} is not an object"
-            problem = _check_fields(node, {**_NODE_FIELDS, "parent": _STR_OR_NONE, "kind": _STR_OR_NONE},
-                                    tuple(_NODE_FIELDS), f"header node {i}")
+            problem = _check_fields(
+                node,
+                {**_NODE_FIELDS, "parent": _STR_OR_NONE, "kind": _STR_OR_NONE},
+                tuple(_NODE_FIELDS),
+                f"header node {i}",
+            )
             if problem:
                 return problem
         if not all(isinstance(k, str) for k in record.get("watch", [])):
             return "'watch' of the header holds something that is not a key"
         return None
     if kind == "tick":
-        problem = _check_fields(record, {"tick": _INT, "sim_time": _NUMBER, "wall_time": _NUMBER},
-                                ("tick", "sim_time"), "the tick")
+        problem = _check_fields(
+            record, {"tick": _INT, "sim_time": _NUMBER, "wall_time": _NUMBER}, ("tick", "sim_time"), "the tick"
+        )
         if problem:
             return problem
         for key, fields in _ITEM_FIELDS.items():
@@ -152,8 +159,9 @@ def _record_problem(kind: str, record: dict[str, Any]) -> str | None:
                 if isinstance(value, dict) and "shape" in value and not isinstance(value["shape"], list):
                     return f"an array's shape in '{key}' is not a list"
         return None
-    return _check_fields(record, {"outcome": _STR_OR_NONE, "ticks": _INT, "sim_time": _NUMBER,
-                                  "wall_time": _NUMBER}, (), "the end line")
+    return _check_fields(
+        record, {"outcome": _STR_OR_NONE, "ticks": _INT, "sim_time": _NUMBER, "wall_time": _NUMBER}, (), "the end line"
+    )
 
 
 def read_tick_log(path: str | Path) -> TickLog:
@@ -175,8 +183,9 @@ def read_tick_log(path: str | Path) -> TickLog:
             try:
                 line = raw.decode("utf-8")
             except UnicodeDecodeError as err:
-                raise UserError(f"{path}:{lineno}:{err.start + 1}: byte 0x{raw[err.start]:02x} is not UTF-8; "
-                                f"{not_ours}") from None
+                raise UserError(
+                    f"{path}:{lineno}:{err.start + 1}: byte 0x{raw[err.start]:02x} is not UTF-8; {not_ours}"
+                ) from None
             if not line.strip():
                 continue
             try:
@@ -190,8 +199,9 @@ def read_tick_log(path: str | Path) -> TickLog:
                 if kind != "header":
                     raise UserError(f"{path}:{lineno}: a tick log starts with a header line; {not_ours}")
                 if record.get("format") != FORMAT:
-                    raise UserError(f"{path}:{lineno}: tick log format {record.get('format')!r}, "
-                                    f"this version reads {FORMAT}")
+                    raise UserError(
+                        f"{path}:{lineno}: tick log format {record.get('format')!r}, this version reads {FORMAT}"
+                    )
             elif kind not in ("tick", "end"):
                 raise UserError(f"{path}:{lineno}: unknown tick log line type {kind!r}; {not_ours}")
             problem = _record_problem(kind, record)

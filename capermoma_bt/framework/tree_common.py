@@ -14,7 +14,8 @@ from capermoma_bt.input_files import check_text, read_text
 #: BehaviorTree.CPP v4 pre/post conditions. They hold scripts (:mod:`capermoma_bt.framework.script`):
 #: validation compiles them, the builder attaches them (:mod:`capermoma_bt.framework.prepost`).
 SCRIPT_ATTRS: frozenset[str] = frozenset(
-    {"_skipIf", "_failureIf", "_successIf", "_while", "_onSuccess", "_onFailure", "_onHalted", "_post"})
+    {"_skipIf", "_failureIf", "_successIf", "_while", "_onSuccess", "_onFailure", "_onHalted", "_post"}
+)
 
 #: ``_``-prefixed attributes that carry meaning; every other one is an editor attribute (Groot2's
 #: ``_uid``, ``_fullpath``, ``_description``, ...) and is dropped on load.
@@ -54,8 +55,13 @@ class Diagnostic:
 
     def to_dict(self) -> dict[str, Any]:
         loc = self.location
-        return {"file": loc.file if loc else self.file, "line": loc.line if loc else None,
-                "column": loc.column if loc else None, "message": self.message, "hint": self.hint}
+        return {
+            "file": loc.file if loc else self.file,
+            "line": loc.line if loc else None,
+            "column": loc.column if loc else None,
+            "message": self.message,
+            "hint": self.hint,
+        }
 
 
 class TreeFileError(UserError):
@@ -77,8 +83,9 @@ def input_failure(err: InputError) -> TreeFileError:
     return fail(location, err.message, err.hint, file=err.file)
 
 
-def read_source(path_or_text: str | os.PathLike[str], source: str | None, is_text: bool, *,
-                yaml_text: bool = False) -> tuple[str, str]:
+def read_source(
+    path_or_text: str | os.PathLike[str], source: str | None, is_text: bool, *, yaml_text: bool = False
+) -> tuple[str, str]:
     """The text of a tree and the name to report it by.
 
     Args:
@@ -144,10 +151,13 @@ def check_depth(doc: TreeDocument) -> None:
                         best = (depth + expanded[sub][0], location)
                 expanded[tree_id] = best
                 if best[0] > MAX_TREE_DEPTH:
-                    raise fail(best[1], f"tree '{tree_id}' nests {best[0]} nodes deep (SubTrees included), more than "
-                                        f"the {MAX_TREE_DEPTH} levels capermoma_bt supports",
-                               "flatten it: a Sequence of steps nests far less than a chain of them",
-                               file=doc.source)
+                    raise fail(
+                        best[1],
+                        f"tree '{tree_id}' nests {best[0]} nodes deep (SubTrees included), more than "
+                        f"the {MAX_TREE_DEPTH} levels capermoma_bt supports",
+                        "flatten it: a Sequence of steps nests far less than a chain of them",
+                        file=doc.source,
+                    )
                 continue
             _, sub, _ = ref
             if sub not in expanded and sub not in on_path:  # a cycle is validation's to report
@@ -163,15 +173,26 @@ def add_tree(doc: TreeDocument, tree: TreeDefinition) -> None:
         doc.trees[tree.id] = tree
         return
     where = f" (first defined at {first.location})" if first.location else ""
-    doc.problems.append(Diagnostic(tree.location, f"BehaviorTree ID '{tree.id}' is defined twice{where}",
-                                   "rename one of them; IDs must be unique within a file", doc.source))
+    doc.problems.append(
+        Diagnostic(
+            tree.location,
+            f"BehaviorTree ID '{tree.id}' is defined twice{where}",
+            "rename one of them; IDs must be unique within a file",
+            doc.source,
+        )
+    )
 
 
 def several_roots(doc: TreeDocument, tree_id: str, count: int, second: SourceLocation | None) -> None:
     """Record that a BehaviorTree has ``count`` > 1 root nodes (the first is kept)."""
-    doc.problems.append(Diagnostic(
-        second, f"BehaviorTree '{tree_id}' has {count} root nodes; a BehaviorTree holds exactly one",
-        "wrap them in a Sequence (or another control node)", doc.source))
+    doc.problems.append(
+        Diagnostic(
+            second,
+            f"BehaviorTree '{tree_id}' has {count} root nodes; a BehaviorTree holds exactly one",
+            "wrap them in a Sequence (or another control node)",
+            doc.source,
+        )
+    )
 
 
 def finish(doc: TreeDocument, strict: bool) -> TreeDocument:

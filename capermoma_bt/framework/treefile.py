@@ -30,8 +30,12 @@ def tree_format(path: str | os.PathLike[str]) -> str:
         return "xml"
     if suffix in YAML_SUFFIXES:
         return "yaml"
-    raise fail(None, f"unknown tree file extension '{suffix or '(none)'}'",
-               "name it .xml (BehaviorTree.CPP v4) or .yaml/.yml", file=str(path))
+    raise fail(
+        None,
+        f"unknown tree file extension '{suffix or '(none)'}'",
+        "name it .xml (BehaviorTree.CPP v4) or .yaml/.yml",
+        file=str(path),
+    )
 
 
 def _load_one(path: Path, strict: bool) -> TreeDocument:
@@ -44,21 +48,34 @@ def _include_roots(top: Path, roots: list[Path] | None) -> list[Path]:
     return found
 
 
-def _resolve_includes(doc: TreeDocument, path: Path, roots: list[Path], stack: list[Path], seen: set[Path],
-                      strict: bool, origin: str | None) -> None:
+def _resolve_includes(
+    doc: TreeDocument,
+    path: Path,
+    roots: list[Path],
+    stack: list[Path],
+    seen: set[Path],
+    strict: bool,
+    origin: str | None,
+) -> None:
     """Load every file ``doc`` includes (relative to ``path``) and add its trees, recursively."""
     for include in doc.includes:
         where = include.location
         target = (path.parent / include.path).resolve()
         if not any(target == root or root in target.parents for root in roots):
-            raise fail(where, f"<include path=\"{include.path}\"> leaves the allowed folders",
-                       f"keep included trees under {roots[0]} (or add a folder to {INCLUDE_ROOTS_VAR})")
+            raise fail(
+                where,
+                f'<include path="{include.path}"> leaves the allowed folders',
+                f"keep included trees under {roots[0]} (or add a folder to {INCLUDE_ROOTS_VAR})",
+            )
         if target in stack:
             chain = " -> ".join(p.name for p in [*stack, target])
             raise fail(where, f"include cycle: {chain}", "a file cannot include itself, directly or through others")
         if not target.is_file():
-            raise fail(where, f"included file '{include.path}' does not exist ({target})",
-                       "check the path; it is relative to the including file")
+            raise fail(
+                where,
+                f"included file '{include.path}' does not exist ({target})",
+                "check the path; it is relative to the including file",
+            )
         if target in seen:
             continue  # included twice (a diamond): its trees are in already
         seen.add(target)
@@ -67,9 +84,14 @@ def _resolve_includes(doc: TreeDocument, path: Path, roots: list[Path], stack: l
         for tree_id, tree in inner.trees.items():
             if tree_id in doc.trees:
                 first = doc.trees[tree_id].location
-                doc.problems.append(Diagnostic(tree.location, f"BehaviorTree ID '{tree_id}' is defined twice "
-                                                              f"(first at {first}), here through an include",
-                                               "rename one of them", doc.source))
+                doc.problems.append(
+                    Diagnostic(
+                        tree.location,
+                        f"BehaviorTree ID '{tree_id}' is defined twice (first at {first}), here through an include",
+                        "rename one of them",
+                        doc.source,
+                    )
+                )
                 continue
             tree.origin = origin or include.path
             doc.trees[tree_id] = tree
@@ -77,8 +99,13 @@ def _resolve_includes(doc: TreeDocument, path: Path, roots: list[Path], stack: l
         doc.node_models.extend(m for m in inner.node_models if m.id not in {e.id for e in doc.node_models})
 
 
-def load_tree(path: str | os.PathLike[str], *, strict: bool = True, main_tree: str | None = None,
-              include_roots: list[Path] | None = None) -> TreeDocument:
+def load_tree(
+    path: str | os.PathLike[str],
+    *,
+    strict: bool = True,
+    main_tree: str | None = None,
+    include_roots: list[Path] | None = None,
+) -> TreeDocument:
     """Load a tree file, XML or YAML by its extension, with the files it includes.
 
     Args:
@@ -142,7 +169,8 @@ _XML_NAME = re.compile(
     "[:A-Z_a-z\u00c0-\u00d6\u00d8-\u00f6\u00f8-\u02ff\u0370-\u037d\u037f-\u1fff\u200c\u200d"
     "\u2070-\u218f\u2c00-\u2fef\u3001-\ud7ff\uf900-\ufdcf\ufdf0-\ufffd\U00010000-\U000effff]"
     "[-.0-9:A-Z_a-z\u00b7\u00c0-\u00d6\u00d8-\u00f6\u00f8-\u037d\u037f-\u1fff\u200c\u200d\u203f\u2040"
-    "\u2070-\u218f\u2c00-\u2fef\u3001-\ud7ff\uf900-\ufdcf\ufdf0-\ufffd\U00010000-\U000effff]*")
+    "\u2070-\u218f\u2c00-\u2fef\u3001-\ud7ff\uf900-\ufdcf\ufdf0-\ufffd\U00010000-\U000effff]*"
+)
 
 
 def _not_xml(doc: TreeDocument) -> TreeFileError | None:
@@ -152,19 +180,28 @@ def _not_xml(doc: TreeDocument) -> TreeFileError | None:
         while stack:
             node = stack.pop()
             if node.id in EXPLICIT_KIND_TAGS:
-                return fail(node.location, f"node type '{node.id}' cannot be written as XML: BehaviorTree.CPP reads "
-                                           f"<{node.id} ID=...> as the node type in ID",
-                            "name the node type itself", file=doc.source)
+                return fail(
+                    node.location,
+                    f"node type '{node.id}' cannot be written as XML: BehaviorTree.CPP reads "
+                    f"<{node.id} ID=...> as the node type in ID",
+                    "name the node type itself",
+                    file=doc.source,
+                )
             if not _XML_NAME.fullmatch(node.id):
-                return fail(node.location, f"node type {node.id!r} is not an XML element name",
-                            "node types are names: letters, digits, '_', '-', '.', not starting with a digit",
-                            file=doc.source)
+                return fail(
+                    node.location,
+                    f"node type {node.id!r} is not an XML element name",
+                    "node types are names: letters, digits, '_', '-', '.', not starting with a digit",
+                    file=doc.source,
+                )
             for key in node.params:
                 if not _XML_NAME.fullmatch(key):
-                    return fail(node.param_locations.get(key, node.location),
-                                f"attribute {key!r} of '{node.id}' is not an XML attribute name",
-                                "port names are names: letters, digits, '_', '-', '.', not starting with a digit",
-                                file=doc.source)
+                    return fail(
+                        node.param_locations.get(key, node.location),
+                        f"attribute {key!r} of '{node.id}' is not an XML attribute name",
+                        "port names are names: letters, digits, '_', '-', '.', not starting with a digit",
+                        file=doc.source,
+                    )
             stack.extend(node.children)
     return None
 
@@ -193,13 +230,21 @@ def save_tree(doc: TreeDocument, path: str | os.PathLike[str], catalog: NodeCata
     except UserError as err:
         same, why = False, f"written, it would not load back ({err})"
     if not same:
-        raise UserError(f"this tree cannot be written faithfully as {fmt.upper()}: {why}; nothing was written "
-                        f"(please report this with the file)", where=doc.source or None)
+        raise UserError(
+            f"this tree cannot be written faithfully as {fmt.upper()}: {why}; nothing was written "
+            f"(please report this with the file)",
+            where=doc.source or None,
+        )
     write_text_atomic(path, text)
 
 
-def convert(src: str | os.PathLike[str], dst: str | os.PathLike[str],
-            catalog: NodeCatalog | None = None, *, main_tree: str | None = None) -> TreeDocument:
+def convert(
+    src: str | os.PathLike[str],
+    dst: str | os.PathLike[str],
+    catalog: NodeCatalog | None = None,
+    *,
+    main_tree: str | None = None,
+) -> TreeDocument:
     """Convert tree file ``src`` into ``dst`` (formats by extension); returns the tree.
 
     ``src`` is loaded strictly (a file with duplicate IDs is refused, not half-converted) and

@@ -52,8 +52,13 @@ _KNOWN_ALIASES = {
 
 
 class _Validator(DataFlow):
-    def __init__(self, doc: TreeDocument, catalog: NodeCatalog, external_keys: Iterable[str],
-                 external_values: Mapping[str, str] | None = None) -> None:
+    def __init__(
+        self,
+        doc: TreeDocument,
+        catalog: NodeCatalog,
+        external_keys: Iterable[str],
+        external_values: Mapping[str, str] | None = None,
+    ) -> None:
         self.doc = doc
         self.catalog = catalog
         self.external_values = {k.lstrip("@").lstrip("/"): v for k, v in (external_values or {}).items()}
@@ -79,8 +84,7 @@ class _Validator(DataFlow):
         for problem in doc.problems:
             self.add(problem.location, problem.message, problem.hint)
         if not doc.trees:
-            self.add(doc.location, "the file defines no BehaviorTree",
-                     "add one (see docs/tree-files.md)")
+            self.add(doc.location, "the file defines no BehaviorTree", "add one (see docs/tree-files.md)")
             return self.out
         main = self.main_tree()
         for tree in doc.trees.values():
@@ -102,14 +106,19 @@ class _Validator(DataFlow):
             own = doc.own_trees()
             if len(own) == 1:
                 return next(iter(own.values()))
-            self.add(doc.location, f"no main tree: the file defines {len(own)} trees "
-                                   f"({', '.join(own)}) and does not say which one runs",
-                     f"set {setting}, or choose one with --main-tree NAME")
+            self.add(
+                doc.location,
+                f"no main tree: the file defines {len(own)} trees ({', '.join(own)}) and does not say which one runs",
+                f"set {setting}, or choose one with --main-tree NAME",
+            )
             return None
         if doc.main_tree not in doc.trees:
             guess = close_match(doc.main_tree, doc.trees)
-            self.add(doc.location, f"main tree '{doc.main_tree}' is not defined",
-                     (f"did you mean '{guess}'? " if guess else "") + f"the file defines {', '.join(doc.trees)}")
+            self.add(
+                doc.location,
+                f"main tree '{doc.main_tree}' is not defined",
+                (f"did you mean '{guess}'? " if guess else "") + f"the file defines {', '.join(doc.trees)}",
+            )
             return None
         return doc.trees[doc.main_tree]
 
@@ -117,8 +126,7 @@ class _Validator(DataFlow):
 
     def check_tree(self, tree: TreeDefinition) -> None:
         if tree.root is None:
-            self.add(tree.location, f"BehaviorTree '{tree.id}' is empty",
-                     "give it exactly one root node")
+            self.add(tree.location, f"BehaviorTree '{tree.id}' is empty", "give it exactly one root node")
             return
         for node in tree.root.walk():
             self.check_node(node)
@@ -127,12 +135,16 @@ class _Validator(DataFlow):
         spec = self.catalog.get(node.id)
         clash = self.catalog.clash(node.id) if hasattr(self.catalog, "clash") else None
         if spec is None and clash is not None:
-            self.add(node.location, f"node '{node.id}' is provided by two distributions ({clash.origins()})",
-                     clash.hint())
+            self.add(
+                node.location, f"node '{node.id}' is provided by two distributions ({clash.origins()})", clash.hint()
+            )
             return
         if spec is None and node.id in BUILTIN_NODES:  # a catalogue built without the framework's nodes
-            self.add(node.location, f"'{node.id}' is a built-in node, but this catalogue lacks the built-in nodes",
-                     "build the catalogue with registry.load_catalog() (or control_specs.control_catalog())")
+            self.add(
+                node.location,
+                f"'{node.id}' is a built-in node, but this catalogue lacks the built-in nodes",
+                "build the catalogue with registry.load_catalog() (or control_specs.control_catalog())",
+            )
             return
         if spec is None:
             alias = _KNOWN_ALIASES.get(node.id)
@@ -140,8 +152,11 @@ class _Validator(DataFlow):
                 hint = f"capermoma_bt calls it '{alias}' (as BehaviorTree.CPP v4 does)"
             else:
                 guess = close_match(node.id, self.catalog)
-                hint = (f"did you mean '{guess}'? (capermoma plugins list shows what is)" if guess else
-                        "install the plugin that provides it (capermoma plugins list shows what is installed)")
+                hint = (
+                    f"did you mean '{guess}'? (capermoma plugins list shows what is)"
+                    if guess
+                    else "install the plugin that provides it (capermoma plugins list shows what is installed)"
+                )
             self.add(node.location, f"node '{node.id}' is not installed", hint)
             return
         self.check_children(node, spec)
@@ -153,9 +168,11 @@ class _Validator(DataFlow):
         for port in spec.ports.values():
             if port.required and port.name not in node.params:
                 desc = f": {port.description}" if port.description else ""
-                self.add(node.location, f"{_what(node)} needs its {port.direction} port '{port.name}' "
-                                        f"({port.type_name}{desc})",
-                         f"set it, e.g. {_example(self.doc, port.name, '{key}' if port.direction != 'input' else '...')}")
+                self.add(
+                    node.location,
+                    f"{_what(node)} needs its {port.direction} port '{port.name}' ({port.type_name}{desc})",
+                    f"set it, e.g. {_example(self.doc, port.name, '{key}' if port.direction != 'input' else '...')}",
+                )
         self.check_parallel(node)
 
     def check_children(self, node: NodeModel, spec: NodeSpec) -> None:
@@ -166,27 +183,39 @@ class _Validator(DataFlow):
             return
         has = f"has {count}" if count else "has none"
         if spec.max_children == 0:
-            self.add(node.location, f"{_what(node)} is a leaf ({spec.kind}) and takes no children, but {has}",
-                     "move them under a control node such as Sequence")
+            self.add(
+                node.location,
+                f"{_what(node)} is a leaf ({spec.kind}) and takes no children, but {has}",
+                "move them under a control node such as Sequence",
+            )
         elif spec.children_help is not None:
             what, hint = spec.children_help
             self.add(node.location, f"{_what(node)} takes {spec.children_rule()} ({what}), {has}", hint)
         elif too_many and spec.kind == "Decorator":
-            self.add(node.location, f"{_what(node)} takes exactly 1 child, {has}",
-                     "wrap the children in a Sequence (or a Fallback)")
+            self.add(
+                node.location,
+                f"{_what(node)} takes exactly 1 child, {has}",
+                "wrap the children in a Sequence (or a Fallback)",
+            )
         elif spec.kind == "Decorator":
             self.add(node.location, f"{_what(node)} takes exactly 1 child, {has}", "give it the node it decorates")
         else:
-            self.add(node.location, f"{_what(node)} takes {spec.children_rule()}, {has}",
-                     "add children, or remove it" if too_few else "remove the extra children")
+            self.add(
+                node.location,
+                f"{_what(node)} takes {spec.children_rule()}, {has}",
+                "add children, or remove it" if too_few else "remove the extra children",
+            )
 
     def script(self, node: NodeModel, name: str, value: str) -> Script | None:
         """Compile a script attribute; a diagnostic at the exact place of a syntax error."""
         try:
             return compile_script(value, enums=getattr(self.catalog, "enums", {}) or {})
         except ScriptError as err:
-            self.add(node.value_location(name, err.offset), f"script in '{name}' of {_what(node)}: {err.message}",
-                     "see the scripting language in docs/tree-files.md")
+            self.add(
+                node.value_location(name, err.offset),
+                f"script in '{name}' of {_what(node)}: {err.message}",
+                "see the scripting language in docs/tree-files.md",
+            )
             return None
 
     def check_param(self, node: NodeModel, spec: NodeSpec, name: str, value: str) -> None:
@@ -201,8 +230,9 @@ class _Validator(DataFlow):
         if port is None:
             guess = close_match(name, spec.ports)
             known = ", ".join(spec.ports) if spec.ports else None
-            hint = (f"did you mean '{guess}'? " if guess else "") + \
-                (f"{spec.id}'s ports are: {known}" if known else f"{spec.id} has no ports")
+            hint = (f"did you mean '{guess}'? " if guess else "") + (
+                f"{spec.id}'s ports are: {known}" if known else f"{spec.id} has no ports"
+            )
             self.add(where, f"{_what(node)} has no port '{name}'", hint)
             return
         self.check_value(node, port, value, where)
@@ -216,17 +246,26 @@ class _Validator(DataFlow):
             return
         stripped = value.strip()
         if stripped.startswith("{") or stripped.endswith("}"):
-            self.add(where, f"'{value}' on port '{port.name}' of {_what(node)} is not a valid blackboard reference",
-                     "write {key} (letters, digits, _ . /), {@key} for the root blackboard, or {=} for the port's name")
+            self.add(
+                where,
+                f"'{value}' on port '{port.name}' of {_what(node)} is not a valid blackboard reference",
+                "write {key} (letters, digits, _ . /), {@key} for the root blackboard, or {=} for the port's name",
+            )
             return
         if port.type_name == "BlackboardKey":
             if not stripped:
-                self.add(where, f"port '{port.name}' of {_what(node)} names no blackboard entry",
-                         f"write the entry's name, e.g. {_example(self.doc, port.name, '{key}')}")
+                self.add(
+                    where,
+                    f"port '{port.name}' of {_what(node)} names no blackboard entry",
+                    f"write the entry's name, e.g. {_example(self.doc, port.name, '{key}')}",
+                )
             return  # a bare key name is a key (BT.CPP writes output_key="name" without braces)
         if port.direction != "input":
-            self.add(where, f"{port.direction} port '{port.name}' of {_what(node)} is given the literal '{value}'",
-                     f"name the blackboard entry it writes, e.g. {_example(self.doc, port.name, '{' + port.name + '}')}")
+            self.add(
+                where,
+                f"{port.direction} port '{port.name}' of {_what(node)} is given the literal '{value}'",
+                f"name the blackboard entry it writes, e.g. {_example(self.doc, port.name, '{' + port.name + '}')}",
+            )
             return
         try:
             convert_literal(value, port.type)
@@ -247,9 +286,11 @@ class _Validator(DataFlow):
             except ValueError:
                 continue  # reported by check_value
             if number > count:
-                self.add(node.param_locations.get(name, node.location),
-                         f"Parallel {name}={number} can never be reached with {count} children",
-                         f"use 1..{count}, or -1 for all children")
+                self.add(
+                    node.param_locations.get(name, node.location),
+                    f"Parallel {name}={number} can never be reached with {count} children",
+                    f"use 1..{count}, or -1 for all children",
+                )
 
     # ------------------------------------------------------------------------------------ subtrees
 
@@ -284,22 +325,27 @@ class _Validator(DataFlow):
     def check_subtree_call(self, node: NodeModel) -> None:
         target_id = node.subtree_id
         if not target_id:
-            self.add(node.location, "SubTree has no ID",
-                     f"name the tree it includes: {_example(self.doc, 'ID', 'TreeName')}")
+            self.add(
+                node.location, "SubTree has no ID", f"name the tree it includes: {_example(self.doc, 'ID', 'TreeName')}"
+            )
             return
         target = self.doc.trees.get(target_id)
         if target is None:
             guess = close_match(target_id, self.doc.trees)
-            self.add(node.param_locations.get("ID", node.location), f"SubTree ID '{target_id}' is not defined",
-                     (f"did you mean '{guess}'? " if guess else "") + f"the file defines {', '.join(self.doc.trees)}")
+            self.add(
+                node.param_locations.get("ID", node.location),
+                f"SubTree ID '{target_id}' is not defined",
+                (f"did you mean '{guess}'? " if guess else "") + f"the file defines {', '.join(self.doc.trees)}",
+            )
             return
         auto = node.params.get("_autoremap")
         if auto is not None:
             try:
                 convert_literal(auto, bool)
             except ValueError as err:
-                self.add(node.param_locations.get("_autoremap", node.location), f"_autoremap: {err}",
-                         "write true or false")
+                self.add(
+                    node.param_locations.get("_autoremap", node.location), f"_autoremap: {err}", "write true or false"
+                )
         declared = {p.name: p for p in target.ports}
         known = list(declared) + [k for k in self.used_keys(target) if k not in declared]
         for name, value in node.params.items():
@@ -312,22 +358,33 @@ class _Validator(DataFlow):
             if name not in known:
                 guess = close_match(name, known)
                 uses = f"'{target_id}' uses: {', '.join(known)}" if known else f"'{target_id}' uses no blackboard keys"
-                self.add(where, f"SubTree '{target_id}' has no port or key '{name}' to remap",
-                         (f"did you mean '{guess}'? " if guess else "") + uses)
+                self.add(
+                    where,
+                    f"SubTree '{target_id}' has no port or key '{name}' to remap",
+                    (f"did you mean '{guess}'? " if guess else "") + uses,
+                )
                 continue
             ref = blackboard_ref(value)
             if ref is None and value.strip().startswith("{"):
-                self.add(where, f"'{value}' is not a valid blackboard reference",
-                         "write {key} (letters, digits, _ . /) or {@key} for the root blackboard")
+                self.add(
+                    where,
+                    f"'{value}' is not a valid blackboard reference",
+                    "write {key} (letters, digits, _ . /) or {@key} for the root blackboard",
+                )
             elif ref is None and name in declared and declared[name].direction != "input":
-                self.add(where, f"{declared[name].direction} port '{name}' of tree '{target_id}' is remapped "
-                                f"to the literal '{value}'",
-                         f"map it to an entry of the including tree, e.g. {_example(self.doc, name, '{' + name + '}')}")
+                self.add(
+                    where,
+                    f"{declared[name].direction} port '{name}' of tree '{target_id}' is remapped "
+                    f"to the literal '{value}'",
+                    f"map it to an entry of the including tree, e.g. {_example(self.doc, name, '{' + name + '}')}",
+                )
 
     def find_cycles(self) -> None:
         calls: dict[str, list[NodeModel]] = {
             tree.id: [n for n in tree.root.walk() if n.is_subtree and n.subtree_id in self.doc.trees]
-            for tree in self.doc.trees.values() if tree.root}
+            for tree in self.doc.trees.values()
+            if tree.root
+        }
         state: dict[str, int] = {}  # 1 on the path, 2 done
         reported: set[frozenset[str]] = set()
 
@@ -337,13 +394,16 @@ class _Validator(DataFlow):
                 target = call.subtree_id
                 assert target is not None
                 if state.get(target) == 1:
-                    cycle = path[path.index(target):] + [target]
+                    cycle = path[path.index(target) :] + [target]
                     self.cyclic.update(cycle)
                     members = frozenset(cycle)
                     if members not in reported:
                         reported.add(members)
-                        self.add(call.location, f"recursive SubTree: {' -> '.join(cycle)}",
-                                 "a tree cannot include itself, directly or through other trees")
+                        self.add(
+                            call.location,
+                            f"recursive SubTree: {' -> '.join(cycle)}",
+                            "a tree cannot include itself, directly or through other trees",
+                        )
                 elif state.get(target) is None:
                     visit(target, path + [target])
             state[tree_id] = 2
@@ -352,8 +412,13 @@ class _Validator(DataFlow):
             if tree_id not in state:
                 visit(tree_id, [tree_id])
 
-def validate(doc: TreeDocument, catalog: NodeCatalog, external_keys: Iterable[str] = (),
-             external_values: Mapping[str, str] | None = None) -> list[Diagnostic]:
+
+def validate(
+    doc: TreeDocument,
+    catalog: NodeCatalog,
+    external_keys: Iterable[str] = (),
+    external_values: Mapping[str, str] | None = None,
+) -> list[Diagnostic]:
     """Every problem of ``doc`` against ``catalog``, sorted by place in the file.
 
     Args:
@@ -368,8 +433,12 @@ def validate(doc: TreeDocument, catalog: NodeCatalog, external_keys: Iterable[st
     return _Validator(doc, catalog, external_keys, external_values).run()
 
 
-def check(doc: TreeDocument, catalog: NodeCatalog, external_keys: Iterable[str] = (),
-          external_values: Mapping[str, str] | None = None) -> None:
+def check(
+    doc: TreeDocument,
+    catalog: NodeCatalog,
+    external_keys: Iterable[str] = (),
+    external_values: Mapping[str, str] | None = None,
+) -> None:
     """Raise :class:`ValidationError` listing every problem (``err.diagnostics``) when ``doc`` is unsound."""
     diagnostics = validate(doc, catalog, external_keys, external_values)
     if diagnostics:

@@ -63,16 +63,21 @@ def _fmt_value(value: Any) -> str:
         return f"array{tuple(value['shape'])} {value['dtype']}"
     if isinstance(value, dict) and "repr" in value:
         return str(value["repr"])
-    if isinstance(value, dict) and "type" in value and \
-            all(isinstance(v, (int, float, str, bool)) for v in value.values()):
+    if (
+        isinstance(value, dict)
+        and "type" in value
+        and all(isinstance(v, (int, float, str, bool)) for v in value.values())
+    ):
         fields = ", ".join(f"{k}={_fmt_value(v)}" for k, v in value.items() if k != "type")
         return f"{value['type']}({fields})"
     return str(value)
 
 
 def outcome_line(record: dict[str, Any]) -> str:
-    return (f"{record.get('outcome')} after {record.get('ticks')} ticks, "
-            f"{record.get('sim_time', 0.0):.2f} s sim time, {record.get('wall_time', 0.0):.2f} s wall time")
+    return (
+        f"{record.get('outcome')} after {record.get('ticks')} ticks, "
+        f"{record.get('sim_time', 0.0):.2f} s sim time, {record.get('wall_time', 0.0):.2f} s wall time"
+    )
 
 
 class _State:
@@ -121,8 +126,11 @@ class ChangesView:
 
     def start(self, header: dict[str, Any]) -> None:
         self.state.start(header)
-        self.console.print(Text(f"running {self.state.title} "
-                                f"(seed {header.get('seed')}, {header.get('tick_rate_hz')} Hz)", style="bold"))
+        self.console.print(
+            Text(
+                f"running {self.state.title} (seed {header.get('seed')}, {header.get('tick_rate_hz')} Hz)", style="bold"
+            )
+        )
 
     def tick(self, record: dict[str, Any]) -> None:
         stamp = f"[{record['sim_time']:8.2f} s #{record['tick']:>5}]"
@@ -144,8 +152,7 @@ class ChangesView:
         self.state.update(record)
         for write in record.get("writes", []):
             if write.get("key") in self.state.watch:
-                self.console.print(Text(f"{stamp}   {write['key']} = {_fmt_value(write.get('value'))}",
-                                        style="cyan"))
+                self.console.print(Text(f"{stamp}   {write['key']} = {_fmt_value(write.get('value'))}", style="cyan"))
 
     def end(self, record: dict[str, Any]) -> None:
         style = "bold green" if record.get("outcome") == "SUCCESS" else "bold red"
@@ -176,8 +183,12 @@ def render_tree(nodes: list[dict[str, Any]], status: dict[str, str], collapse: b
             label.append(f"  {node['id']}", style="dim")
         if running and node["path"] not in has_children:
             label.append("  ◀ running", style="yellow")
-        if collapse and node.get("kind") == "SubTree" and st not in ("RUNNING", "FAILURE") \
-                and node["path"] in has_children:
+        if (
+            collapse
+            and node.get("kind") == "SubTree"
+            and st not in ("RUNNING", "FAILURE")
+            and node["path"] in has_children
+        ):
             hidden.add(node["path"])
             inside = sum(1 for n in nodes if n["path"].startswith(node["path"] + "/"))
             label.append(f"  (+{inside})", style="dim")
@@ -213,13 +224,11 @@ class LiveView:
             head.append(f"   {self.outcome.get('outcome')}", style="bold green" if ok else "bold red")
         # Collapse idle SubTrees when the whole tree would not fit next to the header and panels.
         room = self.console.size.height - 6 - (len(s.watch) + 2 if s.watch else 0)
-        parts: list[Any] = [Panel(head, padding=(0, 1)),
-                            render_tree(s.nodes, s.status, collapse=len(s.nodes) > room)]
+        parts: list[Any] = [Panel(head, padding=(0, 1)), render_tree(s.nodes, s.status, collapse=len(s.nodes) > room)]
         if s.watch:
             table = Table(show_header=False, box=None, padding=(0, 1))
             for key in s.watch:
-                table.add_row(Text(key, style="cyan"),
-                              Text(_fmt_value(s.values[key]) if key in s.values else "—"))
+                table.add_row(Text(key, style="cyan"), Text(_fmt_value(s.values[key]) if key in s.values else "—"))
             parts.append(Panel(table, title="blackboard", title_align="left", padding=(0, 1)))
         if s.last_message:
             parts.append(Text(f"» {s.last_message}"))
@@ -229,8 +238,7 @@ class LiveView:
 
     def start(self, header: dict[str, Any]) -> None:
         self.state.start(header)
-        self.live = Live(self.renderable(), console=self.console, auto_refresh=False,
-                         vertical_overflow="ellipsis")
+        self.live = Live(self.renderable(), console=self.console, auto_refresh=False, vertical_overflow="ellipsis")
         self.live.start()
 
     def tick(self, record: dict[str, Any]) -> None:

@@ -107,11 +107,13 @@ class _Builder(xml.sax.ContentHandler):
 
     def here(self) -> SourceLocation:
         assert self.locator is not None
-        return SourceLocation(self._source, self.locator.getLineNumber() or 0, (self.locator.getColumnNumber() or 0) + 1)
+        return SourceLocation(
+            self._source, self.locator.getLineNumber() or 0, (self.locator.getColumnNumber() or 0) + 1
+        )
 
-    def _attribute_locations(self, start: SourceLocation, names: Iterable[str],
-                             values: dict[str, tuple[SourceLocation, str]] | None = None
-                             ) -> dict[str, SourceLocation]:
+    def _attribute_locations(
+        self, start: SourceLocation, names: Iterable[str], values: dict[str, tuple[SourceLocation, str]] | None = None
+    ) -> dict[str, SourceLocation]:
         """Find each attribute in the start tag's text (expat reports only where the element starts);
         ``values`` receives where each value starts and its raw text (single-line values only)."""
         wanted = set(names)
@@ -132,8 +134,7 @@ class _Builder(xml.sax.ContentHandler):
                     wanted.discard(m.group(1))
                     if values is not None:
                         group = 2 if m.group(2) is not None else 3
-                        values[m.group(1)] = (SourceLocation(self._source, line_no, m.start(group) + 1),
-                                              m.group(group))
+                        values[m.group(1)] = (SourceLocation(self._source, line_no, m.start(group) + 1), m.group(group))
                 pos = m.end()
             if not _REST_IS_BLANK.match(line, pos):
                 break  # the end of the start tag (or text we do not follow)
@@ -143,13 +144,21 @@ class _Builder(xml.sax.ContentHandler):
     def startElement(self, name: str, attrs: AttributesImpl) -> None:  # noqa: N802 (SAX API)
         location = self.here()
         if len(self._stack) >= MAX_XML_DEPTH:
-            raise fail(location, f"elements nest more than {MAX_XML_DEPTH} levels deep",
-                       f"a tree may nest {MAX_TREE_DEPTH} nodes deep; flatten it")
+            raise fail(
+                location,
+                f"elements nest more than {MAX_XML_DEPTH} levels deep",
+                f"a tree may nest {MAX_TREE_DEPTH} nodes deep; flatten it",
+            )
         values = dict(attrs.items())
         value_places: dict[str, tuple[SourceLocation, str]] = {}
-        element = _Element(name, values, location, self._attribute_locations(location, values, value_places),
-                           value_locations={k: v[0] for k, v in value_places.items()},
-                           raw_values={k: v[1] for k, v in value_places.items()})
+        element = _Element(
+            name,
+            values,
+            location,
+            self._attribute_locations(location, values, value_places),
+            value_locations={k: v[0] for k, v in value_places.items()},
+            raw_values={k: v[1] for k, v in value_places.items()},
+        )
         if self._stack:
             self._stack[-1].children.append(element)
         else:
@@ -188,26 +197,36 @@ def _parse(text: str, source: str) -> _Element:
         raise input_failure(err) from None
     builder = _Builder(text, source)
     try:
-        defusedxml.sax.parseString(text.encode("utf-8"), builder, forbid_dtd=False, forbid_entities=True,
-                                   forbid_external=True)
+        defusedxml.sax.parseString(
+            text.encode("utf-8"), builder, forbid_dtd=False, forbid_entities=True, forbid_external=True
+        )
     except xml.sax.SAXParseException as err:
-        where: SourceLocation | None = SourceLocation(source, err.getLineNumber() or 0,
-                                                      (err.getColumnNumber() or 0) + 1)
+        where: SourceLocation | None = SourceLocation(
+            source, err.getLineNumber() or 0, (err.getColumnNumber() or 0) + 1
+        )
         raise fail(where, f"malformed XML: {err.getMessage()}", "fix the XML syntax there") from None
     except EntitiesForbidden as err:
         where = _entity_declaration(text, source, err.name) or (builder.here() if builder.locator else None)
-        raise fail(where, f"XML entity declarations are refused ({type(err).__name__}: '{err.name}')",
-                   "remove the <!DOCTYPE>/<!ENTITY> block; tree files need no entities", file=source) from None
+        raise fail(
+            where,
+            f"XML entity declarations are refused ({type(err).__name__}: '{err.name}')",
+            "remove the <!DOCTYPE>/<!ENTITY> block; tree files need no entities",
+            file=source,
+        ) from None
     except ExternalReferenceForbidden as err:
         target = err.sysid or err.pubid or ""
-        raise fail(_doctype(text, source) or (builder.here() if builder.locator else None),
-                   f"the XML refers to an external document '{target}', which is refused",
-                   "remove the <!DOCTYPE ... SYSTEM/PUBLIC ...> line; tree files need no DTD", file=source) from None
+        raise fail(
+            _doctype(text, source) or (builder.here() if builder.locator else None),
+            f"the XML refers to an external document '{target}', which is refused",
+            "remove the <!DOCTYPE ... SYSTEM/PUBLIC ...> line; tree files need no DTD",
+            file=source,
+        ) from None
     except DefusedXmlException as err:
-        raise fail(_doctype(text, source), f"refused unsafe XML ({type(err).__name__})", "remove the DOCTYPE",
-                   file=source) from None
+        raise fail(
+            _doctype(text, source), f"refused unsafe XML ({type(err).__name__})", "remove the DOCTYPE", file=source
+        ) from None
     if builder.root is None:  # pragma: no cover - expat reports "no element found" first
-        raise fail(None, "no XML element", "a tree file starts with <root BTCPP_format=\"4\">", file=source)
+        raise fail(None, "no XML element", 'a tree file starts with <root BTCPP_format="4">', file=source)
     return builder.root
 
 
@@ -241,6 +260,7 @@ def _escape_bare_ampersands(text: str) -> tuple[str, dict[int, list[int]]]:
 
 def _restore_columns(doc: TreeDocument, moved: dict[int, list[int]], original: str) -> None:
     """Move every location of ``doc`` back over the ``&amp;`` inserted by :func:`_escape_bare_ampersands`."""
+
     @overload
     def back(loc: SourceLocation) -> SourceLocation: ...
     @overload
@@ -265,15 +285,14 @@ def _restore_columns(doc: TreeDocument, moved: dict[int, list[int]], original: s
                     line = lines[start.line - 1]
                     quote = line[start.column - 2] if start.column >= 2 else '"'
                     end = line.find(quote, start.column - 1)
-                    node.raw_values[key] = line[start.column - 1:end if end >= 0 else None]
+                    node.raw_values[key] = line[start.column - 1 : end if end >= 0 else None]
 
 
 def _looks_like_text(value: str | os.PathLike[str]) -> bool:
     return isinstance(value, str) and (value.lstrip().startswith("<") or "\n" in value or not value.strip())
 
 
-def load_xml(path_or_text: str | os.PathLike[str], source: str | None = None, *,
-             strict: bool = True) -> TreeDocument:
+def load_xml(path_or_text: str | os.PathLike[str], source: str | None = None, *, strict: bool = True) -> TreeDocument:
     """Load a BehaviorTree.CPP v4 XML tree file (or XML text) into the tree model.
 
     Args:
@@ -297,13 +316,18 @@ def _load(text: str, name: str, strict: bool) -> TreeDocument:
     text, moved = _escape_bare_ampersands(text)
     root = _parse(text, name)
     if root.tag != "root":
-        raise fail(root.location, f"the top element is <{root.tag}>, not <root>",
-                   f'a BehaviorTree.CPP v4 file starts with <root BTCPP_format="{BTCPP_FORMAT}">')
+        raise fail(
+            root.location,
+            f"the top element is <{root.tag}>, not <root>",
+            f'a BehaviorTree.CPP v4 file starts with <root BTCPP_format="{BTCPP_FORMAT}">',
+        )
     fmt = root.attrs.get("BTCPP_format")
     if fmt is not None and fmt.strip() != BTCPP_FORMAT:
-        raise fail(root.attr_locations.get("BTCPP_format", root.location),
-                   f'BTCPP_format="{fmt}" is not supported; capermoma_bt reads version {BTCPP_FORMAT}',
-                   "convert the file to v4 (Groot2 does this when it opens and saves it)")
+        raise fail(
+            root.attr_locations.get("BTCPP_format", root.location),
+            f'BTCPP_format="{fmt}" is not supported; capermoma_bt reads version {BTCPP_FORMAT}',
+            "convert the file to v4 (Groot2 does this when it opens and saves it)",
+        )
     doc = TreeDocument(main_tree=root.attrs.get("main_tree_to_execute"), source=name, location=root.location)
     declared_ports: dict[str, list[TreePort]] = {}
     comments = _comments(text)
@@ -319,8 +343,11 @@ def _load(text: str, name: str, strict: bool) -> TreeDocument:
         elif element.tag == "include":
             doc.includes.append(_include(element))
         else:
-            raise fail(element.location, f"unexpected <{element.tag}> under <root>",
-                       "only <BehaviorTree ID=...>, <include path=...> and <TreeNodesModel> belong there")
+            raise fail(
+                element.location,
+                f"unexpected <{element.tag}> under <root>",
+                "only <BehaviorTree ID=...>, <include path=...> and <TreeNodesModel> belong there",
+            )
     for tree_id, ports in declared_ports.items():
         if tree_id in doc.trees:
             doc.trees[tree_id].ports = ports
@@ -337,23 +364,26 @@ def _comments(text: str) -> list[tuple[int, str]]:
 def _include(element: _Element) -> Include:
     path = element.attrs.get("path", "").strip()
     if "ros_pkg" in element.attrs:
-        raise fail(element.attr_locations.get("ros_pkg", element.location),
-                   "<include ros_pkg=...> needs ROS to find the package", "write the file's path relative to this file")
+        raise fail(
+            element.attr_locations.get("ros_pkg", element.location),
+            "<include ros_pkg=...> needs ROS to find the package",
+            "write the file's path relative to this file",
+        )
     if not path:
         raise fail(element.location, "<include> has no path", 'write <include path="other_trees.xml"/>')
     return Include(path, element.attr_locations.get("path", element.location))
 
 
-def _tree(element: _Element, doc: TreeDocument, comments: list[tuple[int, str]] | None = None,
-          anonymous: int = 0) -> TreeDefinition:
+def _tree(
+    element: _Element, doc: TreeDocument, comments: list[tuple[int, str]] | None = None, anonymous: int = 0
+) -> TreeDefinition:
     unnamed = not element.attrs.get("ID")
     # BT.CPP accepts a tree without ID: it is named BehaviorTree_0, BehaviorTree_1, ...
     tree_id = element.attrs.get("ID") or ANONYMOUS_TREE.format(anonymous)
     roots = [_node(child, comments) for child in element.children]
     if len(roots) > 1:
         several_roots(doc, tree_id, len(roots), roots[1].location)
-    return TreeDefinition(id=tree_id, root=roots[0] if roots else None, location=element.location,
-                          anonymous=unnamed)
+    return TreeDefinition(id=tree_id, root=roots[0] if roots else None, location=element.location, anonymous=unnamed)
 
 
 def _node_comments(element: _Element, comments: list[tuple[int, str]] | None) -> list[str]:
@@ -374,18 +404,26 @@ def _node(element: _Element, comments: list[tuple[int, str]] | None = None) -> N
     if element.tag in EXPLICIT_KIND_TAGS:
         node_id = attrs.pop("ID", "")
         if not node_id:
-            raise fail(element.location, f"<{element.tag}> has no ID",
-                       f'write <{element.tag} ID="NodeType" .../> or simply <NodeType .../>')
+            raise fail(
+                element.location,
+                f"<{element.tag}> has no ID",
+                f'write <{element.tag} ID="NodeType" .../> or simply <NodeType .../>',
+            )
     name = attrs.pop("name", None)
     params = {k: v for k, v in attrs.items() if keeps_attribute(k)}
     notes = _node_comments(element, comments)
-    return NodeModel(id=node_id, name=name, params=params, children=[_node(c, comments) for c in element.children],
-                     comments=notes,
-                     location=element.location,
-                     param_locations={k: element.attr_locations.get(k, element.location) for k in params},
-                     value_locations={k: v for k, v in element.value_locations.items() if k in params},
-                     raw_values={k: v for k, v in element.raw_values.items() if k in params},
-                     description=attrs.get("_description"))
+    return NodeModel(
+        id=node_id,
+        name=name,
+        params=params,
+        children=[_node(c, comments) for c in element.children],
+        comments=notes,
+        location=element.location,
+        param_locations={k: element.attr_locations.get(k, element.location) for k in params},
+        value_locations={k: v for k, v in element.value_locations.items() if k in params},
+        raw_values={k: v for k, v in element.raw_values.items() if k in params},
+        description=attrs.get("_description"),
+    )
 
 
 def _tree_ports(model: _Element) -> dict[str, list[TreePort]]:
@@ -400,9 +438,14 @@ def _tree_ports(model: _Element) -> dict[str, list[TreePort]]:
                 continue
             if not port.attrs.get("name"):
                 raise fail(port.location, f"<{port.tag}> has no name", f'write <{port.tag} name="key"/>')
-            ports.append(TreePort(name=port.attrs["name"], direction=_PORT_TAGS[port.tag],
-                                  default=port.attrs.get("default"),
-                                  description="".join(port.text).strip() or port.attrs.get("description", "")))
+            ports.append(
+                TreePort(
+                    name=port.attrs["name"],
+                    direction=_PORT_TAGS[port.tag],
+                    default=port.attrs.get("default"),
+                    description="".join(port.text).strip() or port.attrs.get("description", ""),
+                )
+            )
         out[entry.attrs["ID"]] = ports
     return out
 
@@ -420,9 +463,18 @@ def _node_models(model: _Element) -> list[ModelEntry]:
                 continue
             if port.tag not in _PORT_TAGS or not port.attrs.get("name"):
                 continue
-            ports.append(ModelPort(name=port.attrs["name"], direction=_PORT_TAGS[port.tag],
-                                   type=port.attrs.get("type"), default=port.attrs.get("default"),
-                                   description="".join(port.text).strip() or port.attrs.get("description", "")))
-        out.append(ModelEntry(entry.attrs["ID"], entry.tag, ports,
-                              description or entry.attrs.get("description", ""), entry.location))
+            ports.append(
+                ModelPort(
+                    name=port.attrs["name"],
+                    direction=_PORT_TAGS[port.tag],
+                    type=port.attrs.get("type"),
+                    default=port.attrs.get("default"),
+                    description="".join(port.text).strip() or port.attrs.get("description", ""),
+                )
+            )
+        out.append(
+            ModelEntry(
+                entry.attrs["ID"], entry.tag, ports, description or entry.attrs.get("description", ""), entry.location
+            )
+        )
     return out

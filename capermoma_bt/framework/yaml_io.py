@@ -86,8 +86,9 @@ class _Reader(YamlReader):
     def __init__(self, source: str, text: str = "") -> None:
         super().__init__(source, kind="tree file")
         # whole-line comments by 0-based line: kept as the comments of the node written below them
-        self.comment_lines = {i: line.strip()[1:].strip() for i, line in enumerate(text.splitlines())
-                              if line.strip().startswith("#")}
+        self.comment_lines = {
+            i: line.strip()[1:].strip() for i, line in enumerate(text.splitlines()) if line.strip().startswith("#")
+        }
 
     def comments_above(self, node: Node) -> list[str]:
         line = node.start_mark.line - 1
@@ -105,8 +106,11 @@ class _Reader(YamlReader):
         self.plain(node)
         if isinstance(node, MappingNode) and len(node.value) == 1 and is_null(node.value[0][1]):
             key = node.value[0][0].value
-            raise self.problem(node, f"{what} is a mapping, not a value",
-                               f'quote blackboard references: write "{{{key}}}" (YAML reads {{{key}}} as a mapping)')
+            raise self.problem(
+                node,
+                f"{what} is a mapping, not a value",
+                f'quote blackboard references: write "{{{key}}}" (YAML reads {{{key}}} as a mapping)',
+            )
         if isinstance(node, SequenceNode):
             raise self.problem(node, f"{what} must be a single value", 'write a list as one string, e.g. "1;2;3"')
         return self.text(node, what)
@@ -121,7 +125,9 @@ class _Reader(YamlReader):
     def document(self, root: Node | None) -> TreeDocument:
         doc = TreeDocument(source=self.source)
         if root is None:
-            raise self.problem(None, "the file is empty", "a tree file has main_tree: and trees: (see docs/tree-files.md)")
+            raise self.problem(
+                None, "the file is empty", "a tree file has main_tree: and trees: (see docs/tree-files.md)"
+            )
         top = self.mapping(root, "the file", "main_tree: Main / trees: {Main: {root: ...}}")
         doc.location = self.loc(top)
         trees_node = None
@@ -169,8 +175,9 @@ class _Reader(YamlReader):
                 if key == "kind":
                     kind = self.scalar(value, "kind")
                     if kind not in _MODEL_KINDS:
-                        raise self.problem(value, f"node model '{node_id}' has kind '{kind}'",
-                                           f"use one of {', '.join(_MODEL_KINDS)}")
+                        raise self.problem(
+                            value, f"node model '{node_id}' has kind '{kind}'", f"use one of {', '.join(_MODEL_KINDS)}"
+                        )
                     entry.kind = kind
                 elif key == "description":
                     entry.description = self.scalar(value, "description") or ""
@@ -178,8 +185,9 @@ class _Reader(YamlReader):
                     ports = self.mapping(value, f"the ports of '{node_id}'", "ports: {msec: {type: int}}")
                     for name, _, port_body in self.pairs(ports, f"the ports of '{node_id}'"):
                         port = ModelPort(name)
-                        self.port_fields(port, port_body, f"port '{name}'", "{direction: input, type: int}",
-                                         _MODEL_PORT_KEYS)
+                        self.port_fields(
+                            port, port_body, f"port '{name}'", "{direction: input, type: int}", _MODEL_PORT_KEYS
+                        )
                         entry.ports.append(port)
                 else:
                     raise self.unknown_key(key, key_node2, _MODEL_KEYS, f"node model '{node_id}'")
@@ -219,13 +227,15 @@ class _Reader(YamlReader):
         out = []
         for name, _, body in self.pairs(ports_node, f"the ports of {what}"):
             port = TreePort(name=name)
-            self.port_fields(port, body, f"port '{name}' of {what}", f"{name}: {{direction: input, default: ...}}",
-                             _PORT_KEYS)
+            self.port_fields(
+                port, body, f"port '{name}' of {what}", f"{name}: {{direction: input, default: ...}}", _PORT_KEYS
+            )
             out.append(port)
         return out
 
-    def port_fields(self, port: ModelPort | TreePort, body: Node, what: str, example: str,
-                    keys: tuple[str, ...]) -> None:
+    def port_fields(
+        self, port: ModelPort | TreePort, body: Node, what: str, example: str, keys: tuple[str, ...]
+    ) -> None:
         """Set ``port``'s fields (``keys``: direction, type, default, description) from ``body``; null keeps all."""
         self.plain(body)
         if is_null(body):
@@ -236,8 +246,9 @@ class _Reader(YamlReader):
             if key not in keys:
                 raise self.unknown_key(key, key_node, keys, f"port '{port.name}'")
             if key == "direction" and text not in _DIRECTIONS:
-                raise self.problem(value, f"port '{port.name}' has direction '{text}'",
-                                   f"use one of {', '.join(_DIRECTIONS)}")
+                raise self.problem(
+                    value, f"port '{port.name}' has direction '{text}'", f"use one of {', '.join(_DIRECTIONS)}"
+                )
             setattr(port, key, (text or "") if key == "description" else text)
 
     def node(self, node: Node) -> NodeModel:
@@ -248,8 +259,11 @@ class _Reader(YamlReader):
                 raise self.problem(node, "empty node", "write a node ID, e.g. AlwaysSuccess")
             return NodeModel(id=node_id, location=self.loc(node), comments=self.comments_above(node))
         if isinstance(node, SequenceNode):
-            raise self.problem(node, "a list where one node belongs",
-                               "a tree's root is one node: wrap the list in a control node, e.g. Sequence: [...]")
+            raise self.problem(
+                node,
+                "a list where one node belongs",
+                "a tree's root is one node: wrap the list in a control node, e.g. Sequence: [...]",
+            )
         entries = list(self.pairs(node, "a node"))
         if len(entries) != 1:
             keys = [k for k, _, _ in entries]
@@ -258,8 +272,11 @@ class _Reader(YamlReader):
                 hint = f"indent the attributes {', '.join(keys[1:])} under '{keys[0]}:'"
             else:
                 hint = "write each node as its own list item ('- ') of its parent's children"
-            raise self.problem(node, f"a node is a one-key mapping (node ID -> attributes), "
-                               f"found {len(keys)} keys: {', '.join(keys)}", hint)
+            raise self.problem(
+                node,
+                f"a node is a one-key mapping (node ID -> attributes), found {len(keys)} keys: {', '.join(keys)}",
+                hint,
+            )
         node_id, key_node, body = entries[0]
         model = NodeModel(id=node_id, location=self.loc(key_node), comments=self.comments_above(node))
         self.plain(body)
@@ -270,8 +287,11 @@ class _Reader(YamlReader):
                 if key == "children":
                     self.plain(value)
                     if not isinstance(value, SequenceNode):
-                        raise self.problem(value, f"children of '{node_id}' must be a list",
-                                           "write children: followed by '- Node' items")
+                        raise self.problem(
+                            value,
+                            f"children of '{node_id}' must be a list",
+                            "write children: followed by '- Node' items",
+                        )
                     model.children = [self.node(c) for c in value.value]
                 elif key == "name":
                     model.name = self.scalar(value, f"the name of '{node_id}'")
@@ -280,9 +300,11 @@ class _Reader(YamlReader):
                 elif keeps_attribute(key):
                     text = self.scalar(value, f"'{key}' of '{node_id}'")
                     if text is None:
-                        raise self.problem(value if value.start_mark != attr_node.start_mark else attr_node,
-                                           f"'{key}' of '{node_id}' has no value",
-                                           f'write {key}: "" for an empty string, or remove it')
+                        raise self.problem(
+                            value if value.start_mark != attr_node.start_mark else attr_node,
+                            f"'{key}' of '{node_id}' has no value",
+                            f'write {key}: "" for an empty string, or remove it',
+                        )
                     model.params[key] = text
                     model.param_locations[key] = self.loc(attr_node)
                     if isinstance(value, ScalarNode):
@@ -290,8 +312,11 @@ class _Reader(YamlReader):
                         start = self.loc(value)
                         model.value_locations[key] = SourceLocation(start.file, start.line, start.column + quoted)
         elif not is_null(body):
-            raise self.problem(body, f"'{node_id}' is followed by a single value",
-                               f"write {node_id}: {{port: value}} for attributes, or a list of its children")
+            raise self.problem(
+                body,
+                f"'{node_id}' is followed by a single value",
+                f"write {node_id}: {{port: value}} for attributes, or a list of its children",
+            )
         return model
 
 
@@ -301,8 +326,7 @@ def _looks_like_text(value: str | os.PathLike[str]) -> bool:
     return "\n" in value or not value.lower().endswith((".yaml", ".yml"))
 
 
-def load_yaml(path_or_text: str | os.PathLike[str], source: str | None = None, *,
-              strict: bool = True) -> TreeDocument:
+def load_yaml(path_or_text: str | os.PathLike[str], source: str | None = None, *, strict: bool = True) -> TreeDocument:
     """Load a YAML tree file (or YAML text) into the tree model.
 
     Args:
@@ -337,8 +361,7 @@ def _scalar(text: str) -> str:
     """``text`` as a YAML scalar that loads back as exactly ``text``: plain where that is safe, else quoted."""
     if _PLAIN.match(text) and not text.endswith(" "):
         tag = _RESOLVER.resolve(ScalarNode, text, (True, False))
-        if tag in (f"{_TAG}str", f"{_TAG}int", f"{_TAG}float") or \
-                (tag == f"{_TAG}bool" and text in ("true", "false")):
+        if tag in (f"{_TAG}str", f"{_TAG}int", f"{_TAG}float") or (tag == f"{_TAG}bool" and text in ("true", "false")):
             return text
     return _ESCAPE.sub(lambda m: f"\\u{ord(m.group()):04x}", json.dumps(text, ensure_ascii=False))
 
@@ -361,8 +384,9 @@ def _node_lines(node: NodeModel, indent: int, lead: str) -> list[str]:
     return notes + _node_body(node, pad, head, inner, attrs, indent, lead)
 
 
-def _node_body(node: NodeModel, pad: str, head: str, inner: int, attrs: dict[str, str], indent: int,
-               lead: str) -> list[str]:
+def _node_body(
+    node: NodeModel, pad: str, head: str, inner: int, attrs: dict[str, str], indent: int, lead: str
+) -> list[str]:
     if not node.children:
         if not attrs:
             return [head]
@@ -430,7 +454,12 @@ def _models_lines(doc: TreeDocument) -> list[str]:
             out.append("    ports:")
             for port in entry.ports:
                 fields = {"direction": port.direction}
-                fields.update({k: v for k, v in (("type", port.type), ("default", port.default),
-                                                 ("description", port.description)) if v})
+                fields.update(
+                    {
+                        k: v
+                        for k, v in (("type", port.type), ("default", port.default), ("description", port.description))
+                        if v
+                    }
+                )
                 out.append(f"      {_scalar(port.name)}: {_flow(fields)}")
     return out

@@ -18,14 +18,14 @@ Steps (see ``docs/grasping.md``):
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Mapping, Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 
 from capermoma_bt.grasping.hand import HandGeometry
-from capermoma_bt.grasping.local_frames import (estimate_normals, hand_base_rotations, local_frames, rot_x,
-                                                rot_z)
+from capermoma_bt.grasping.local_frames import estimate_normals, hand_base_rotations, local_frames, rot_x, rot_z
 from capermoma_bt.grasping.scoring import AntipodalScorer, GraspScorer
 from capermoma_bt.lazy_modules import lazy_module
 
@@ -81,15 +81,14 @@ class GraspCandidate:
         out[:3, 3] -= distance * self.pose[:3, 2]
         return out
 
-    def flipped(self) -> "GraspCandidate":
+    def flipped(self) -> GraspCandidate:
         """The same grasp with the hand turned half a turn about the approach (fingers swapped)."""
         pose = self.pose.copy()
         pose[:3, 0] *= -1.0
         pose[:3, 1] *= -1.0
         details = dict(self.details)
         details["flipped"] = 1.0 - float(details.get("flipped", 0.0))
-        return GraspCandidate(pose, self.width, self.score, self.approach.copy(), self.antipodal_quality,
-                              details)
+        return GraspCandidate(pose, self.width, self.score, self.approach.copy(), self.antipodal_quality, details)
 
 
 @dataclass(frozen=True)
@@ -129,7 +128,7 @@ class AboveSurface:
     clearance: float = 0.002
 
     def allows(self, poses: np.ndarray, hand: HandGeometry, widths: np.ndarray) -> np.ndarray:
-        boxes = hand.collision_boxes()                       # (K, 2, 3)
+        boxes = hand.collision_boxes()  # (K, 2, 3)
         sel = np.array(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij")).reshape(3, -1).T  # (8, 3)
         corners = np.stack([boxes[:, sel[:, i], i] for i in range(3)], axis=-1).reshape(-1, 3)
         z = np.einsum("nj,cj->nc", poses[:, 2, :3], corners) + poses[:, 2, 3][:, None]
@@ -202,8 +201,9 @@ def _masked_min_max(values: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, n
 
 
 def _in_box(x: np.ndarray, y: np.ndarray, z: np.ndarray, box: np.ndarray) -> np.ndarray:
-    return ((x >= box[0, 0]) & (x <= box[1, 0]) & (y >= box[0, 1]) & (y <= box[1, 1])
-            & (z >= box[0, 2]) & (z <= box[1, 2]))
+    return (
+        (x >= box[0, 0]) & (x <= box[1, 0]) & (y >= box[0, 1]) & (y <= box[1, 1]) & (z >= box[0, 2]) & (z <= box[1, 2])
+    )
 
 
 @dataclass
@@ -218,10 +218,10 @@ class _SampleHands:
 def _reach_radius(hand: HandGeometry, params: SynthesisParameters, offsets: np.ndarray) -> float:
     """How far from the sample point any part of any searched hand can be."""
     off = float(np.abs(offsets).max()) if len(offsets) else 0.0
-    lateral = hand.max_opening + hand.finger_thickness          # the re-centring shifts up to half an opening
+    lateral = hand.max_opening + hand.finger_thickness  # the re-centring shifts up to half an opening
     back = hand.closing_center_z + hand.palm_depth + max(params.pregrasp_distance, hand.wrist_length) + off
     front = hand.fingertip_reach - hand.closing_center_z + off
-    return float(np.sqrt(lateral ** 2 + (0.5 * hand.palm_width) ** 2 + max(back, front) ** 2))
+    return float(np.sqrt(lateral**2 + (0.5 * hand.palm_width) ** 2 + max(back, front) ** 2))
 
 
 def _segments(values: np.ndarray, starts: np.ndarray, ufunc: np.ufunc) -> np.ndarray:
@@ -229,9 +229,16 @@ def _segments(values: np.ndarray, starts: np.ndarray, ufunc: np.ufunc) -> np.nda
     return ufunc.reduceat(values, starts, axis=0)
 
 
-def _hand_search_one_sample(sample: np.ndarray, rots: np.ndarray, pts_o: np.ndarray, nrm_o: np.ndarray,
-                            pts_s: np.ndarray, hand: HandGeometry, params: SynthesisParameters,
-                            offsets: np.ndarray) -> _SampleHands:
+def _hand_search_one_sample(
+    sample: np.ndarray,
+    rots: np.ndarray,
+    pts_o: np.ndarray,
+    nrm_o: np.ndarray,
+    pts_s: np.ndarray,
+    hand: HandGeometry,
+    params: SynthesisParameters,
+    offsets: np.ndarray,
+) -> _SampleHands:
     """The hand search at one sample point over all orientations ``rots`` and ``offsets``.
 
     Points are taken to each orientation's palm frame once; only those inside the slab the
@@ -250,13 +257,17 @@ def _hand_search_one_sample(sample: np.ndarray, rots: np.ndarray, pts_o: np.ndar
     pts = np.concatenate([pts_o, pts_s])
     is_obj_all = np.concatenate([np.ones(len(pts_o), bool), np.zeros(len(pts_s), bool)])
     ny_all = np.concatenate([nrm_o, np.zeros((len(pts_s), 3))])
-    rel = np.matmul((pts - sample)[None], rots)                         # (O, P, 3) palm-frame, offset 0
-    nloc_y = (ny_all @ rots[:, :, 1].T).T                                # (O, P) normal . closing axis
+    rel = np.matmul((pts - sample)[None], rots)  # (O, P, 3) palm-frame, offset 0
+    nloc_y = (ny_all @ rots[:, :, 1].T).T  # (O, P) normal . closing axis
     # palm-frame depth at offset d is rel_z + zc - d; the hand spans [z_back, far]
     z_back = -hand.palm_depth - max(pre, hand.wrist_length)
     depth0 = rel[..., 2] + zc
-    relevant = ((np.abs(rel[..., 0]) <= half_px) & (np.abs(rel[..., 1]) <= hand.max_opening + t)
-                & (depth0 >= z_back + float(offsets.min())) & (depth0 <= far + float(offsets.max())))
+    relevant = (
+        (np.abs(rel[..., 0]) <= half_px)
+        & (np.abs(rel[..., 1]) <= hand.max_opening + t)
+        & (depth0 >= z_back + float(offsets.min()))
+        & (depth0 <= far + float(offsets.max()))
+    )
     o_of, p_of = np.nonzero(relevant)
     # one sentinel per orientation, far outside every volume, keeps each segment non-empty
     o_of = np.concatenate([o_of, np.arange(num_o)])
@@ -267,7 +278,7 @@ def _hand_search_one_sample(sample: np.ndarray, rots: np.ndarray, pts_o: np.ndar
     p_safe = np.where(sentinel, 0, p_full)
     x = np.where(sentinel, 1e3, rel[o_of, p_safe, 0])[:, None]
     y = np.where(sentinel, 1e3, rel[o_of, p_safe, 1])[:, None]
-    z = np.where(sentinel, 1e3, rel[o_of, p_safe, 2])[:, None] + zc - offsets[None, :]   # (M, D)
+    z = np.where(sentinel, 1e3, rel[o_of, p_safe, 2])[:, None] + zc - offsets[None, :]  # (M, D)
     is_obj = (is_obj_all[p_safe] & ~sentinel)[:, None]
     ny = np.where(sentinel, 0.0, nloc_y[o_of, p_safe])[:, None]
     starts = np.searchsorted(o_of, np.arange(num_o))
@@ -280,7 +291,7 @@ def _hand_search_one_sample(sample: np.ndarray, rots: np.ndarray, pts_o: np.ndar
     ymin0 = _segments(np.where(inside0, y, np.inf), starts, np.minimum)
     ymax0 = _segments(np.where(inside0, y, -np.inf), starts, np.maximum)
     with np.errstate(invalid="ignore"):
-        centre = np.where(count0 > 0, 0.5 * (ymin0 + ymax0), 0.0)        # (O, D) sideways re-centring
+        centre = np.where(count0 > 0, 0.5 * (ymin0 + ymax0), 0.0)  # (O, D) sideways re-centring
     yc = y - centre[o_of]
     ay = np.abs(yc)
     inside = is_obj & in_x & (ay <= half_open) & in_z
@@ -291,9 +302,13 @@ def _hand_search_one_sample(sample: np.ndarray, rots: np.ndarray, pts_o: np.ndar
 
     fingers = in_x & (ay >= half_open) & (ay <= half_open + t) & (z >= -pre) & (z <= far)
     palm = (ax <= 0.5 * hand.palm_width) & (ay <= half_open + t) & (z >= -hand.palm_depth - pre) & (z < 0.0)
-    wrist = ((ax <= hand.wrist_radius) & (ay <= hand.wrist_radius)
-             & (z >= -hand.palm_depth - hand.wrist_length) & (z < -hand.palm_depth))
-    sweep = ~is_obj & in_x & (ay <= half_open) & (z >= 0.0) & (z <= far)   # closing fingers sweep the gap
+    wrist = (
+        (ax <= hand.wrist_radius)
+        & (ay <= hand.wrist_radius)
+        & (z >= -hand.palm_depth - hand.wrist_length)
+        & (z < -hand.palm_depth)
+    )
+    sweep = ~is_obj & in_x & (ay <= half_open) & (z >= 0.0) & (z <= far)  # closing fingers sweep the gap
     collide = _segments((fingers | palm | wrist | sweep).astype(np.int32), starts, np.add) > 0
     valid = (~collide) & (count >= params.min_points) & (width <= hand.max_opening) & (width >= hand.min_width)
     num_free = int(valid.sum())
@@ -310,13 +325,14 @@ def _hand_search_one_sample(sample: np.ndarray, rots: np.ndarray, pts_o: np.ndar
     right_ok = _segments((right & (ny <= -cos_cone)).astype(np.int32), starts, np.add) / n_right
     antipodal_ok = (left_ok > 0) & (right_ok > 0)
     quality = np.where(antipodal_ok, 0.5 * (left_ok + right_ok), 0.0)
-    cos_mean = 0.5 * (_segments(np.where(left, ny, 0.0), starts, np.add) / n_left
-                      - _segments(np.where(right, ny, 0.0), starts, np.add) / n_right)
+    cos_mean = 0.5 * (
+        _segments(np.where(left, ny, 0.0), starts, np.add) / n_left
+        - _segments(np.where(right, ny, 0.0), starts, np.add) / n_right
+    )
     # contact depth: mean over the contacts weighted by how squarely they face the finger
     # (ny^8), so a curved surface counts where it is widest, not where the region cuts it
-    weight = np.where(left | right, ny ** 8, 0.0)
-    contact_depth = (_segments(weight * z, starts, np.add)
-                     / np.maximum(_segments(weight, starts, np.add), 1e-12))
+    weight = np.where(left | right, ny**8, 0.0)
+    contact_depth = _segments(weight * z, starts, np.add) / np.maximum(_segments(weight, starts, np.add), 1e-12)
     depth_error = np.abs(contact_depth - zc)
     if params.require_antipodal:
         valid &= antipodal_ok
@@ -335,18 +351,20 @@ def _hand_search_one_sample(sample: np.ndarray, rots: np.ndarray, pts_o: np.ndar
         pose[:3, 3] = sample + rot[:, 2] * (offsets[d] - zc) + rot[:, 1] * centre[o, d]
         out.poses.append(pose)
         out.widths.append(float(width[o, d]))
-        out.features.append({
-            "antipodal_quality": float(quality[o, d]),
-            "antipodal_cos": float(cos_mean[o, d]),
-            "num_points": float(count[o, d]),
-            "width": float(width[o, d]),
-            "max_opening": hand.max_opening,
-            "depth_error": float(depth_error[o, d]),
-            "finger_depth": hand.finger_depth,
-            "approach_z": float(rot[2, 2]),
-            "lateral_offset": float(abs(0.5 * (ymin[o, d] + ymax[o, d]))),
-            "center_depth": zc,
-        })
+        out.features.append(
+            {
+                "antipodal_quality": float(quality[o, d]),
+                "antipodal_cos": float(cos_mean[o, d]),
+                "num_points": float(count[o, d]),
+                "width": float(width[o, d]),
+                "max_opening": hand.max_opening,
+                "depth_error": float(depth_error[o, d]),
+                "finger_depth": hand.finger_depth,
+                "approach_z": float(rot[2, 2]),
+                "lateral_offset": float(abs(0.5 * (ymin[o, d] + ymax[o, d]))),
+                "center_depth": zc,
+            }
+        )
     return out
 
 
@@ -361,12 +379,19 @@ def _validate_cloud(name: str, array: np.ndarray | None) -> np.ndarray:
     return arr
 
 
-def synthesize_grasps_detailed(object_points: np.ndarray, object_normals: np.ndarray | None,
-                               scene_points: np.ndarray | None, *, rng: np.random.Generator,
-                               num_samples: int = 200, top_k: int = 10, hand: HandGeometry = HandGeometry(),
-                               scorer: GraspScorer | None = None,
-                               approach_constraints: Sequence[ApproachConstraint] | None = None,
-                               params: SynthesisParameters = SynthesisParameters()) -> GraspSynthesisResult:
+def synthesize_grasps_detailed(
+    object_points: np.ndarray,
+    object_normals: np.ndarray | None,
+    scene_points: np.ndarray | None,
+    *,
+    rng: np.random.Generator,
+    num_samples: int = 200,
+    top_k: int = 10,
+    hand: HandGeometry = HandGeometry(),
+    scorer: GraspScorer | None = None,
+    approach_constraints: Sequence[ApproachConstraint] | None = None,
+    params: SynthesisParameters = SynthesisParameters(),
+) -> GraspSynthesisResult:
     """Grasp candidates on a target cloud, best first, with the reason when there are none.
 
     Args:
@@ -416,11 +441,11 @@ def synthesize_grasps_detailed(object_points: np.ndarray, object_normals: np.nda
     num = min(num_samples, len(obj))
     sample_idx = np.sort(rng.choice(len(obj), size=num, replace=False))
     frames = local_frames(obj, normals, sample_idx, k=params.frame_neighbours, tree=obj_tree)
-    base_rot = hand_base_rotations(frames)                              # (S, 3, 3)
+    base_rot = hand_base_rotations(frames)  # (S, 3, 3)
     phi = np.asarray(params.phi_angles, dtype=float)
     psi = np.asarray(params.psi_angles, dtype=float)
-    local_rot = np.einsum("pij,qjk->pqik", rot_x(phi), rot_z(psi)).reshape(-1, 3, 3)   # (O, 3, 3)
-    offsets = np.asarray(params.offsets, dtype=float)                    # (D,)
+    local_rot = np.einsum("pij,qjk->pqik", rot_x(phi), rot_z(psi)).reshape(-1, 3, 3)  # (O, 3, 3)
+    offsets = np.asarray(params.offsets, dtype=float)  # (D,)
     poses: list[np.ndarray] = []
     widths: list[float] = []
     feats: list[dict[str, float]] = []
@@ -431,9 +456,10 @@ def synthesize_grasps_detailed(object_points: np.ndarray, object_normals: np.nda
     for s, sidx in enumerate(sample_idx):
         o_idx = np.asarray(obj_nb[s], dtype=int)
         s_idx = np.asarray(scene_nb[s], dtype=int) if scene_nb is not None else np.zeros(0, dtype=int)
-        rots = np.einsum("ij,ojk->oik", base_rot[s], local_rot)       # (O, 3, 3) palm axes in map
-        found = _hand_search_one_sample(obj[sidx], rots, obj[o_idx], normals[o_idx], scene[s_idx], hand, params,
-                                        offsets)
+        rots = np.einsum("ij,ojk->oik", base_rot[s], local_rot)  # (O, 3, 3) palm axes in map
+        found = _hand_search_one_sample(
+            obj[sidx], rots, obj[o_idx], normals[o_idx], scene[s_idx], hand, params, offsets
+        )
         n_hands += rots.shape[0] * len(offsets)
         n_free += found.num_free
         n_antipodal += found.num_antipodal
@@ -465,31 +491,59 @@ def synthesize_grasps_detailed(object_points: np.ndarray, object_normals: np.nda
         dup = False
         for j in chosen:
             q = pose_arr[j]
-            if (np.linalg.norm(p[:3, 3] - q[:3, 3]) < params.dedup_distance and p[:3, 2] @ q[:3, 2] > cos_dedup
-                    and abs(p[:3, 1] @ q[:3, 1]) > cos_dedup):
+            if (
+                np.linalg.norm(p[:3, 3] - q[:3, 3]) < params.dedup_distance
+                and p[:3, 2] @ q[:3, 2] > cos_dedup
+                and abs(p[:3, 1] @ q[:3, 1]) > cos_dedup
+            ):
                 dup = True
                 break
         if not dup:
             chosen.append(int(i))
             if len(chosen) >= top_k:
                 break
-    out = [GraspCandidate(pose=pose_arr[i], width=float(width_arr[i]), score=float(score_of[i]),
-                          approach=pose_arr[i][:3, 2].copy(), antipodal_quality=float(feats[i]["antipodal_quality"]),
-                          details=feats[i]) for i in chosen]
+    out = [
+        GraspCandidate(
+            pose=pose_arr[i],
+            width=float(width_arr[i]),
+            score=float(score_of[i]),
+            approach=pose_arr[i][:3, 2].copy(),
+            antipodal_quality=float(feats[i]["antipodal_quality"]),
+            details=feats[i],
+        )
+        for i in chosen
+    ]
     stats["returned"] = len(out)
     return GraspSynthesisResult(out, None, stats)
 
 
-def synthesize_grasps(object_points: np.ndarray, object_normals: np.ndarray | None,
-                      scene_points: np.ndarray | None, *, rng: np.random.Generator, num_samples: int = 200,
-                      top_k: int = 10, hand: HandGeometry = HandGeometry(), scorer: GraspScorer | None = None,
-                      approach_constraints: Sequence[ApproachConstraint] | None = None,
-                      params: SynthesisParameters = SynthesisParameters()) -> list[GraspCandidate]:
+def synthesize_grasps(
+    object_points: np.ndarray,
+    object_normals: np.ndarray | None,
+    scene_points: np.ndarray | None,
+    *,
+    rng: np.random.Generator,
+    num_samples: int = 200,
+    top_k: int = 10,
+    hand: HandGeometry = HandGeometry(),
+    scorer: GraspScorer | None = None,
+    approach_constraints: Sequence[ApproachConstraint] | None = None,
+    params: SynthesisParameters = SynthesisParameters(),
+) -> list[GraspCandidate]:
     """The top ``K`` grasp candidates on a target cloud, best first (``[]`` when there are none).
 
     Same arguments as :func:`synthesize_grasps_detailed`, which also says *why* the list is
     empty (``result.reason``): call that one where the reason matters (skills do).
     """
-    return synthesize_grasps_detailed(object_points, object_normals, scene_points, rng=rng,
-                                      num_samples=num_samples, top_k=top_k, hand=hand, scorer=scorer,
-                                      approach_constraints=approach_constraints, params=params).candidates
+    return synthesize_grasps_detailed(
+        object_points,
+        object_normals,
+        scene_points,
+        rng=rng,
+        num_samples=num_samples,
+        top_k=top_k,
+        hand=hand,
+        scorer=scorer,
+        approach_constraints=approach_constraints,
+        params=params,
+    ).candidates

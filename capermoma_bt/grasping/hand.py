@@ -84,12 +84,16 @@ class HandGeometry:
         reach = self.fingertip_reach
         outer = 0.5 * w + t
         boxes = [
-            [[-half_x, center_y + 0.5 * w, 0.0], [half_x, center_y + outer, reach]],       # left finger (+y)
-            [[-half_x, center_y - outer, 0.0], [half_x, center_y - 0.5 * w, reach]],       # right finger (-y)
-            [[-0.5 * self.palm_width, center_y - outer, -self.palm_depth],
-             [0.5 * self.palm_width, center_y + outer, 0.0]],                             # palm
-            [[-self.wrist_radius, center_y - self.wrist_radius, -self.palm_depth - self.wrist_length],
-             [self.wrist_radius, center_y + self.wrist_radius, -self.palm_depth]],         # wrist
+            [[-half_x, center_y + 0.5 * w, 0.0], [half_x, center_y + outer, reach]],  # left finger (+y)
+            [[-half_x, center_y - outer, 0.0], [half_x, center_y - 0.5 * w, reach]],  # right finger (-y)
+            [
+                [-0.5 * self.palm_width, center_y - outer, -self.palm_depth],
+                [0.5 * self.palm_width, center_y + outer, 0.0],
+            ],  # palm
+            [
+                [-self.wrist_radius, center_y - self.wrist_radius, -self.palm_depth - self.wrist_length],
+                [self.wrist_radius, center_y + self.wrist_radius, -self.palm_depth],
+            ],  # wrist
         ]
         return np.asarray(boxes, dtype=float)
 

@@ -28,10 +28,10 @@ def estimate_normals(points: np.ndarray, *, k: int = 15, tree: spatial.cKDTree |
     tree = tree or spatial.cKDTree(pts)
     k = min(k, n)
     _, idx = tree.query(pts, k=k)
-    nb = pts[idx]                                   # (N, k, 3)
+    nb = pts[idx]  # (N, k, 3)
     centred = nb - nb.mean(axis=1, keepdims=True)
     cov = np.einsum("nki,nkj->nij", centred, centred)
-    _, vecs = np.linalg.eigh(cov)                   # ascending eigenvalues
+    _, vecs = np.linalg.eigh(cov)  # ascending eigenvalues
     normals = vecs[:, :, 0]
     outward = pts - pts.mean(axis=0)
     flip = np.einsum("ni,ni->n", normals, outward) < 0.0
@@ -39,8 +39,9 @@ def estimate_normals(points: np.ndarray, *, k: int = 15, tree: spatial.cKDTree |
     return normals
 
 
-def local_frames(points: np.ndarray, normals: np.ndarray, sample_idx: np.ndarray, *, k: int = 20,
-                 tree: spatial.cKDTree | None = None) -> np.ndarray:
+def local_frames(
+    points: np.ndarray, normals: np.ndarray, sample_idx: np.ndarray, *, k: int = 20, tree: spatial.cKDTree | None = None
+) -> np.ndarray:
     """Local frames at ``points[sample_idx]`` as rotation matrices ``(S, 3, 3)``.
 
     Columns: ``[curvature_axis, binormal, normal]`` so that, with the approach ``= -normal``,
@@ -53,7 +54,7 @@ def local_frames(points: np.ndarray, normals: np.ndarray, sample_idx: np.ndarray
     k = min(k, len(pts))
     _, idx = tree.query(pts[sample_idx], k=k)
     idx = np.atleast_2d(idx)
-    nb = nrm[idx]                                   # (S, k, 3)
+    nb = nrm[idx]  # (S, k, 3)
     m = np.einsum("ski,skj->sij", nb, nb)
     _, vecs = np.linalg.eigh(m)
     normal = vecs[:, :, 2]

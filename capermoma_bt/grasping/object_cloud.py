@@ -7,13 +7,14 @@ the scene cloud around the object.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 
-def complete_by_symmetry(points: np.ndarray, normals: np.ndarray, viewpoint_xy: Sequence[float],
-                         percentile: float = 90.0) -> tuple[np.ndarray, np.ndarray]:
+def complete_by_symmetry(
+    points: np.ndarray, normals: np.ndarray, viewpoint_xy: Sequence[float], percentile: float = 90.0
+) -> tuple[np.ndarray, np.ndarray]:
     """The cloud plus its mirror image about a vertical plane behind the seen surface.
 
     A single viewpoint sees the front of an object; the back is unknown, and a grasp planner that

@@ -32,14 +32,20 @@ PAD_LENGTH = 0.045
 #: planned centre goes 5 mm inside the pads' near edge and the true one may lie up to 4 cm beyond it.
 PAD_DEPTH_BIAS = PAD_LENGTH / 2.0 - 0.005
 
+
 def pad_center_depth(width: float) -> float:
     """Depth of the pads' centre in front of the palm (along palm +z) with the pads ``width`` apart."""
     half = min(max(float(width), 0.0) / 2.0, FINGER_LINK)
     return PAD_DEPTH_CLOSED - FINGER_LINK * (1.0 - math.sqrt(1.0 - (half / FINGER_LINK) ** 2))
 
 
-def centred_on_pads(grasp: GraspCandidate, support: float | None = None, clearance: float = 0.005,
-                    width_margin: float = HSR_HAND.width_margin, depth_bias: float = PAD_DEPTH_BIAS) -> GraspCandidate:
+def centred_on_pads(
+    grasp: GraspCandidate,
+    support: float | None = None,
+    clearance: float = 0.005,
+    width_margin: float = HSR_HAND.width_margin,
+    depth_bias: float = PAD_DEPTH_BIAS,
+) -> GraspCandidate:
     """The grasp with the palm moved along its approach so that the closed pads meet the closing centre.
 
     A grasp candidate puts the object's closing centre (where the contacts face the fingers
@@ -71,9 +77,13 @@ def centred_on_pads(grasp: GraspCandidate, support: float | None = None, clearan
     center = grasp.center
     if support is not None:
         # the closed pads' corners, relative to the closing centre
-        corners = [R @ np.array([sx * PAD_SIZE_X / 2.0, sy * (width / 2.0 + PAD_THICKNESS),
-                                 depth_bias + sz * PAD_LENGTH / 2.0])
-                   for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+        corners = [
+            R
+            @ np.array([sx * PAD_SIZE_X / 2.0, sy * (width / 2.0 + PAD_THICKNESS), depth_bias + sz * PAD_LENGTH / 2.0])
+            for sx in (-1, 1)
+            for sy in (-1, 1)
+            for sz in (-1, 1)
+        ]
         low = center[2] + min(float(c[2]) for c in corners)
         approach_z = float(R[2, 2])
         if low < support + clearance and approach_z < -1e-3:

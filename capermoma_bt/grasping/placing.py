@@ -7,7 +7,8 @@ Plain numpy; the region is a dict as the world file names a place target (``cent
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -27,8 +28,9 @@ def _rot_z(a: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def place_poses(grasp: GraspCandidate, support: float, region_center: np.ndarray, surface_height: float,
-                yaws=PLACE_YAWS) -> list[np.ndarray]:
+def place_poses(
+    grasp: GraspCandidate, support: float, region_center: np.ndarray, surface_height: float, yaws=PLACE_YAWS
+) -> list[np.ndarray]:
     """Palm poses that put the held object, as grasped, on ``region_center`` (a spot), one per yaw.
 
     The object's centre is taken at the grasp's closing centre and its bottom at the support height
@@ -37,8 +39,8 @@ def place_poses(grasp: GraspCandidate, support: float, region_center: np.ndarray
     stood (upright).
     """
     palm = grasp.pose
-    offset = palm[:3, 3] - grasp.center           # palm relative to the object's centre
-    above = palm[2, 3] - support                   # palm above the object's bottom
+    offset = palm[:3, 3] - grasp.center  # palm relative to the object's centre
+    above = palm[2, 3] - support  # palm above the object's bottom
     out = []
     for a in yaws:
         R = _rot_z(a)

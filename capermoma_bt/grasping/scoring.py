@@ -8,9 +8,9 @@ GPD has, would be one); :func:`load_scorer` finds them by name.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import metadata
-from typing import Mapping
 
 import numpy as np
 
@@ -21,15 +21,15 @@ ENTRY_POINT_GROUP = "capermoma_bt.grasp_scorers"
 
 #: Features every candidate carries (see :mod:`capermoma_bt.grasping.candidates`).
 FEATURE_NAMES = (
-    "antipodal_quality",   # 0..1: share of contacts inside the friction cone, both fingers
-    "antipodal_cos",       # mean cosine between contact normals and the closing axis (signed)
-    "num_points",          # object points inside the closing region
-    "width",               # opening the object needs (m)
-    "max_opening",         # the hand's largest opening (m)
-    "depth_error",         # |contact depth - pad centre| along the approach (m)
-    "finger_depth",        # the pads' length along the approach (m)
-    "approach_z",          # z component of the approach direction in the map frame (-1: from above)
-    "lateral_offset",      # |shift of the contacts' midpoint from the closing centre| (m)
+    "antipodal_quality",  # 0..1: share of contacts inside the friction cone, both fingers
+    "antipodal_cos",  # mean cosine between contact normals and the closing axis (signed)
+    "num_points",  # object points inside the closing region
+    "width",  # opening the object needs (m)
+    "max_opening",  # the hand's largest opening (m)
+    "depth_error",  # |contact depth - pad centre| along the approach (m)
+    "finger_depth",  # the pads' length along the approach (m)
+    "approach_z",  # z component of the approach direction in the map frame (-1: from above)
+    "lateral_offset",  # |shift of the contacts' midpoint from the closing centre| (m)
 )
 
 
@@ -84,9 +84,13 @@ class AntipodalScorer(GraspScorer):
         half_depth = 0.5 * max(float(f["finger_depth"]), 1e-6)
         centre = float(np.clip(1.0 - float(f["depth_error"]) / half_depth, 0.0, 1.0))
         width = float(np.clip(1.0 - float(f["width"]) / max(float(f["max_opening"]), 1e-6), 0.0, 1.0))
-        return (self.w_antipodal * float(f["antipodal_quality"]) + self.w_support * support
-                + self.w_centre * centre + self.w_width * width
-                + self.w_approach * self.approach_preference(float(f["approach_z"])))
+        return (
+            self.w_antipodal * float(f["antipodal_quality"])
+            + self.w_support * support
+            + self.w_centre * centre
+            + self.w_width * width
+            + self.w_approach * self.approach_preference(float(f["approach_z"]))
+        )
 
 
 def available_scorers() -> dict[str, str]:
@@ -110,8 +114,10 @@ def load_scorer(name: str) -> GraspScorer:
             obj = ep.load()
             scorer = obj() if isinstance(obj, type) else obj
             if not isinstance(scorer, GraspScorer):
-                raise UserError(f"grasp scorer {name!r} ({ep.value}) is not a GraspScorer; "
-                                "subclass capermoma_bt.grasping.scoring.GraspScorer")
+                raise UserError(
+                    f"grasp scorer {name!r} ({ep.value}) is not a GraspScorer; "
+                    "subclass capermoma_bt.grasping.scoring.GraspScorer"
+                )
             return scorer
     known = ", ".join(sorted(available_scorers()))
     raise UserError(f"unknown grasp scorer {name!r}; installed: {known}")

@@ -21,7 +21,20 @@ def __getattr__(name: str):
 
 
 __all__ = [
-    "distance_field", "nearest_passable", "Frontier", "find_frontiers", "frontier_mask", "grid_frontiers",
-    "NBVResult", "best_heading", "next_best_view", "ray_gains", "OccupancyGrid", "disk_kernel",
-    "inflate_mask", "IntegrationReport", "SurfaceStats", "TargetMapper",
+    "distance_field",
+    "nearest_passable",
+    "Frontier",
+    "find_frontiers",
+    "frontier_mask",
+    "grid_frontiers",
+    "NBVResult",
+    "best_heading",
+    "next_best_view",
+    "ray_gains",
+    "OccupancyGrid",
+    "disk_kernel",
+    "inflate_mask",
+    "IntegrationReport",
+    "SurfaceStats",
+    "TargetMapper",
 ]

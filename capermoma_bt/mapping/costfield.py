@@ -34,8 +34,9 @@ def nearest_passable(passable: np.ndarray, start_rc, max_radius_cells: int) -> t
     return int(rr[i] + lo_r), int(cc[i] + lo_c)
 
 
-def distance_field(passable: np.ndarray, start_rc, resolution: float = 1.0,
-                   start_search_m: float = 0.5, limit_m: float = np.inf) -> np.ndarray:
+def distance_field(
+    passable: np.ndarray, start_rc, resolution: float = 1.0, start_search_m: float = 0.5, limit_m: float = np.inf
+) -> np.ndarray:
     """Path length (m) from ``start_rc`` to every cell through passable cells; inf elsewhere.
 
     When the start cell itself is not passable (the robot stands inside an inflated margin),

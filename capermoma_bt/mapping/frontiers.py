@@ -42,8 +42,9 @@ def frontier_mask(free: np.ndarray, unknown: np.ndarray) -> np.ndarray:
     return free & near_unknown
 
 
-def find_frontiers(free: np.ndarray, unknown: np.ndarray, resolution: float, origin,
-                   min_size: int = 5) -> list[Frontier]:
+def find_frontiers(
+    free: np.ndarray, unknown: np.ndarray, resolution: float, origin, min_size: int = 5
+) -> list[Frontier]:
     """Frontier clusters, largest first (ties: lower row, then column, of the first cell)."""
     mask = frontier_mask(free, unknown)
     if not mask.any():

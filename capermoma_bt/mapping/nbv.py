@@ -64,9 +64,17 @@ class NBVResult:
     utilities: np.ndarray = field(repr=False)
 
 
-def ray_gains(occupied: np.ndarray, unknown: np.ndarray, resolution: float, origin, positions_xy: np.ndarray,
-              n_rays: int = 72, sensor_range: float = 4.0, interest: np.ndarray | None = None,
-              countable: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def ray_gains(
+    occupied: np.ndarray,
+    unknown: np.ndarray,
+    resolution: float,
+    origin,
+    positions_xy: np.ndarray,
+    n_rays: int = 72,
+    sensor_range: float = 4.0,
+    interest: np.ndarray | None = None,
+    countable: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Per-ray unknown area (m^2) and interest sums, both ``(C, n_rays)``, from each position.
 
     Rays are sampled every ``resolution`` from half a cell out and stop at (and include) the
@@ -78,7 +86,7 @@ def ray_gains(occupied: np.ndarray, unknown: np.ndarray, resolution: float, orig
     origin = np.asarray(origin, float)
     step = resolution
     n_samples = max(1, int(sensor_range / step))
-    t = ((np.arange(n_samples) + 0.5) * step).astype(np.float32)              # (S,)
+    t = ((np.arange(n_samples) + 0.5) * step).astype(np.float32)  # (S,)
     theta = np.arange(n_rays) * (2 * math.pi / n_rays)
     # One gather from a state image padded with unknown cells by the sensor range.
     pad = n_samples + 1
@@ -88,7 +96,7 @@ def ray_gains(occupied: np.ndarray, unknown: np.ndarray, resolution: float, orig
         state = np.pad((occupied.astype(np.uint8) << 1) | countable.astype(np.uint8), pad, constant_values=1)
     rows_p, cols_p = state.shape
     pos = np.asarray(positions_xy, float)
-    c0 = (pos[:, 0] - origin[0]) / resolution + pad                           # (C,) fractional cells
+    c0 = (pos[:, 0] - origin[0]) / resolution + pad  # (C,) fractional cells
     r0 = (pos[:, 1] - origin[1]) / resolution + pad
     dc = (np.cos(theta)[:, None] * t[None, :] / resolution).astype(np.float32)  # (R, S)
     dr = (np.sin(theta)[:, None] * t[None, :] / resolution).astype(np.float32)
@@ -96,13 +104,13 @@ def ray_gains(occupied: np.ndarray, unknown: np.ndarray, resolution: float, orig
     row = np.floor(r0[:, None, None].astype(np.float32) + dr[None]).astype(np.int32)
     np.clip(col, 0, cols_p - 1, out=col)
     np.clip(row, 0, rows_p - 1, out=row)
-    flat = row * cols_p + col                                                 # (C, R, S)
+    flat = row * cols_p + col  # (C, R, S)
     s = state.reshape(-1)[flat]
     occ = (s & 2) > 0 if countable is not None else s == 2
     # Samples up to and including the first occupied one are seen.
     seen = np.ones_like(occ)
     seen[..., 1:] = ~np.maximum.accumulate(occ, axis=-1)[..., :-1]
-    area = (t * step * (2 * math.pi / n_rays)).astype(np.float32)             # r dr dtheta
+    area = (t * step * (2 * math.pi / n_rays)).astype(np.float32)  # r dr dtheta
     counts = ((s & 1) > 0) if countable is not None else (s == 1)
     gain = (counts & seen) @ area
     if interest is None:
@@ -118,20 +126,33 @@ def best_heading(per_ray: np.ndarray, fov: float) -> tuple[np.ndarray, np.ndarra
     # Circular window sums via a cumulative sum over the rays repeated once.
     ext = np.concatenate([per_ray, per_ray[:, : width - 1]], axis=1)
     csum = np.concatenate([np.zeros((per_ray.shape[0], 1)), np.cumsum(ext, axis=1)], axis=1)
-    window = csum[:, width:width + n_rays] - csum[:, :n_rays]
+    window = csum[:, width : width + n_rays] - csum[:, :n_rays]
     start = np.argmax(window, axis=1)
     centre = (start + (width - 1) / 2.0) * (2 * math.pi / n_rays)
     heading = wrap_angle(centre)
     return heading, window[np.arange(len(start)), start]
 
 
-def next_best_view(grid, robot_pose: Pose2D, rng: np.random.Generator, *, n_candidates: int = 48,
-                   candidate_radius: float = 1.2, min_goal_distance: float = 0.5,
-                   lam: float = 0.25, sensor_range: float = 4.0, fov: float = math.radians(120.0),
-                   n_rays: int = 72, min_frontier_size: int = 5, robot_radius: float = NAV_ROBOT_RADIUS,
-                   inflation: float = NAV_INFLATION, interest: np.ndarray | None = None,
-                   interest_weight: float = 0.0, unseen: np.ndarray | None = None,
-                   diagnostics: dict | None = None) -> NBVResult | None:
+def next_best_view(
+    grid,
+    robot_pose: Pose2D,
+    rng: np.random.Generator,
+    *,
+    n_candidates: int = 48,
+    candidate_radius: float = 1.2,
+    min_goal_distance: float = 0.5,
+    lam: float = 0.25,
+    sensor_range: float = 4.0,
+    fov: float = math.radians(120.0),
+    n_rays: int = 72,
+    min_frontier_size: int = 5,
+    robot_radius: float = NAV_ROBOT_RADIUS,
+    inflation: float = NAV_INFLATION,
+    interest: np.ndarray | None = None,
+    interest_weight: float = 0.0,
+    unseen: np.ndarray | None = None,
+    diagnostics: dict | None = None,
+) -> NBVResult | None:
     """The next-best-view base goal, or ``None`` when no frontier is left (or none is reachable).
 
     Args:
@@ -195,8 +216,9 @@ def next_best_view(grid, robot_pose: Pose2D, rng: np.random.Generator, *, n_cand
         owner.setdefault(i, fi)
     idx = np.array(sorted(chosen))
     pos = centres[idx]
-    gains_r, interest_r = ray_gains(occupied, unknown, res, origin, pos, n_rays, sensor_range, interest,
-                                    countable=unseen)
+    gains_r, interest_r = ray_gains(
+        occupied, unknown, res, origin, pos, n_rays, sensor_range, interest, countable=unseen
+    )
     per_ray = gains_r + interest_weight * interest_r
     heading, gain = best_heading(per_ray, fov)
     path_cost = cost[rr[idx], cc[idx]]
@@ -212,5 +234,13 @@ def next_best_view(grid, robot_pose: Pose2D, rng: np.random.Generator, *, n_cand
         fi = int(np.argmin(fdist))
     goal = Pose2D(float(pos[best, 0]), float(pos[best, 1]), float(heading[best]))
     diag["reason"] = ""
-    return NBVResult(goal, float(gain[best]), float(path_cost[best]), float(utility[best]), frontiers[fi],
-                     frontiers, np.column_stack([pos, heading]), utility)
+    return NBVResult(
+        goal,
+        float(gain[best]),
+        float(path_cost[best]),
+        float(utility[best]),
+        frontiers[fi],
+        frontiers,
+        np.column_stack([pos, heading]),
+        utility,
+    )

@@ -39,11 +39,10 @@ from capermoma_bt.robot.interface import CameraFrame, LaserScan
 cv2 = lazy_module("cv2")
 
 
-
 def disk_kernel(radius_cells: float) -> np.ndarray:
     """A uint8 disk structuring element: cells whose centre is within ``radius_cells``."""
     r = int(math.ceil(radius_cells))
-    yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
+    yy, xx = np.mgrid[-r : r + 1, -r : r + 1]
     return ((xx * xx + yy * yy) <= radius_cells * radius_cells + 1e-9).astype(np.uint8)
 
 
@@ -72,12 +71,24 @@ class OccupancyGrid:
         grow_margin_m: Extra margin added when the grid grows (m).
     """
 
-    def __init__(self, resolution: float = 0.05, bounds: tuple[float, float, float, float] = (-12.0, -12.0, 12.0, 12.0),
-                 grow: bool = True, l_occ: float = 0.85, l_free: float = -0.4, l_min: float = -4.0,
-                 l_max: float = 4.0, occ_threshold: float = 0.6, free_threshold: float = -0.3,
-                 max_free_range: float = 6.0, depth_max_range: float = 4.0,
-                 obstacle_min_height: float = 0.05, obstacle_max_height: float = 1.40,
-                 floor_tolerance: float = 0.03, grow_margin_m: float = 4.0) -> None:
+    def __init__(
+        self,
+        resolution: float = 0.05,
+        bounds: tuple[float, float, float, float] = (-12.0, -12.0, 12.0, 12.0),
+        grow: bool = True,
+        l_occ: float = 0.85,
+        l_free: float = -0.4,
+        l_min: float = -4.0,
+        l_max: float = 4.0,
+        occ_threshold: float = 0.6,
+        free_threshold: float = -0.3,
+        max_free_range: float = 6.0,
+        depth_max_range: float = 4.0,
+        obstacle_min_height: float = 0.05,
+        obstacle_max_height: float = 1.40,
+        floor_tolerance: float = 0.03,
+        grow_margin_m: float = 4.0,
+    ) -> None:
         self.resolution = float(resolution)
         xmin, ymin, xmax, ymax = bounds
         self.origin = np.array([xmin, ymin], float)
@@ -101,8 +112,12 @@ class OccupancyGrid:
 
     def bounds(self) -> tuple[float, float, float, float]:
         rows, cols = self.shape
-        return (float(self.origin[0]), float(self.origin[1]),
-                float(self.origin[0] + cols * self.resolution), float(self.origin[1] + rows * self.resolution))
+        return (
+            float(self.origin[0]),
+            float(self.origin[1]),
+            float(self.origin[0] + cols * self.resolution),
+            float(self.origin[1] + rows * self.resolution),
+        )
 
     def world_to_cell(self, xy) -> np.ndarray:
         """Map ``(..., 2)`` positions ``(x, y)`` to integer cells ``(..., 2)`` as ``(row, col)``."""
@@ -174,10 +189,11 @@ class OccupancyGrid:
         length = np.where(hit, ranges, min(self.max_free_range, scan.range_max))
         T = scan.T_map_laser
         ox, oy = float(T[0, 3]), float(T[1, 3])
-        dirs = (T[:2, :2] @ np.stack([np.cos(angles), np.sin(angles)])).T     # (B, 2) map frame
+        dirs = (T[:2, :2] @ np.stack([np.cos(angles), np.sin(angles)])).T  # (B, 2) map frame
         ends = np.array([ox, oy]) + dirs * length[:, None]
-        self.ensure_contains(min(ends[:, 0].min(), ox), min(ends[:, 1].min(), oy),
-                             max(ends[:, 0].max(), ox), max(ends[:, 1].max(), oy))
+        self.ensure_contains(
+            min(ends[:, 0].min(), ox), min(ends[:, 1].min(), oy), max(ends[:, 0].max(), ox), max(ends[:, 1].max(), oy)
+        )
         step = 0.5 * self.resolution
         # Free samples stop half a cell short of a hit, so the hit cell is not cleared.
         free_len = np.where(hit, np.maximum(length - step, 0.0), length)
@@ -187,8 +203,9 @@ class OccupancyGrid:
             beam = np.repeat(np.arange(len(counts)), counts)
             starts = np.repeat(np.cumsum(counts) - counts, counts)
             t = ((np.arange(total) - starts) * step).astype(np.float32)
-            free_idx = self._flat_index(ox + dirs[beam, 0].astype(np.float32) * t,
-                                        oy + dirs[beam, 1].astype(np.float32) * t)
+            free_idx = self._flat_index(
+                ox + dirs[beam, 0].astype(np.float32) * t, oy + dirs[beam, 1].astype(np.float32) * t
+            )
         else:
             free_idx = np.zeros(0, np.int64)
         occ_idx = self._flat_index(ends[hit, 0], ends[hit, 1])
@@ -257,8 +274,9 @@ class OccupancyGrid:
         """Occupied cells dilated by a disk of ``radius_m``: the cells a robot centre may not enter."""
         return inflate_mask(self.occupied(), radius_m, self.resolution)
 
-    def plan_blocked(self, robot_radius: float = NAV_ROBOT_RADIUS, inflation: float = NAV_INFLATION,
-                     unknown_is_blocked: bool = False) -> np.ndarray:
+    def plan_blocked(
+        self, robot_radius: float = NAV_ROBOT_RADIUS, inflation: float = NAV_INFLATION, unknown_is_blocked: bool = False
+    ) -> np.ndarray:
         """Cells a planner must avoid: occupied inflated by ``robot_radius + inflation``, plus
         (when asked) unknown cells, not inflated, so the robot can still drive up to a frontier."""
         blocked = self.inflate(robot_radius + inflation)

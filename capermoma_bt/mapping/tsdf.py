@@ -85,20 +85,33 @@ class SurfaceStats:
 
 def _new_grid(voxel: float, block_count: int) -> o3d.t.geometry.VoxelBlockGrid:
     return o3d.t.geometry.VoxelBlockGrid(
-        attr_names=("tsdf", "weight", "color"), attr_dtypes=(o3c.float32, o3c.float32, o3c.float32),
-        attr_channels=((1), (1), (3)), voxel_size=voxel, block_resolution=16, block_count=block_count,
-        device=o3c.Device("CPU:0"))
+        attr_names=("tsdf", "weight", "color"),
+        attr_dtypes=(o3c.float32, o3c.float32, o3c.float32),
+        attr_channels=((1), (1), (3)),
+        voxel_size=voxel,
+        block_resolution=16,
+        block_count=block_count,
+        device=o3c.Device("CPU:0"),
+    )
 
 
-def _integrate(grid: o3d.t.geometry.VoxelBlockGrid, depth: np.ndarray, rgb: np.ndarray, K: np.ndarray,
-               extrinsic: np.ndarray, max_depth: float, trunc_multiplier: float) -> bool:
+def _integrate(
+    grid: o3d.t.geometry.VoxelBlockGrid,
+    depth: np.ndarray,
+    rgb: np.ndarray,
+    K: np.ndarray,
+    extrinsic: np.ndarray,
+    max_depth: float,
+    trunc_multiplier: float,
+) -> bool:
     d = o3d.t.geometry.Image(o3c.Tensor(np.ascontiguousarray(depth, dtype=np.float32)))
     c = o3d.t.geometry.Image(o3c.Tensor(np.ascontiguousarray(rgb[..., :3], dtype=np.float32) / 255.0))
     Kt = o3c.Tensor(K, o3c.float64)
     Et = o3c.Tensor(np.ascontiguousarray(extrinsic), o3c.float64)
     try:
-        blocks = grid.compute_unique_block_coordinates(d, Kt, Et, 1.0, max_depth,
-                                                       trunc_voxel_multiplier=trunc_multiplier)
+        blocks = grid.compute_unique_block_coordinates(
+            d, Kt, Et, 1.0, max_depth, trunc_voxel_multiplier=trunc_multiplier
+        )
         grid.integrate(blocks, d, c, Kt, Kt, Et, 1.0, max_depth, trunc_multiplier)
     except RuntimeError as err:
         # open3d refuses a frame none of whose pixels touches a block (e.g. all depth nearer than a
@@ -144,11 +157,21 @@ class TargetMapper:
         scene_block_count: Initial block capacity of the scene grid (it grows when needed).
     """
 
-    def __init__(self, target_voxel: float = 0.005, target_trunc: float = 0.025, scene_voxel: float = 0.02,
-                 scene_trunc: float = 0.08, target_max_depth: float = 3.0, scene_max_depth: float = 3.0,
-                 scene_downsample: int = 2, mask_erode_px: int = 1, depth_band_m: float = 0.15,
-                 min_mask_pixels: int = 20, weight_threshold: float = 0.5,
-                 scene_block_count: int = 20000) -> None:
+    def __init__(
+        self,
+        target_voxel: float = 0.005,
+        target_trunc: float = 0.025,
+        scene_voxel: float = 0.02,
+        scene_trunc: float = 0.08,
+        target_max_depth: float = 3.0,
+        scene_max_depth: float = 3.0,
+        scene_downsample: int = 2,
+        mask_erode_px: int = 1,
+        depth_band_m: float = 0.15,
+        min_mask_pixels: int = 20,
+        weight_threshold: float = 0.5,
+        scene_block_count: int = 20000,
+    ) -> None:
         self.target_voxel, self.target_trunc = target_voxel, target_trunc
         self.scene_voxel, self.scene_trunc = scene_voxel, scene_trunc
         self.target_max_depth, self.scene_max_depth = target_max_depth, scene_max_depth
@@ -191,8 +214,14 @@ class TargetMapper:
             tdepth = self.target_depth(frame, mask)
             n_target = int(np.count_nonzero(tdepth))
             if n_target >= self.min_mask_pixels and _integrate(
-                    self._target, tdepth, frame.rgb, frame.intrinsics.matrix(), extrinsic,
-                    self.target_max_depth, self.target_trunc / self.target_voxel):
+                self._target,
+                tdepth,
+                frame.rgb,
+                frame.intrinsics.matrix(),
+                extrinsic,
+                self.target_max_depth,
+                self.target_trunc / self.target_voxel,
+            ):
                 self._record_view(frame, tdepth)
                 self.target_pixels_total += n_target
                 self._target_cache = None
@@ -277,9 +306,18 @@ class TargetMapper:
             coverage, extent, centre = 0.0, np.zeros(3), np.full(3, np.nan)
         return SurfaceStats(len(pts), len(dirs), spread, coverage, extent, centre)
 
-    def sufficient(self, min_points: int = 300, min_views: int = 3, min_view_angle_spread_deg: float = 15.0,
-                   min_normal_coverage: float = 0.0) -> bool:
+    def sufficient(
+        self,
+        min_points: int = 300,
+        min_views: int = 3,
+        min_view_angle_spread_deg: float = 15.0,
+        min_normal_coverage: float = 0.0,
+    ) -> bool:
         """Whether enough of the target is seen to grasp it (criterion in the module doc)."""
         s = self.observed_surface()
-        return (s.points >= min_points and s.views >= min_views
-                and s.view_spread_deg >= min_view_angle_spread_deg and s.normal_coverage >= min_normal_coverage)
+        return (
+            s.points >= min_points
+            and s.views >= min_views
+            and s.view_spread_deg >= min_view_angle_spread_deg
+            and s.normal_coverage >= min_normal_coverage
+        )

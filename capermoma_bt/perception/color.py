@@ -40,26 +40,45 @@ cv2 = lazy_module("cv2")
 DEFAULT_COLOR_TABLE: dict[str, dict[str, Any]] = {
     "apple": {
         "hsv": [((0, 110, 40), (9, 255, 255)), ((170, 110, 40), (179, 255, 255))],
-        "min_area_px": 30, "max_area_frac": 0.5,
-        "solidity_min": 0.85, "circularity_min": 0.55, "circle_fill_min": 0.77,
-        "aspect_min": 1.0, "aspect_max": 1.6,
+        "min_area_px": 30,
+        "max_area_frac": 0.5,
+        "solidity_min": 0.85,
+        "circularity_min": 0.55,
+        "circle_fill_min": 0.77,
+        "aspect_min": 1.0,
+        "aspect_max": 1.6,
     },
     "mustard_bottle": {
         "hsv": [((18, 110, 60), (38, 255, 255))],
-        "min_area_px": 30, "max_area_frac": 0.5,
-        "solidity_min": 0.75, "circularity_min": 0.0, "circle_fill_min": 0.0,
-        "aspect_min": 1.2, "aspect_max": 4.5,
+        "min_area_px": 30,
+        "max_area_frac": 0.5,
+        "solidity_min": 0.75,
+        "circularity_min": 0.0,
+        "circle_fill_min": 0.0,
+        "aspect_min": 1.2,
+        "aspect_max": 4.5,
     },
     "coffee_cup": {
         "hsv": [((100, 90, 25), (130, 255, 255))],
-        "min_area_px": 30, "max_area_frac": 0.5,
-        "solidity_min": 0.7, "circularity_min": 0.0, "circle_fill_min": 0.0,
-        "aspect_min": 1.0, "aspect_max": 2.5,
+        "min_area_px": 30,
+        "max_area_frac": 0.5,
+        "solidity_min": 0.7,
+        "circularity_min": 0.0,
+        "circle_fill_min": 0.0,
+        "aspect_min": 1.0,
+        "aspect_max": 2.5,
     },
 }
 
-_SHAPE_KEYS = ("min_area_px", "max_area_frac", "solidity_min", "circularity_min", "circle_fill_min",
-               "aspect_min", "aspect_max")
+_SHAPE_KEYS = (
+    "min_area_px",
+    "max_area_frac",
+    "solidity_min",
+    "circularity_min",
+    "circle_fill_min",
+    "aspect_min",
+    "aspect_max",
+)
 
 
 class ColorDetector(Detector):
@@ -87,16 +106,18 @@ class ColorDetector(Detector):
         for label, entry in dict(self.params["color_table"]).items():
             merged = {**table.get(label, {}), **entry}
             if "hsv" not in merged:
-                raise UserError(f"color detector: label '{label}' has no 'hsv' ranges; give "
-                                f"[[[h, s, v], [h, s, v]], ...]")
+                raise UserError(
+                    f"color detector: label '{label}' has no 'hsv' ranges; give [[[h, s, v], [h, s, v]], ...]"
+                )
             for key in _SHAPE_KEYS:
                 merged.setdefault(key, DEFAULT_COLOR_TABLE["coffee_cup"][key])
             table[label] = merged
         if self.labels is not None:
             missing = [lab for lab in self.labels if lab not in table]
             if missing:
-                raise UserError(f"color detector: no colour entry for {', '.join(missing)}; add it "
-                                f"with the 'color_table' parameter")
+                raise UserError(
+                    f"color detector: no colour entry for {', '.join(missing)}; add it with the 'color_table' parameter"
+                )
         self.table = table
         k_open, k_close = int(self.params["open_px"]), int(self.params["close_px"])
         self._open = np.ones((k_open, k_open), np.uint8) if k_open > 1 else None
@@ -133,8 +154,7 @@ class ColorDetector(Detector):
         out.sort(key=lambda d: -d.score)
         return out
 
-    def _candidate(self, contour: np.ndarray, label: str, entry: Mapping[str, Any], h: int, w: int
-                   ) -> Detection | None:
+    def _candidate(self, contour: np.ndarray, label: str, entry: Mapping[str, Any], h: int, w: int) -> Detection | None:
         x, y, bw, bh = cv2.boundingRect(contour)
         roi = np.zeros((bh, bw), np.uint8)
         cv2.drawContours(roi, [contour - np.array([x, y])], -1, 1, thickness=cv2.FILLED)
@@ -152,12 +172,15 @@ class ColorDetector(Detector):
         aspect = (max(rw, rh) + 1.0) / (min(rw, rh) + 1.0)  # pixel extents, not centre distances
         (_, _), radius = cv2.minEnclosingCircle(contour)
         circle_fill = min(1.0, pixels / (np.pi * (radius + 0.5) ** 2))
-        if (solidity < entry["solidity_min"] or circularity < entry["circularity_min"]
-                or circle_fill < entry["circle_fill_min"]
-                or not entry["aspect_min"] <= aspect <= entry["aspect_max"]):
+        if (
+            solidity < entry["solidity_min"]
+            or circularity < entry["circularity_min"]
+            or circle_fill < entry["circle_fill_min"]
+            or not entry["aspect_min"] <= aspect <= entry["aspect_max"]
+        ):
             return None
         mask = np.zeros((h, w), bool)
-        mask[y:y + bh, x:x + bw] = roi.astype(bool)
+        mask[y : y + bh, x : x + bw] = roi.astype(bool)
         quality = 0.5 * (solidity + circularity)
         score = (1.0 - np.exp(-pixels / self.params["score_scale_px"])) * (0.6 + 0.4 * quality)
         return Detection(label, float(score), (x, y, x + bw, y + bh), mask)

@@ -17,6 +17,8 @@ def load_manifest(directory: str | Path) -> dict[str, Any]:
     """The manifest of a generated data set; :class:`UserError` when there is none."""
     path = Path(directory) / "manifest.json"
     if not path.is_file():
-        raise UserError(f"{directory}: no manifest.json; make the data set with 'capermoma perception dataset "
-                        f"--out {directory} --images N --seed S'")
+        raise UserError(
+            f"{directory}: no manifest.json; make the data set with 'capermoma perception dataset "
+            f"--out {directory} --images N --seed S'"
+        )
     return json.loads(path.read_text())

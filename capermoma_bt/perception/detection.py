@@ -75,12 +75,15 @@ class Detector:
     name: ClassVar[str] = "detector"
     defaults: ClassVar[Mapping[str, Any]] = {}
 
-    def __init__(self, labels: Sequence[str] | None = None, rng: np.random.Generator | None = None,
-                 **params: Any) -> None:
+    def __init__(
+        self, labels: Sequence[str] | None = None, rng: np.random.Generator | None = None, **params: Any
+    ) -> None:
         unknown = sorted(set(params) - set(self.defaults))
         if unknown:
-            raise UserError(f"unknown parameter(s) {', '.join(unknown)} for detector '{self.name}'; "
-                            f"known: {', '.join(sorted(self.defaults)) or 'none'}")
+            raise UserError(
+                f"unknown parameter(s) {', '.join(unknown)} for detector '{self.name}'; "
+                f"known: {', '.join(sorted(self.defaults)) or 'none'}"
+            )
         self.labels: tuple[str, ...] | None = tuple(labels) if labels is not None else None
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.params: dict[str, Any] = {**self.defaults, **params}

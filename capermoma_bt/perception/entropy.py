@@ -91,8 +91,13 @@ def interpolate_angle(index: int, grid: int, lo: float, hi: float) -> float:
     return lo + index / (grid - 1) * (hi - lo)
 
 
-def cell_angles(row: int, col: int, grid: int = 3, pan_range: tuple[float, float] = PAN_RANGE,
-                tilt_range: tuple[float, float] = TILT_RANGE) -> tuple[float, float]:
+def cell_angles(
+    row: int,
+    col: int,
+    grid: int = 3,
+    pan_range: tuple[float, float] = PAN_RANGE,
+    tilt_range: tuple[float, float] = TILT_RANGE,
+) -> tuple[float, float]:
     """Absolute (pan, tilt) of grid cell ``(row, col)`` by eqs. 4.3-4.4 (index direction above)."""
     l_idx = grid - 1 - col
     k_idx = grid - 1 - row
@@ -116,12 +121,19 @@ class EntropyHeadPolicy:
         min_gain_bits: Entropy margin a cell must have over the centre cell to move the head.
     """
 
-    def __init__(self, grid: int = 3, pan_range: tuple[float, float] = PAN_RANGE,
-                 tilt_range: tuple[float, float] = TILT_RANGE, mode: str = "absolute",
-                 hfov: float = 2.0 * math.atan(320.0 / 537.5),
-                 vfov: float = 2.0 * math.atan(244.6 / 536.6),
-                 reach_tolerance: float = 0.05, dwell_calls: int = 3, max_wait_calls: int = 60,
-                 min_gain_bits: float = 0.05) -> None:
+    def __init__(
+        self,
+        grid: int = 3,
+        pan_range: tuple[float, float] = PAN_RANGE,
+        tilt_range: tuple[float, float] = TILT_RANGE,
+        mode: str = "absolute",
+        hfov: float = 2.0 * math.atan(320.0 / 537.5),
+        vfov: float = 2.0 * math.atan(244.6 / 536.6),
+        reach_tolerance: float = 0.05,
+        dwell_calls: int = 3,
+        max_wait_calls: int = 60,
+        min_gain_bits: float = 0.05,
+    ) -> None:
         if grid < 2:
             raise ValueError("grid must be at least 2")
         if mode not in ("absolute", "relative"):
@@ -152,8 +164,7 @@ class EntropyHeadPolicy:
             return None
         return int(row), int(col)
 
-    def angles_for_cell(self, row: int, col: int, current_pan: float, current_tilt: float
-                        ) -> tuple[float, float]:
+    def angles_for_cell(self, row: int, col: int, current_pan: float, current_tilt: float) -> tuple[float, float]:
         if self.mode == "absolute":
             return cell_angles(row, col, self.grid, self.pan_range, self.tilt_range)
         half = (self.grid - 1) / 2.0
@@ -164,8 +175,7 @@ class EntropyHeadPolicy:
         tilt = current_tilt + math.atan(fy * math.tan(self.vfov / 2.0))
         return (float(np.clip(pan, *self.pan_range)), float(np.clip(tilt, *self.tilt_range)))
 
-    def next_target(self, gray_image: np.ndarray, current_pan: float, current_tilt: float
-                    ) -> tuple[float, float]:
+    def next_target(self, gray_image: np.ndarray, current_pan: float, current_tilt: float) -> tuple[float, float]:
         """The head's next (pan, tilt) target, given the current image and head angles."""
         if self.target is not None:
             dist = max(abs(self.target[0] - current_pan), abs(self.target[1] - current_tilt))
@@ -178,8 +188,11 @@ class EntropyHeadPolicy:
         cell = self.choose_cell(gray_image)
         self.last_cell = cell
         if cell is None:
-            target = self.target if self.target is not None else (
-                float(np.clip(current_pan, *self.pan_range)), float(np.clip(current_tilt, *self.tilt_range)))
+            target = (
+                self.target
+                if self.target is not None
+                else (float(np.clip(current_pan, *self.pan_range)), float(np.clip(current_tilt, *self.tilt_range)))
+            )
         else:
             target = self.angles_for_cell(cell[0], cell[1], current_pan, current_tilt)
         self.target = target

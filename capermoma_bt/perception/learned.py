@@ -57,19 +57,25 @@ class LearnedDetector(Detector):
         try:
             self.model = segnet.load_weights(Path(path) if path else None, fuse=True)
         except FileNotFoundError:
-            raise UserError(f"learned detector: no weights file {path or segnet.DEFAULT_WEIGHTS}; train one with "
-                            f"'capermoma perception train' or give the 'weights' parameter") from None
+            raise UserError(
+                f"learned detector: no weights file {path or segnet.DEFAULT_WEIGHTS}; train one with "
+                f"'capermoma perception train' or give the 'weights' parameter"
+            ) from None
         except (ValueError, RuntimeError, KeyError, TypeError, EOFError, OSError, pickle.UnpicklingError) as err:
             first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-            raise UserError(f"learned detector: cannot load weights {path or segnet.DEFAULT_WEIGHTS}: {first}") from None
+            raise UserError(
+                f"learned detector: cannot load weights {path or segnet.DEFAULT_WEIGHTS}: {first}"
+            ) from None
         self.classes: tuple[str, ...] = self.model.classes
         known = self.classes[1:]
         if self.labels is not None:
             unknown = [lab for lab in self.labels if lab not in known]
             if unknown:
-                raise UserError(f"learned detector: not trained on {', '.join(unknown)}; it knows "
-                                f"{', '.join(known)} (retrain with 'capermoma perception dataset' and "
-                                f"'capermoma perception train' after adding the kind to the catalogue)")
+                raise UserError(
+                    f"learned detector: not trained on {', '.join(unknown)}; it knows "
+                    f"{', '.join(known)} (retrain with 'capermoma perception dataset' and "
+                    f"'capermoma perception train' after adding the kind to the catalogue)"
+                )
         self._wanted = [self.classes.index(lab) for lab in (self.labels if self.labels is not None else known)]
         self._segnet = segnet
 
@@ -103,8 +109,9 @@ class LearnedDetector(Detector):
         logits = self.logits(frame)
         scale = float(self.params["score_scale_px"])
         out: list[Detection] = []
-        for cls, prob, mask, count in self._segnet.instances_from_logits(logits, frame.rgb.shape[:2], self._wanted,
-                                                                          min_pixels=int(self.params["min_pixels"])):
+        for cls, prob, mask, count in self._segnet.instances_from_logits(
+            logits, frame.rgb.shape[:2], self._wanted, min_pixels=int(self.params["min_pixels"])
+        ):
             score = prob * (1.0 - math.exp(-count / scale)) if scale > 0 else prob
             out.append(Detection(self.classes[cls], float(score), box_from_mask(mask), mask))
         out.sort(key=lambda d: -d.score)

@@ -81,8 +81,9 @@ def load_data(directories: Sequence[str | Path], limit: int | None = None, *, la
     ``labels_only``: skip the instance maps (training needs only the class maps), which saves an
     eighth of the memory; the instance fields are then empty arrays.
     """
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("rgb", "depth", "classes", "instances", "inst_class",
-                                                          "inst_decoy")}
+    parts: dict[str, list[np.ndarray]] = {
+        k: [] for k in ("rgb", "depth", "classes", "instances", "inst_class", "inst_decoy")
+    }
     manifest: dict[str, Any] | None = None
     for d in directories:
         m = load_manifest(d)
@@ -115,9 +116,17 @@ def class_weights(classes: np.ndarray, num_classes: int, power: float, cap: floa
     return w
 
 
-def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | None = None,
-          init: str | Path | None = None, log: Callable[[str], None] = print,
-          progress: Callable[[int], None] | None = None, log_every: int = 0) -> dict[str, Any]:
+def train(
+    data: Data,
+    out: str | Path,
+    settings: TrainSettings,
+    *,
+    val: Data | None = None,
+    init: str | Path | None = None,
+    log: Callable[[str], None] = print,
+    progress: Callable[[int], None] | None = None,
+    log_every: int = 0,
+) -> dict[str, Any]:
     """Train (from scratch, or on from the weights ``init``); write ``out`` after every epoch.
 
     ``log_every``: also log the running loss every this many steps (0: only after each epoch).
@@ -142,17 +151,28 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
         if unexpected or any(not k.startswith(("stem_full.", "refine.")) for k in missing):
             raise UserError(f"{init}: its layers do not fit this network ({', '.join([*unexpected, *missing][:4])})")
         if missing:
-            log(f"{init}: grown to output stride {settings.output_stride}; new layers: "
-                f"{len({k.split('.')[0] for k in missing})} ({len(missing)} tensors)")
-        history = [*start.meta.get("history", []), {"sha256": start.sha256, "epochs": start.meta.get("epochs_done"),
-                                                     "train_data": start.meta.get("train_data"),
-                                                     "train_settings": start.meta.get("train_settings")}]
-    weights = torch.tensor(class_weights(data.classes, len(classes), settings.class_weight_power,
-                                         settings.class_weight_max), dtype=torch.float32)
+            log(
+                f"{init}: grown to output stride {settings.output_stride}; new layers: "
+                f"{len({k.split('.')[0] for k in missing})} ({len(missing)} tensors)"
+            )
+        history = [
+            *start.meta.get("history", []),
+            {
+                "sha256": start.sha256,
+                "epochs": start.meta.get("epochs_done"),
+                "train_data": start.meta.get("train_data"),
+                "train_settings": start.meta.get("train_settings"),
+            },
+        ]
+    weights = torch.tensor(
+        class_weights(data.classes, len(classes), settings.class_weight_power, settings.class_weight_max),
+        dtype=torch.float32,
+    )
     steps_per_epoch = max(1, len(data) // settings.batch)
     opt = torch.optim.AdamW(net.parameters(), lr=settings.lr, weight_decay=settings.weight_decay)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=settings.lr, total_steps=settings.epochs * steps_per_epoch,
-                                                pct_start=0.15)
+    sched = torch.optim.lr_scheduler.OneCycleLR(
+        opt, max_lr=settings.lr, total_steps=settings.epochs * steps_per_epoch, pct_start=0.15
+    )
     ch, cw = settings.crop
     n, h, w = data.classes.shape
     focus_ids = np.array([classes.index(f) for f in settings.focus if f in classes], np.uint8)
@@ -166,9 +186,10 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
         order = rng.permutation(n)
         total, count = 0.0, 0
         for step in range(steps_per_epoch):
-            idx = np.sort(order[step * settings.batch:(step + 1) * settings.batch])
-            rgb, depth, lab = _crops(data, idx, ch, cw, rng, settings.object_crops, focus_ids, settings.focus_crops,
-                                     settings.decoy_crops)
+            idx = np.sort(order[step * settings.batch : (step + 1) * settings.batch])
+            rgb, depth, lab = _crops(
+                data, idx, ch, cw, rng, settings.object_crops, focus_ids, settings.focus_crops, settings.decoy_crops
+            )
             x = segnet.batch_tensor(torch.from_numpy(rgb), torch.from_numpy(depth.astype(np.int32)))
             y = torch.from_numpy(lab.astype(np.int64))
             logits = net(x)
@@ -186,21 +207,36 @@ def train(data: Data, out: str | Path, settings: TrainSettings, *, val: Data | N
             if progress is not None:
                 progress(1)
             if log_every and (step + 1) % log_every == 0:
-                log(f"epoch {epoch + 1} step {step + 1}/{steps_per_epoch}: loss {total / count:.4f} "
-                    f"({time.perf_counter() - t_start:.0f} s)")
+                log(
+                    f"epoch {epoch + 1} step {step + 1}/{steps_per_epoch}: loss {total / count:.4f} "
+                    f"({time.perf_counter() - t_start:.0f} s)"
+                )
         net.eval()
         line = f"epoch {epoch + 1}/{settings.epochs}: loss {total / max(count, 1):.4f}"
         val_iou = None
         if val is not None:
             val_iou = mean_pixel_iou(net, val, classes, limit=120)
             line += "; val pixel IoU " + ", ".join(f"{c} {v:.3f}" for c, v in val_iou.items())
-        meta = {"classes": classes, "catalog_hash": data.manifest["catalog_hash"], "widths": list(settings.widths),
-                "epochs_done": epoch + 1, "train_settings": _plain(asdict(settings)),
-                "train_data": {"sources": data.manifest["sources"], "images": len(data),
-                               "seed": data.manifest["seed"], "preset": data.manifest["preset"]},
-                "class_weights": [float(v) for v in weights], "train_seconds": round(time.perf_counter() - t_start, 1),
-                "final_loss": round(total / max(count, 1), 5),
-                "input": "rgb+depth", "output_stride": settings.output_stride, "image_size": [int(w), int(h)], "history": history}
+        meta = {
+            "classes": classes,
+            "catalog_hash": data.manifest["catalog_hash"],
+            "widths": list(settings.widths),
+            "epochs_done": epoch + 1,
+            "train_settings": _plain(asdict(settings)),
+            "train_data": {
+                "sources": data.manifest["sources"],
+                "images": len(data),
+                "seed": data.manifest["seed"],
+                "preset": data.manifest["preset"],
+            },
+            "class_weights": [float(v) for v in weights],
+            "train_seconds": round(time.perf_counter() - t_start, 1),
+            "final_loss": round(total / max(count, 1), 5),
+            "input": "rgb+depth",
+            "output_stride": settings.output_stride,
+            "image_size": [int(w), int(h)],
+            "history": history,
+        }
         sha = segnet.save_weights(out, net, meta)
         log(line + f"; wrote {out} (sha256 {sha[:12]})")
     return meta
@@ -237,9 +273,17 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _crops(data: Data, idx: np.ndarray, ch: int, cw: int, rng: np.random.Generator, object_crops: float,
-           focus_ids: np.ndarray | None = None, focus_crops: float = 0.0, decoy_crops: float = 0.0
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _crops(
+    data: Data,
+    idx: np.ndarray,
+    ch: int,
+    cw: int,
+    rng: np.random.Generator,
+    object_crops: float,
+    focus_ids: np.ndarray | None = None,
+    focus_crops: float = 0.0,
+    decoy_crops: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     n, h, w = len(idx), *data.classes.shape[1:]
     rgb = np.empty((n, ch, cw, 3), np.uint8)
     depth = np.empty((n, ch, cw), np.uint16)
@@ -280,8 +324,9 @@ def predict_probs(net: segnet.SegNet, rgb: np.ndarray, depth_mm: np.ndarray) -> 
         return segnet.full_res_probs(net(x), rgb.shape[1:3]).numpy()
 
 
-def mean_pixel_iou(net: segnet.SegNet, data: Data, classes: Sequence[str], batch: int = 16,
-                   limit: int = 300) -> dict[str, float]:
+def mean_pixel_iou(
+    net: segnet.SegNet, data: Data, classes: Sequence[str], batch: int = 16, limit: int = 300
+) -> dict[str, float]:
     """Pixel IoU per object class over (the first ``limit`` images of) a data set."""
     inter = np.zeros(len(classes))
     union = np.zeros(len(classes))
@@ -318,9 +363,15 @@ def average_precision(scores: Sequence[float], hits: Sequence[bool], n_gt: int) 
     return float(np.sum((mrec[idx + 1] - mrec[idx]) * mpre[idx + 1]))
 
 
-def match_frame(dets: Sequence[tuple[str, float, np.ndarray]], instances: np.ndarray, inst_class: np.ndarray,
-                classes: Sequence[str], *, min_gt_pixels: int, iou_threshold: float = 0.5
-                ) -> tuple[list[tuple[str, float, bool]], dict[str, int]]:
+def match_frame(
+    dets: Sequence[tuple[str, float, np.ndarray]],
+    instances: np.ndarray,
+    inst_class: np.ndarray,
+    classes: Sequence[str],
+    *,
+    min_gt_pixels: int,
+    iou_threshold: float = 0.5,
+) -> tuple[list[tuple[str, float, bool]], dict[str, int]]:
     """Greedy matching of one frame's detections to its ground-truth instances, per class.
 
     A detection that matches no counted instance but lies at least half on ignored (tiny)
@@ -366,10 +417,17 @@ def match_frame(dets: Sequence[tuple[str, float, np.ndarray]], instances: np.nda
     return out, n_gt
 
 
-def evaluate(detector_factory: Callable[[], Any], data: Data, *, min_gt_pixels: int = 20,
-             score_threshold: float = 0.3, decoy_label: str = "apple", latency_frames: int = 50,
-             one_label_factory: Callable[[], Any] | None = None,
-             progress: Callable[[int], None] | None = None) -> dict[str, Any]:
+def evaluate(
+    detector_factory: Callable[[], Any],
+    data: Data,
+    *,
+    min_gt_pixels: int = 20,
+    score_threshold: float = 0.3,
+    decoy_label: str = "apple",
+    latency_frames: int = 50,
+    one_label_factory: Callable[[], Any] | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> dict[str, Any]:
     """Run a detector on every frame of ``data``; per-class metrics, decoy confusions and latency.
 
     Args:
@@ -412,19 +470,31 @@ def evaluate(detector_factory: Callable[[], Any], data: Data, *, min_gt_pixels: 
                 pm, gm = sem == c, gt == c
                 inter[c] += np.count_nonzero(pm & gm)
                 union[c] += np.count_nonzero(pm | gm)
-            matched, counts = match_frame([(d.label, d.score, d.mask) for d in dets], data.instances[k],
-                                          data.inst_class[k], classes, min_gt_pixels=min_gt_pixels)
+            matched, counts = match_frame(
+                [(d.label, d.score, d.mask) for d in dets],
+                data.instances[k],
+                data.inst_class[k],
+                classes,
+                min_gt_pixels=min_gt_pixels,
+            )
             for label, score, hit in matched:
                 ranked[label].append((score, hit))
             for label, m in counts.items():
                 n_gt[label] += m
-            decoys = [i for i in np.flatnonzero(data.inst_decoy[k])
-                      if np.count_nonzero(data.instances[k] == i) >= min_gt_pixels]
+            decoys = [
+                i
+                for i in np.flatnonzero(data.inst_decoy[k])
+                if np.count_nonzero(data.instances[k] == i) >= min_gt_pixels
+            ]
             if decoys:
                 decoy_frames += 1
                 on_decoy = np.isin(data.instances[k], decoys)
-                if any(d.label == decoy_label and d.score >= score_threshold
-                       and np.count_nonzero(d.mask & on_decoy) >= 0.5 * d.pixel_count() for d in dets):
+                if any(
+                    d.label == decoy_label
+                    and d.score >= score_threshold
+                    and np.count_nonzero(d.mask & on_decoy) >= 0.5 * d.pixel_count()
+                    for d in dets
+                ):
                     confused_frames += 1
             if progress is not None:
                 progress(1)
@@ -454,43 +524,73 @@ def evaluate(detector_factory: Callable[[], Any], data: Data, *, min_gt_pixels: 
             "precision": tp / len(at) if at else float("nan"),
             "recall": tp / n_gt[label] if n_gt[label] else float("nan"),
             "ap50": average_precision(scores, hits, n_gt[label]),
-            "instances": n_gt[label], "detections": len(at),
+            "instances": n_gt[label],
+            "detections": len(at),
         }
     ms = np.asarray(times) * 1000.0
     ms1 = np.asarray(one_label) * 1000.0
     try:
         import os
+
         load = round(os.getloadavg()[0], 1)
     except (OSError, AttributeError):  # pragma: no cover - no load average on this platform
         load = None
-    return {"frames": n, "image_size": f"{w}x{h}", "load_average": load, "classes": per_class, "min_gt_pixels": min_gt_pixels, "score_threshold": score_threshold,
-            "decoy": {"label": decoy_label, "frames_with_decoy": decoy_frames, "frames_confused": confused_frames,
-                      "rate": confused_frames / decoy_frames if decoy_frames else float("nan")},
-            "latency_ms": {"frames": len(times), "threads": 1, "median": float(np.median(ms)) if ms.size else None,
-                           "p95": float(np.percentile(ms, 95)) if ms.size else None,
-                           "mean": float(ms.mean()) if ms.size else None,
-                           "one_label_median": float(np.median(ms1)) if ms1.size else None,
-                           "one_label_p95": float(np.percentile(ms1, 95)) if ms1.size else None},
-            "data": {"sources": data.manifest.get("sources"), "seed": data.manifest.get("seed"),
-                     "preset": data.manifest.get("preset")}}
+    return {
+        "frames": n,
+        "image_size": f"{w}x{h}",
+        "load_average": load,
+        "classes": per_class,
+        "min_gt_pixels": min_gt_pixels,
+        "score_threshold": score_threshold,
+        "decoy": {
+            "label": decoy_label,
+            "frames_with_decoy": decoy_frames,
+            "frames_confused": confused_frames,
+            "rate": confused_frames / decoy_frames if decoy_frames else float("nan"),
+        },
+        "latency_ms": {
+            "frames": len(times),
+            "threads": 1,
+            "median": float(np.median(ms)) if ms.size else None,
+            "p95": float(np.percentile(ms, 95)) if ms.size else None,
+            "mean": float(ms.mean()) if ms.size else None,
+            "one_label_median": float(np.median(ms1)) if ms1.size else None,
+            "one_label_p95": float(np.percentile(ms1, 95)) if ms1.size else None,
+        },
+        "data": {
+            "sources": data.manifest.get("sources"),
+            "seed": data.manifest.get("seed"),
+            "preset": data.manifest.get("preset"),
+        },
+    }
 
 
 def format_report(result: Mapping[str, Any]) -> str:
     """A Markdown table of an :func:`evaluate` result."""
     lines = ["| class | mask IoU | precision | recall | AP50 | instances |", "|---|---|---|---|---|---|"]
     for label, m in result["classes"].items():
-        lines.append(f"| {label} | {_f(m['mask_iou'])} | {_f(m['precision'])} | {_f(m['recall'])} | "
-                     f"{_f(m['ap50'])} | {m['instances']} |")
+        lines.append(
+            f"| {label} | {_f(m['mask_iou'])} | {_f(m['precision'])} | {_f(m['recall'])} | "
+            f"{_f(m['ap50'])} | {m['instances']} |"
+        )
     d, lat = result["decoy"], result["latency_ms"]
     lines.append("")
-    lines.append(f"Red non-round decoys taken for '{d['label']}': {d['frames_confused']} of {d['frames_with_decoy']} "
-                 f"frames with a decoy ({_pct(d['rate'])}).")
+    lines.append(
+        f"Red non-round decoys taken for '{d['label']}': {d['frames_confused']} of {d['frames_with_decoy']} "
+        f"frames with a decoy ({_pct(d['rate'])})."
+    )
     if lat["median"] is not None:
-        lines.append(f"Latency per {result.get('image_size', 'frame')} frame, one CPU core, {lat['frames']} frames, "
-                     f"every class: median {lat['median']:.1f} ms, p95 {lat['p95']:.1f} ms"
-                     + (f"; one label (as a trial asks): median {lat['one_label_median']:.1f} ms, "
-                        f"p95 {lat['one_label_p95']:.1f} ms" if lat.get("one_label_median") is not None else "")
-                     + f" (load average {result.get('load_average', '?')}).")
+        lines.append(
+            f"Latency per {result.get('image_size', 'frame')} frame, one CPU core, {lat['frames']} frames, "
+            f"every class: median {lat['median']:.1f} ms, p95 {lat['p95']:.1f} ms"
+            + (
+                f"; one label (as a trial asks): median {lat['one_label_median']:.1f} ms, "
+                f"p95 {lat['one_label_p95']:.1f} ms"
+                if lat.get("one_label_median") is not None
+                else ""
+            )
+            + f" (load average {result.get('load_average', '?')})."
+        )
     return "\n".join(lines)
 
 

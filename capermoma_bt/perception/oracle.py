@@ -99,7 +99,7 @@ class OracleDetector(Detector):
             u0 = int(self.rng.integers(0, w - bw + 1))
             v0 = int(self.rng.integers(0, h - bh + 1))
             mask = np.zeros((h, w), bool)
-            mask[v0:v0 + bh, u0:u0 + bw] = True
+            mask[v0 : v0 + bh, u0 : u0 + bw] = True
         lo, hi = self.params["false_positive_score"]
         score = float(self.rng.uniform(lo, hi))
         return Detection(label, score, box_from_mask(mask), mask)

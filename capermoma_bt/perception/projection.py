@@ -32,14 +32,15 @@ def transform_points(T: np.ndarray, points: np.ndarray) -> np.ndarray:
     return pts @ T[:3, :3].T + T[:3, 3]
 
 
-def depth_to_points(frame: CameraFrame, mask: np.ndarray | None = None, stride: int = 1,
-                    frame_id: str = "map") -> np.ndarray:
+def depth_to_points(
+    frame: CameraFrame, mask: np.ndarray | None = None, stride: int = 1, frame_id: str = "map"
+) -> np.ndarray:
     """Valid (finite, positive) depth pixels as points ``(N, 3)``, in ``"map"`` or ``"camera"``.
 
     ``mask`` restricts the pixels; ``stride`` keeps every n-th row and column.
     """
     depth = frame.depth[::stride, ::stride]
-    vv, uu = np.mgrid[0:frame.depth.shape[0]:stride, 0:frame.depth.shape[1]:stride]
+    vv, uu = np.mgrid[0 : frame.depth.shape[0] : stride, 0 : frame.depth.shape[1] : stride]
     ok = np.isfinite(depth) & (depth > 0)
     if mask is not None:
         ok &= mask[::stride, ::stride]

@@ -38,10 +38,13 @@ _RGB_STD = 0.25
 
 
 class _ConvBN(nn.Sequential):
-    def __init__(self, cin: int, cout: int, k: int = 3, stride: int = 1, groups: int = 1, dilation: int = 1,
-                 act: bool = True) -> None:
-        layers: list[nn.Module] = [nn.Conv2d(cin, cout, k, stride, padding=dilation * (k // 2), dilation=dilation,
-                                             groups=groups, bias=False), nn.BatchNorm2d(cout)]
+    def __init__(
+        self, cin: int, cout: int, k: int = 3, stride: int = 1, groups: int = 1, dilation: int = 1, act: bool = True
+    ) -> None:
+        layers: list[nn.Module] = [
+            nn.Conv2d(cin, cout, k, stride, padding=dilation * (k // 2), dilation=dilation, groups=groups, bias=False),
+            nn.BatchNorm2d(cout),
+        ]
         if act:
             layers.append(nn.ReLU(inplace=True))
         super().__init__(*layers)
@@ -71,8 +74,14 @@ class SegNet(nn.Module):
         full_width: channels of the full-resolution stem (``output_stride=1`` only).
     """
 
-    def __init__(self, num_classes: int, widths: Sequence[int] = (16, 24, 40, 64), in_channels: int = 4,
-                 output_stride: int = 2, full_width: int = 8) -> None:
+    def __init__(
+        self,
+        num_classes: int,
+        widths: Sequence[int] = (16, 24, 40, 64),
+        in_channels: int = 4,
+        output_stride: int = 2,
+        full_width: int = 8,
+    ) -> None:
         super().__init__()
         if output_stride not in (1, 2):
             raise ValueError(f"output_stride must be 1 or 2, not {output_stride}")
@@ -89,8 +98,9 @@ class SegNet(nn.Module):
         if self.output_stride == 1:
             wf = int(full_width)
             self.stem_full = _ConvBN(in_channels, wf, 3, 1)
-            self.refine = nn.Sequential(_ConvBN(w0 + wf, w0, 1), _ConvBN(w0, w0, 3, groups=w0),
-                                        _ConvBN(w0, w0, 1, act=False))
+            self.refine = nn.Sequential(
+                _ConvBN(w0 + wf, w0, 1), _ConvBN(w0, w0, 3, groups=w0), _ConvBN(w0, w0, 1, act=False)
+            )
             nn.init.zeros_(self.refine[-1][1].weight)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -174,8 +184,12 @@ def load_weights(path: str | Path | None = None, *, fuse: bool = False) -> Loade
     if not isinstance(blob, dict) or blob.get("format") != FORMAT:
         raise ValueError(f"{path}: not a {FORMAT} weights file")
     meta = blob["meta"]
-    net = SegNet(len(meta["classes"]), widths=meta["widths"], output_stride=int(meta.get("output_stride", 2)),
-                 full_width=int(meta.get("full_width", 8)))
+    net = SegNet(
+        len(meta["classes"]),
+        widths=meta["widths"],
+        output_stride=int(meta.get("output_stride", 2)),
+        full_width=int(meta.get("full_width", 8)),
+    )
     net.load_state_dict(blob["state_dict"])
     net.eval()
     if fuse:
@@ -192,8 +206,16 @@ def fuse_batch_norms(net: nn.Module) -> nn.Module:
         if isinstance(module, _ConvBN) and isinstance(module[1], nn.BatchNorm2d):
             conv, bn = module[0], module[1]
             scale = bn.weight.detach() / torch.sqrt(bn.running_var + bn.eps)
-            fused = nn.Conv2d(conv.in_channels, conv.out_channels, conv.kernel_size, conv.stride, conv.padding,
-                              conv.dilation, conv.groups, bias=True)
+            fused = nn.Conv2d(
+                conv.in_channels,
+                conv.out_channels,
+                conv.kernel_size,
+                conv.stride,
+                conv.padding,
+                conv.dilation,
+                conv.groups,
+                bias=True,
+            )
             with torch.no_grad():
                 fused.weight.copy_(conv.weight * scale[:, None, None, None])
                 bias = conv.bias.detach() if conv.bias is not None else torch.zeros_like(scale)
@@ -204,8 +226,9 @@ def fuse_batch_norms(net: nn.Module) -> nn.Module:
     return net
 
 
-def instances_from_probs(probs: np.ndarray, wanted: Sequence[int], *, min_pixels: int = 8
-                         ) -> list[tuple[int, float, np.ndarray, int]]:
+def instances_from_probs(
+    probs: np.ndarray, wanted: Sequence[int], *, min_pixels: int = 8
+) -> list[tuple[int, float, np.ndarray, int]]:
     """Connected components of the arg-max map of full-resolution probabilities, per wanted class.
 
     Args:
@@ -220,8 +243,9 @@ def instances_from_probs(probs: np.ndarray, wanted: Sequence[int], *, min_pixels
     return _components([(int(c), arg == c, probs[c]) for c in wanted], min_pixels)
 
 
-def instances_from_logits(logits: np.ndarray, size: tuple[int, int], wanted: Sequence[int], *,
-                          min_pixels: int = 8) -> list[tuple[int, float, np.ndarray, int]]:
+def instances_from_logits(
+    logits: np.ndarray, size: tuple[int, int], wanted: Sequence[int], *, min_pixels: int = 8
+) -> list[tuple[int, float, np.ndarray, int]]:
     """:func:`instances_from_probs` of low-resolution logits, without upsampling every class.
 
     For each wanted class ``c`` the margin ``l_c - max_{j != c} l_j`` (positive where ``c`` wins the
@@ -258,8 +282,9 @@ def instances_from_logits(logits: np.ndarray, size: tuple[int, int], wanted: Seq
     return _components(items, min_pixels)
 
 
-def _full_res_instances(logits: np.ndarray, wanted: Sequence[int], min_pixels: int
-                        ) -> list[tuple[int, float, np.ndarray, int]]:
+def _full_res_instances(
+    logits: np.ndarray, wanted: Sequence[int], min_pixels: int
+) -> list[tuple[int, float, np.ndarray, int]]:
     """:func:`instances_from_logits` of full-resolution logits (``output_stride`` 1).
 
     A class wins a pixel where its logit reaches the maximum over the classes (one plane-wise
@@ -275,7 +300,7 @@ def _full_res_instances(logits: np.ndarray, wanted: Sequence[int], min_pixels: i
         rows = np.flatnonzero(binary.any(1))
         if rows.size == 0:
             continue
-        cols = np.flatnonzero(binary[rows[0]:rows[-1] + 1].any(0))
+        cols = np.flatnonzero(binary[rows[0] : rows[-1] + 1].any(0))
         y0, y1, x0, x1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
         sub = binary[y0:y1, x0:x1]
         region = logits[:, y0:y1, x0:x1]
@@ -300,11 +325,12 @@ def _components(items, min_pixels: int) -> list[tuple[int, float, np.ndarray, in
             count = int(stats[k, cv2.CC_STAT_AREA])
             if count < min_pixels:
                 continue
-            x, y, bw, bh = (int(stats[k, i]) for i in (cv2.CC_STAT_LEFT, cv2.CC_STAT_TOP, cv2.CC_STAT_WIDTH,
-                                                      cv2.CC_STAT_HEIGHT))
+            x, y, bw, bh = (
+                int(stats[k, i]) for i in (cv2.CC_STAT_LEFT, cv2.CC_STAT_TOP, cv2.CC_STAT_WIDTH, cv2.CC_STAT_HEIGHT)
+            )
             mask = np.zeros(binary.shape, bool)
-            sub = lab[y:y + bh, x:x + bw] == k
-            mask[y:y + bh, x:x + bw] = sub
-            score = float(prob[y:y + bh, x:x + bw][sub].mean())
+            sub = lab[y : y + bh, x : x + bw] == k
+            mask[y : y + bh, x : x + bw] = sub
+            score = float(prob[y : y + bh, x : x + bw][sub].mean())
             out.append((int(c), score, mask, count))
     return out

@@ -67,8 +67,9 @@ def default_intrinsics(width: int = 320, height: int = 240) -> CameraIntrinsics:
     return CameraIntrinsics(640, 480, 537.5, 536.6, 320.0, 244.6).scaled(width, height)
 
 
-def raycast(scene: SyntheticScene, origins: np.ndarray, dirs: np.ndarray
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def raycast(
+    scene: SyntheticScene, origins: np.ndarray, dirs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Nearest hit along unit rays: distance ``t`` (inf: none), id, normal ``(N, 3)``, colour."""
     n = dirs.shape[0]
     best_t = np.full(n, np.inf)
@@ -80,7 +81,7 @@ def raycast(scene: SyntheticScene, origins: np.ndarray, dirs: np.ndarray
         c = np.asarray(s.center)
         oc = o - c
         b = np.einsum("ij,ij->i", oc, dirs)
-        disc = b * b - (np.einsum("ij,ij->i", oc, oc) - s.radius ** 2)
+        disc = b * b - (np.einsum("ij,ij->i", oc, oc) - s.radius**2)
         ok = disc >= 0
         t = np.where(ok, -b - np.sqrt(np.where(ok, disc, 0.0)), np.inf)
         t = np.where(t > 1e-6, t, np.inf)
@@ -120,12 +121,17 @@ def raycast(scene: SyntheticScene, origins: np.ndarray, dirs: np.ndarray
     return best_t, best_id, normal, color
 
 
-def render_frame(scene: SyntheticScene, T_map_camera: np.ndarray, intrinsics: CameraIntrinsics | None = None,
-                 stamp: float = 0.0, light=(0.3, 0.2, 1.0)) -> CameraFrame:
+def render_frame(
+    scene: SyntheticScene,
+    T_map_camera: np.ndarray,
+    intrinsics: CameraIntrinsics | None = None,
+    stamp: float = 0.0,
+    light=(0.3, 0.2, 1.0),
+) -> CameraFrame:
     """Ray-cast an RGB-D frame. Depth is the optical-axis ``z`` (NaN where nothing is hit or
     beyond ``far``); segmentation is -1 where nothing labelled is hit."""
     intr = intrinsics or default_intrinsics()
-    vv, uu = np.mgrid[0:intr.height, 0:intr.width].astype(float)
+    vv, uu = np.mgrid[0 : intr.height, 0 : intr.width].astype(float)
     rays_cam = np.stack([(uu - intr.cx) / intr.fx, (vv - intr.cy) / intr.fy, np.ones_like(uu)], axis=-1).reshape(-1, 3)
     norm = np.linalg.norm(rays_cam, axis=1)
     dirs = (rays_cam / norm[:, None]) @ T_map_camera[:3, :3].T
@@ -141,8 +147,14 @@ def render_frame(scene: SyntheticScene, T_map_camera: np.ndarray, intrinsics: Ca
     return CameraFrame(stamp, rgb, depth, seg, intr, T_map_camera, labels)
 
 
-def render_scan(scene: SyntheticScene, T_map_laser: np.ndarray, n_beams: int = 720,
-                fov: float = np.radians(270.0), range_max: float = 20.0, stamp: float = 0.0) -> LaserScan:
+def render_scan(
+    scene: SyntheticScene,
+    T_map_laser: np.ndarray,
+    n_beams: int = 720,
+    fov: float = np.radians(270.0),
+    range_max: float = 20.0,
+    stamp: float = 0.0,
+) -> LaserScan:
     """A planar laser scan (beams in the laser frame's x-y plane)."""
     angle_min = -fov / 2.0
     inc = fov / (n_beams - 1)

@@ -104,11 +104,22 @@ class TargetTracker:
             pull the estimate, or the map, toward itself.
     """
 
-    def __init__(self, label: str, gate_m: float = 0.15, gate_per_m: float = 0.05,
-                 min_score: float = 0.0, lock_after: int | None = None, lock_min_score: float = 0.5,
-                 smoothing: float = 0.3, max_hypotheses: int = 8, max_misses: int = 3,
-                 region: Callable[[np.ndarray], bool] | None = None, visibility_margin_px: float = 4.0,
-                 occlusion_tol_m: float = 0.10, locked_gate_scale: float = 0.5) -> None:
+    def __init__(
+        self,
+        label: str,
+        gate_m: float = 0.15,
+        gate_per_m: float = 0.05,
+        min_score: float = 0.0,
+        lock_after: int | None = None,
+        lock_min_score: float = 0.5,
+        smoothing: float = 0.3,
+        max_hypotheses: int = 8,
+        max_misses: int = 3,
+        region: Callable[[np.ndarray], bool] | None = None,
+        visibility_margin_px: float = 4.0,
+        occlusion_tol_m: float = 0.10,
+        locked_gate_scale: float = 0.5,
+    ) -> None:
         self.label = label
         self.gate_m, self.gate_per_m = gate_m, gate_per_m
         self.min_score = min_score
@@ -227,15 +238,13 @@ class TargetTracker:
             if duplicate or self.locked:
                 rejected.append(det)  # a split mask of an object already matched, or rule 5
                 continue
-            self.hypotheses.append(Hypothesis(self._next_id, p.copy(), [det.score], 1, det.score, 0,
-                                              frame.stamp))
+            self.hypotheses.append(Hypothesis(self._next_id, p.copy(), [det.score], 1, det.score, 0, frame.stamp))
             claimed.append(p)
             born[self._next_id] = (det, p)
             self._next_id += 1
 
         self._prune()
-        if (not self.locked and self.lock_after is not None
-                and self.confirmed(self.lock_after, self.lock_min_score)):
+        if not self.locked and self.lock_after is not None and self.confirmed(self.lock_after, self.lock_min_score):
             self.lock()
         target = self.best()
 

@@ -50,19 +50,29 @@ class WorldModel:
             (beyond it the target would be too small to detect).
     """
 
-    def __init__(self, target_label: str, detector: Detector, *, grid: OccupancyGrid | None = None,
-                 tracker: TargetTracker | None = None, mapper: TargetMapper | None = None,
-                 self_filter: Callable[[CameraFrame], np.ndarray] | None = None, depth_stride: int = 2,
-                 robot_radius: float = hsrb_model.NAV_ROBOT_RADIUS,
-                 inflation: float = hsrb_model.NAV_INFLATION, search_range: float = 2.5) -> None:
+    def __init__(
+        self,
+        target_label: str,
+        detector: Detector,
+        *,
+        grid: OccupancyGrid | None = None,
+        tracker: TargetTracker | None = None,
+        mapper: TargetMapper | None = None,
+        self_filter: Callable[[CameraFrame], np.ndarray] | None = None,
+        depth_stride: int = 2,
+        robot_radius: float = hsrb_model.NAV_ROBOT_RADIUS,
+        inflation: float = hsrb_model.NAV_INFLATION,
+        search_range: float = 2.5,
+    ) -> None:
         self.target_label = target_label
         self.detector = detector
         self.grid = grid or OccupancyGrid()
         # objects on one table stand ~10 cm apart: a tight gate keeps neighbours apart
         # It locks by itself after three confirmations (Explore's default), whichever skill is
         # ticking: under a UtilitySelector the approach may already be under way by then.
-        self.tracker = tracker or TargetTracker(target_label, min_score=0.3, gate_m=0.08, gate_per_m=0.03,
-                                                lock_after=3, lock_min_score=0.3)
+        self.tracker = tracker or TargetTracker(
+            target_label, min_score=0.3, gate_m=0.08, gate_per_m=0.03, lock_after=3, lock_min_score=0.3
+        )
         self.mapper = mapper or TargetMapper()
         self.self_filter = self_filter
         self.depth_stride = depth_stride
@@ -127,7 +137,7 @@ class WorldModel:
             new = np.zeros(grid.shape, bool)
             dc, dr = np.round((self._seen_origin - grid.origin) / grid.resolution).astype(int)
             h, w = self._seen.shape
-            new[dr:dr + h, dc:dc + w] = self._seen
+            new[dr : dr + h, dc : dc + w] = self._seen
             self._seen, self._seen_origin = new, grid.origin.copy()
         return self._seen
 

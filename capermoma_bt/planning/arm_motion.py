@@ -38,8 +38,12 @@ def _full(kin: HsrKinematics, base: Mapping[str, float], joints: Sequence[str], 
     return out
 
 
-def _bounds(kin: HsrKinematics, joints: Sequence[str], start: np.ndarray, goal: np.ndarray,
-            ) -> tuple[np.ndarray, np.ndarray]:
+def _bounds(
+    kin: HsrKinematics,
+    joints: Sequence[str],
+    start: np.ndarray,
+    goal: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     lo = np.array([kin.limits(j)[0] for j in joints])
     hi = np.array([kin.limits(j)[1] for j in joints])
     for k, name in enumerate(joints):
@@ -66,8 +70,13 @@ def _bisection_order(n: int) -> list[int]:
     return sorted(range(1, n), key=lambda k: (-(k & -k), k)) + [n]
 
 
-def shortcut_joint_path(path: np.ndarray, resolution: float, check: Callable[[np.ndarray], bool],
-                        rng: np.random.Generator, attempts: int = 60) -> np.ndarray:
+def shortcut_joint_path(
+    path: np.ndarray,
+    resolution: float,
+    check: Callable[[np.ndarray], bool],
+    rng: np.random.Generator,
+    attempts: int = 60,
+) -> np.ndarray:
     """Greedy vertex shortcutting, then random shortcuts between points on the path's legs."""
     pts = _greedy_shortcut(np.asarray(path, dtype=float), resolution, check)
     for _ in range(attempts):
@@ -78,7 +87,7 @@ def shortcut_joint_path(path: np.ndarray, resolution: float, check: Callable[[np
         p1 = pts[i1] + t1 * (pts[i1 + 1] - pts[i1])
         p2 = pts[i2] + t2 * (pts[i2 + 1] - pts[i2])
         if _segment_valid(p1, p2, resolution, check):
-            pts = np.vstack([pts[: i1 + 1], p1, p2, pts[i2 + 1:]])
+            pts = np.vstack([pts[: i1 + 1], p1, p2, pts[i2 + 1 :]])
     # the random cuts leave vertices close to old ones: a last greedy pass removes them
     return _greedy_shortcut(pts, resolution, check)
 
@@ -95,9 +104,18 @@ def _greedy_shortcut(pts: np.ndarray, resolution: float, check: Callable[[np.nda
     return np.array(out)
 
 
-def plan_joint_path(kin: HsrKinematics, q_start: Mapping[str, float], q_goal: Mapping[str, float],
-                    joints: Sequence[str], is_valid: ValidityFn, *, time_limit: float = 1.0, seed: int = 0,
-                    resolution: float = 0.02, simplify: bool = True) -> list[Config] | None:
+def plan_joint_path(
+    kin: HsrKinematics,
+    q_start: Mapping[str, float],
+    q_goal: Mapping[str, float],
+    joints: Sequence[str],
+    is_valid: ValidityFn,
+    *,
+    time_limit: float = 1.0,
+    seed: int = 0,
+    resolution: float = 0.02,
+    simplify: bool = True,
+) -> list[Config] | None:
     """A collision-free joint path from ``q_start`` to ``q_goal``, or None.
 
     Args:
@@ -152,9 +170,17 @@ def plan_joint_path(kin: HsrKinematics, q_start: Mapping[str, float], q_goal: Ma
 ARM_CHECKS_PER_SECOND = 20_000
 
 
-def _ompl_joint_plan(joints: Sequence[str], start: np.ndarray, goal: np.ndarray, lo: np.ndarray,
-                     hi: np.ndarray, check: Callable[[np.ndarray], bool], time_limit: float, seed: int,
-                     resolution: float) -> np.ndarray | None:
+def _ompl_joint_plan(
+    joints: Sequence[str],
+    start: np.ndarray,
+    goal: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    check: Callable[[np.ndarray], bool],
+    time_limit: float,
+    seed: int,
+    resolution: float,
+) -> np.ndarray | None:
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
@@ -198,9 +224,11 @@ def _ompl_joint_plan(joints: Sequence[str], start: np.ndarray, goal: np.ndarray,
     return np.array([[st[k] for k in range(dim)] for st in states], dtype=float)
 
 
-def time_parameterize(path: Sequence[Mapping[str, float]], velocity_limits: Mapping[str, float] | None = None,
-                      acceleration_limits: Mapping[str, float] | None = None,
-                      ) -> list[tuple[float, Config]]:
+def time_parameterize(
+    path: Sequence[Mapping[str, float]],
+    velocity_limits: Mapping[str, float] | None = None,
+    acceleration_limits: Mapping[str, float] | None = None,
+) -> list[tuple[float, Config]]:
     """Times for the waypoints of a joint path: each leg as fast as its slowest joint allows.
 
     A leg takes ``max_j T_j`` where ``T_j = |dq_j| / v_j`` (velocity limits only), or the
@@ -261,11 +289,20 @@ def sample_trajectory(timed: Sequence[tuple[float, Mapping[str, float]]], t: flo
     return dict(timed[-1][1])
 
 
-def cartesian_approach(kin: HsrKinematics, q_start: Mapping[str, float],
-                       direction_palm_z: float | Sequence[float] = 1.0, distance: float = 0.1,
-                       steps: int = 10, *, frame: str = "hand_palm_link", direction_frame: str = "palm",
-                       use_base: bool = True, tol_pos: float = 0.002, tol_rot: float = 0.02,
-                       weights: Mapping[str, float] | None = None) -> list[Config] | None:
+def cartesian_approach(
+    kin: HsrKinematics,
+    q_start: Mapping[str, float],
+    direction_palm_z: float | Sequence[float] = 1.0,
+    distance: float = 0.1,
+    steps: int = 10,
+    *,
+    frame: str = "hand_palm_link",
+    direction_frame: str = "palm",
+    use_base: bool = True,
+    tol_pos: float = 0.002,
+    tol_rot: float = 0.02,
+    weights: Mapping[str, float] | None = None,
+) -> list[Config] | None:
     """Waypoints moving ``frame`` in a straight line, orientation held, by successive IK.
 
     Args:
@@ -308,8 +345,18 @@ def cartesian_approach(kin: HsrKinematics, q_start: Mapping[str, float],
     for k in range(1, steps + 1):
         target = start_pose.copy()
         target[:3, 3] = start_pose[:3, 3] + d_map * (distance * k / steps)
-        result = solve_ik(kin, target, frame, current, use_base=use_base, tol_pos=tol_pos, tol_rot=tol_rot,
-                          restarts=0, posture_gain=0.0, weights=weights)
+        result = solve_ik(
+            kin,
+            target,
+            frame,
+            current,
+            use_base=use_base,
+            tol_pos=tol_pos,
+            tol_rot=tol_rot,
+            restarts=0,
+            posture_gain=0.0,
+            weights=weights,
+        )
         if not result.success:
             return None
         current = result.q

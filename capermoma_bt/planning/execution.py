@@ -45,6 +45,7 @@ def _wrap(angle: float) -> float:
 
 # ------------------------------------------------------------------------------------------ robot state
 
+
 def whole_body_q(robot: Any) -> dict[str, float]:
     """The robot's joints as the kinematics and the collision checker name them (base included).
 
@@ -93,6 +94,7 @@ def scene_checker(robot: Any, **kwargs: Any) -> Callable[[Mapping[str, float]], 
 
 # ------------------------------------------------------------------------------------------ joint paths
 
+
 class TrajectoryExecutor:
     """Carries out a whole-body joint path over sim time, within the velocity limits.
 
@@ -104,14 +106,17 @@ class TrajectoryExecutor:
     The clock starts at the first :meth:`tick`.
     """
 
-    def __init__(self, robot: Any, path: Sequence[Mapping[str, float]], *, speed_scale: float = 1.0,
-                 lookahead_s: float = 0.1) -> None:
+    def __init__(
+        self, robot: Any, path: Sequence[Mapping[str, float]], *, speed_scale: float = 1.0, lookahead_s: float = 0.1
+    ) -> None:
         self.robot = robot
         limits = {j.name: j.velocity * speed_scale for j in hsrb_model.JOINTS if j.type != "fixed" and j.velocity}
         clean = [{n: float(w[n]) for n in (*BASE, *ARM) if n in w} for w in path]
         self.timed = time_parameterize(clean, velocity_limits=limits)
         self.duration = self.timed[-1][0] if self.timed else 0.0
-        self.moves_base = any(abs(clean[-1].get(n, 0.0) - clean[0].get(n, 0.0)) > 1e-4 for n in BASE) if clean else False
+        self.moves_base = (
+            any(abs(clean[-1].get(n, 0.0) - clean[0].get(n, 0.0)) > 1e-4 for n in BASE) if clean else False
+        )
         self.lookahead = lookahead_s
         self.t0: float | None = None
         self._final_sent = False
@@ -119,8 +124,11 @@ class TrajectoryExecutor:
 
     def _base_error(self, target: Mapping[str, float]) -> tuple[float, float, float]:
         pose = self.robot.base_pose()
-        return (target.get("odom_x_joint", pose.x) - pose.x, target.get("odom_y_joint", pose.y) - pose.y,
-                _wrap(target.get("odom_t_joint", pose.theta) - pose.theta))
+        return (
+            target.get("odom_x_joint", pose.x) - pose.x,
+            target.get("odom_y_joint", pose.y) - pose.y,
+            _wrap(target.get("odom_t_joint", pose.theta) - pose.theta),
+        )
 
     def tick(self, now: float) -> bool:
         """Command this tick's motion (sim time ``now``); True once the robot has arrived at the path's end."""
@@ -154,6 +162,7 @@ class TrajectoryExecutor:
 
 # ------------------------------------------------------------------------------------------ the base
 
+
 class BaseDriver:
     """Sends a :class:`Navigator`'s commands to the robot's base, one tick at a time.
 
@@ -174,9 +183,17 @@ class BaseDriver:
         self._last_t = now
         return dt
 
-    def tick(self, now: float, blocked: np.ndarray, resolution: float, origin: Sequence[float], *,
-             blocked_hard: np.ndarray | None = None, pose: Pose2D | None = None,
-             dt: float | None = None) -> NavStep:
+    def tick(
+        self,
+        now: float,
+        blocked: np.ndarray,
+        resolution: float,
+        origin: Sequence[float],
+        *,
+        blocked_hard: np.ndarray | None = None,
+        pose: Pose2D | None = None,
+        dt: float | None = None,
+    ) -> NavStep:
         """One control period on the planning grid ``blocked`` (and, when given, ``blocked_hard``)."""
         assert self.navigator is not None, "BaseDriver.tick needs a navigator"
         robot = self.robot
@@ -185,8 +202,9 @@ class BaseDriver:
         if contact:
             robot.clear_base_contact()
         pose = robot.base_pose() if pose is None else pose
-        step = self.navigator.step(now, pose, blocked, resolution, origin, dt, base_contact=contact,
-                                   blocked_hard=blocked_hard)
+        step = self.navigator.step(
+            now, pose, blocked, resolution, origin, dt, base_contact=contact, blocked_hard=blocked_hard
+        )
         if step.status is NavStatus.RUNNING:
             robot.set_base_velocity(*step.command)
         else:
@@ -208,8 +226,9 @@ class BaseMover:
     ``origin``: :class:`~capermoma_bt.mapping.occupancy.OccupancyGrid`).
     """
 
-    def __init__(self, robot: Any, goal: Pose2D, *, near_m: float = 1.2, seed: int = 0,
-                 follower: FollowerConfig | None = None) -> None:
+    def __init__(
+        self, robot: Any, goal: Pose2D, *, near_m: float = 1.2, seed: int = 0, follower: FollowerConfig | None = None
+    ) -> None:
         self.follower = follower or FollowerConfig()
         self.robot = robot
         self.goal = goal
@@ -233,8 +252,13 @@ class BaseMover:
         return grid.plan_blocked(hsrb_model.BASE_RADIUS + TIGHT_CLEARANCE, 0.0, False)
 
     def _tight_navigator(self, seed: int) -> Navigator:
-        return Navigator(self.goal, seed=seed, position_tolerance=0.01, heading_tolerance=0.02,
-                         config=NavigatorConfig(ignore_within=0.05, follower=self.follower))
+        return Navigator(
+            self.goal,
+            seed=seed,
+            position_tolerance=0.01,
+            heading_tolerance=0.02,
+            config=NavigatorConfig(ignore_within=0.05, follower=self.follower),
+        )
 
     def tick(self, now: float, grid: Any) -> tuple[NavStatus, str | None]:
         """One control period; (RUNNING, None), (ARRIVED, None) or (FAILED, why)."""
@@ -248,10 +272,15 @@ class BaseMover:
                 goal = self._staging(grid, pose)
                 # the robot may start inside the inflation next to a table: the path's first half metre
                 # lies in it too and must not count as blocked
-                self.driver.navigator = Navigator(goal, face_point=None, final_heading=self.goal.theta,
-                                                  seed=self.seed, position_tolerance=0.10, heading_tolerance=0.3,
-                                                  config=NavigatorConfig(ignore_within=0.3, max_replans=30,
-                                                                         follower=self.follower))
+                self.driver.navigator = Navigator(
+                    goal,
+                    face_point=None,
+                    final_heading=self.goal.theta,
+                    seed=self.seed,
+                    position_tolerance=0.10,
+                    heading_tolerance=0.3,
+                    config=NavigatorConfig(ignore_within=0.3, max_replans=30, follower=self.follower),
+                )
             else:
                 self.driver.navigator = self._tight_navigator(self.seed)
         blocked = self._tight_grid(grid) if self.tight else self._far_grid(grid)

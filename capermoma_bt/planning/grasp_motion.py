@@ -33,10 +33,10 @@ GRASP_MOTION_FAILURES = ("ik_failed", "collision", "plan_failed")
 class GraspMotion:
     """A planned grasp motion: the joint path to the pre-grasp, then the straight approach."""
 
-    grasp: GraspCandidate       # the candidate planned (the input or its flipped twin)
-    path: list[Config]          # to the pre-grasp configuration
-    approach: list[Config]      # pre-grasp to grasp, straight along the palm's +z
-    base_moved: float           # the largest change of a base joint (m or rad)
+    grasp: GraspCandidate  # the candidate planned (the input or its flipped twin)
+    path: list[Config]  # to the pre-grasp configuration
+    approach: list[Config]  # pre-grasp to grasp, straight along the palm's +z
+    base_moved: float  # the largest change of a base joint (m or rad)
 
 
 @dataclass(frozen=True)
@@ -57,11 +57,20 @@ def _seed(rng: np.random.Generator) -> int:
     return int(rng.integers(1 << 30))
 
 
-def plan_grasp_motion(kin: Any, q_now: Mapping[str, float], base_pose: Pose2D, grasp: GraspCandidate,
-                      check: Checker, rng: np.random.Generator, *, arm_seed: Mapping[str, float] | None = None,
-                      pregrasp_distance: float = 0.10, base_motion: float = 0.12,
-                      plan_time: float = 1.0,
-                      veto_plan: Callable[[], bool] | None = None) -> GraspMotion | MotionFailure:
+def plan_grasp_motion(
+    kin: Any,
+    q_now: Mapping[str, float],
+    base_pose: Pose2D,
+    grasp: GraspCandidate,
+    check: Checker,
+    rng: np.random.Generator,
+    *,
+    arm_seed: Mapping[str, float] | None = None,
+    pregrasp_distance: float = 0.10,
+    base_motion: float = 0.12,
+    plan_time: float = 1.0,
+    veto_plan: Callable[[], bool] | None = None,
+) -> GraspMotion | MotionFailure:
     """The motion to ``grasp`` or its flipped twin, whichever plans first; else the most advanced failure.
 
     Args:
@@ -88,12 +97,21 @@ def plan_grasp_motion(kin: Any, q_now: Mapping[str, float], base_pose: Pose2D, g
         q0.update({k: v for k, v in seed_arm.items() if k in ARM})
         use_base = b > 0.0
         bounds = ((pose.x - b, pose.x + b), (pose.y - b, pose.y + b), (pose.theta - 3 * b, pose.theta + 3 * b))
-        ik = solve_ik(kin, g.pregrasp_pose(dist), q0=q0, use_base=use_base, base_bounds=bounds if use_base else None,
-                      seed=_seed(rng), restarts=6)
+        ik = solve_ik(
+            kin,
+            g.pregrasp_pose(dist),
+            q0=q0,
+            use_base=use_base,
+            base_bounds=bounds if use_base else None,
+            seed=_seed(rng),
+            restarts=6,
+        )
         if ik.success:
             unwrap_heading(ik.q, q_now)
         if not ik.success:
-            reasons.append(f"ik_failed: no pre-grasp IK ({ik.pos_err * 100:.1f} cm, {math.degrees(ik.rot_err):.0f} deg off)")
+            reasons.append(
+                f"ik_failed: no pre-grasp IK ({ik.pos_err * 100:.1f} cm, {math.degrees(ik.rot_err):.0f} deg off)"
+            )
             continue
         approach = cartesian_approach(kin, ik.q, 1.0, dist, steps=10, use_base=use_base)
         if approach is None:
@@ -119,7 +137,7 @@ def plan_grasp_motion(kin: Any, q_now: Mapping[str, float], base_pose: Pose2D, g
     # the most advanced failure is the one to report (a collision says more than an IK failure)
     order = {name: i for i, name in enumerate(GRASP_MOTION_FAILURES)}
     worst = max(reasons, key=lambda r: order[r.split(":")[0]]).split(":")[0]
-    return MotionFailure(worst, "; ".join(r[len(worst) + 2:] if r.startswith(worst + ":") else r for r in reasons))
+    return MotionFailure(worst, "; ".join(r[len(worst) + 2 :] if r.startswith(worst + ":") else r for r in reasons))
 
 
 @dataclass(frozen=True)
@@ -130,9 +148,17 @@ class PlaceMotion:
     descend: list[Config]
 
 
-def plan_place_motion(kin: Any, q_now: Mapping[str, float], base_pose: Pose2D, palm_pose: np.ndarray,
-                      check: Checker, rng: np.random.Generator, *, arm_seed: Mapping[str, float] | None = None,
-                      preplace_height: float = 0.06) -> PlaceMotion | MotionFailure:
+def plan_place_motion(
+    kin: Any,
+    q_now: Mapping[str, float],
+    base_pose: Pose2D,
+    palm_pose: np.ndarray,
+    check: Checker,
+    rng: np.random.Generator,
+    *,
+    arm_seed: Mapping[str, float] | None = None,
+    preplace_height: float = 0.06,
+) -> PlaceMotion | MotionFailure:
     """The motion that brings the palm ``preplace_height`` above ``palm_pose`` and then straight down to it.
 
     The IK may move the base 0.1 m and 0.3 rad from ``base_pose``. A failure's ``reason`` is
@@ -143,9 +169,15 @@ def plan_place_motion(kin: Any, q_now: Mapping[str, float], base_pose: Pose2D, p
     pose = base_pose
     b = 0.1
     q0 = {**q_now, **{k: v for k, v in (arm_seed or {}).items() if k in ARM}}
-    ik = solve_ik(kin, pre, q0=q0, use_base=True, base_bounds=((pose.x - b, pose.x + b), (pose.y - b, pose.y + b),
-                                                                 (pose.theta - 0.3, pose.theta + 0.3)),
-                  seed=_seed(rng), restarts=6)
+    ik = solve_ik(
+        kin,
+        pre,
+        q0=q0,
+        use_base=True,
+        base_bounds=((pose.x - b, pose.x + b), (pose.y - b, pose.y + b), (pose.theta - 0.3, pose.theta + 0.3)),
+        seed=_seed(rng),
+        restarts=6,
+    )
     if not ik.success:
         return MotionFailure("place_motion", "no pre-place IK")
     unwrap_heading(ik.q, q_now)
@@ -162,8 +194,13 @@ def plan_place_motion(kin: Any, q_now: Mapping[str, float], base_pose: Pose2D, p
     return PlaceMotion(path=path, descend=down)
 
 
-def plan_carry_fold(kin: Any, q_now: Mapping[str, float], check: Checker, rng: np.random.Generator,
-                    lifts: Sequence[float] = (0.0, 0.1, 0.2)) -> list[Config] | None:
+def plan_carry_fold(
+    kin: Any,
+    q_now: Mapping[str, float],
+    check: Checker,
+    rng: np.random.Generator,
+    lifts: Sequence[float] = (0.0, 0.1, 0.2),
+) -> list[Config] | None:
     """A collision-free path that folds the arm into the carry posture, at the lowest lift that plans; or None."""
     for lift in lifts:
         goal = carry_posture(kin, q_now, lift)

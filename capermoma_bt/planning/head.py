@@ -28,15 +28,29 @@ PAN_LIMITS = hsrb_model.joint_limits(PAN_JOINT)
 TILT_LIMITS = hsrb_model.joint_limits(TILT_JOINT)
 
 #: The head camera's intrinsics at full resolution (hsrb_model constants).
-DEFAULT_INTRINSICS = CameraIntrinsics(hsrb_model.CAMERA_WIDTH, hsrb_model.CAMERA_HEIGHT,
-                                      hsrb_model.CAMERA_FX, hsrb_model.CAMERA_FY,
-                                      hsrb_model.CAMERA_CX, hsrb_model.CAMERA_CY,
-                                      hsrb_model.CAMERA_NEAR, hsrb_model.CAMERA_FAR)
+DEFAULT_INTRINSICS = CameraIntrinsics(
+    hsrb_model.CAMERA_WIDTH,
+    hsrb_model.CAMERA_HEIGHT,
+    hsrb_model.CAMERA_FX,
+    hsrb_model.CAMERA_FY,
+    hsrb_model.CAMERA_CX,
+    hsrb_model.CAMERA_CY,
+    hsrb_model.CAMERA_NEAR,
+    hsrb_model.CAMERA_FAR,
+)
 
 
 def _head_q(kin: HsrKinematics, base: Pose2D, arm_lift: float, pan: float, tilt: float) -> np.ndarray:
-    return kin.q_from_dict({"odom_x_joint": base.x, "odom_y_joint": base.y, "odom_t_joint": base.theta,
-                            "arm_lift_joint": arm_lift, PAN_JOINT: pan, TILT_JOINT: tilt})
+    return kin.q_from_dict(
+        {
+            "odom_x_joint": base.x,
+            "odom_y_joint": base.y,
+            "odom_t_joint": base.theta,
+            "arm_lift_joint": arm_lift,
+            PAN_JOINT: pan,
+            TILT_JOINT: tilt,
+        }
+    )
 
 
 def _wrap_pan(angle: float, reference: float) -> float:
@@ -49,9 +63,11 @@ def _wrap_pan(angle: float, reference: float) -> float:
     inside = [c for c in candidates if lo <= c <= hi]
     if inside:
         return min(inside, key=lambda c: abs(c - reference))
+
     # the angular distance to each limit, both ways round
     def gap(limit: float) -> float:
         return abs(wrap_angle(angle - limit))
+
     return lo if gap(lo) < gap(hi) else hi
 
 
@@ -68,10 +84,16 @@ def camera_pose(kin: HsrKinematics, base_pose2d: Pose2D, arm_lift: float, pan: f
     return kin.fk(_head_q(kin, base_pose2d, arm_lift, pan, tilt), CAMERA_FRAME)
 
 
-def solve_head(target_xyz_map: np.ndarray | tuple[float, float, float], base_pose2d: Pose2D,
-               arm_lift: float, current: tuple[float, float] | None = None, *,
-               kin: HsrKinematics | None = None, max_iters: int = 20, tol: float = 1e-5,
-               ) -> tuple[float, float]:
+def solve_head(
+    target_xyz_map: np.ndarray | tuple[float, float, float],
+    base_pose2d: Pose2D,
+    arm_lift: float,
+    current: tuple[float, float] | None = None,
+    *,
+    kin: HsrKinematics | None = None,
+    max_iters: int = 20,
+    tol: float = 1e-5,
+) -> tuple[float, float]:
     """Pan and tilt that point the head camera's optical axis at a map point.
 
     Args:
@@ -122,9 +144,16 @@ def solve_head(target_xyz_map: np.ndarray | tuple[float, float, float], base_pos
     return float(q[ip]), float(q[it])
 
 
-def pixel_error(target_xyz_map: np.ndarray | tuple[float, float, float], base_pose2d: Pose2D,
-                arm_lift: float, pan: float, tilt: float, *, kin: HsrKinematics | None = None,
-                intrinsics: CameraIntrinsics = DEFAULT_INTRINSICS) -> tuple[float, float]:
+def pixel_error(
+    target_xyz_map: np.ndarray | tuple[float, float, float],
+    base_pose2d: Pose2D,
+    arm_lift: float,
+    pan: float,
+    tilt: float,
+    *,
+    kin: HsrKinematics | None = None,
+    intrinsics: CameraIntrinsics = DEFAULT_INTRINSICS,
+) -> tuple[float, float]:
     """(du, dv) pixels from the principal point to where the target projects (inf if behind)."""
     kin = kin or HsrKinematics()
     pose = camera_pose(kin, base_pose2d, arm_lift, pan, tilt)
@@ -134,8 +163,9 @@ def pixel_error(target_xyz_map: np.ndarray | tuple[float, float, float], base_po
     return float(intrinsics.fx * p_c[0] / p_c[2]), float(intrinsics.fy * p_c[1] / p_c[2])
 
 
-def project(target_xyz_map: np.ndarray, T_map_camera: np.ndarray,
-            intrinsics: CameraIntrinsics = DEFAULT_INTRINSICS) -> tuple[float, float, float]:
+def project(
+    target_xyz_map: np.ndarray, T_map_camera: np.ndarray, intrinsics: CameraIntrinsics = DEFAULT_INTRINSICS
+) -> tuple[float, float, float]:
     """(u, v, depth) of a map point in an image taken from ``T_map_camera`` (optical frame)."""
     p_c = T_map_camera[:3, :3].T @ (np.asarray(target_xyz_map, dtype=float) - T_map_camera[:3, 3])
     z = float(p_c[2])
@@ -144,8 +174,9 @@ def project(target_xyz_map: np.ndarray, T_map_camera: np.ndarray,
     return intrinsics.fx * p_c[0] / z + intrinsics.cx, intrinsics.fy * p_c[1] / z + intrinsics.cy, z
 
 
-def head_tracking_step(current: tuple[float, float], desired: tuple[float, float], dt: float,
-                       vel_limit: float = 1.0) -> tuple[float, float]:
+def head_tracking_step(
+    current: tuple[float, float], desired: tuple[float, float], dt: float, vel_limit: float = 1.0
+) -> tuple[float, float]:
     """The next (pan, tilt) after ``dt`` seconds moving toward ``desired`` at most ``vel_limit``.
 
     Each joint moves independently at up to ``vel_limit`` rad/s (1.0 for both head joints in

@@ -80,12 +80,24 @@ def _variables(use_base: bool) -> tuple[str, ...]:
     return (hsrb_model.BASE_JOINTS if use_base else ()) + hsrb_model.ARM_JOINTS
 
 
-def solve_ik(kin: HsrKinematics, target_pose_map: np.ndarray, frame: str = "hand_palm_link",
-             q0: Mapping[str, float] | None = None, *, use_base: bool = True,
-             base_bounds: Sequence[tuple[float, float]] | None = None, max_iters: int = 200,
-             tol_pos: float = 0.002, tol_rot: float = 0.02, weights: Mapping[str, float] | None = None,
-             posture: Mapping[str, float] | None = None, posture_gain: float = 0.05,
-             restarts: int = 4, seed: int = 0, rot_scale: float = 0.3) -> IKResult:
+def solve_ik(
+    kin: HsrKinematics,
+    target_pose_map: np.ndarray,
+    frame: str = "hand_palm_link",
+    q0: Mapping[str, float] | None = None,
+    *,
+    use_base: bool = True,
+    base_bounds: Sequence[tuple[float, float]] | None = None,
+    max_iters: int = 200,
+    tol_pos: float = 0.002,
+    tol_rot: float = 0.02,
+    weights: Mapping[str, float] | None = None,
+    posture: Mapping[str, float] | None = None,
+    posture_gain: float = 0.05,
+    restarts: int = 4,
+    seed: int = 0,
+    rot_scale: float = 0.3,
+) -> IKResult:
     """Joint positions that put ``frame`` at ``target_pose_map``.
 
     Args:
@@ -138,8 +150,23 @@ def solve_ik(kin: HsrKinematics, target_pose_map: np.ndarray, frame: str = "hand
         q = q_start.copy()
         if attempt > 0:
             q = _restart_seed(kin, q_start, target, frame, rng, scale)
-        q, err, iters = _dls(kin, q, target, frame, cols, lower, upper, w_inv, scale,
-                             posture_idx, posture_val, posture_gain, max_iters, tol_pos, tol_rot)
+        q, err, iters = _dls(
+            kin,
+            q,
+            target,
+            frame,
+            cols,
+            lower,
+            upper,
+            w_inv,
+            scale,
+            posture_idx,
+            posture_val,
+            posture_gain,
+            max_iters,
+            tol_pos,
+            tol_rot,
+        )
         total_iters += iters
         cost = float(np.linalg.norm(err[:3]) + rot_scale * np.linalg.norm(err[3:]))
         if cost < best_cost:
@@ -147,12 +174,18 @@ def solve_ik(kin: HsrKinematics, target_pose_map: np.ndarray, frame: str = "hand
         if np.linalg.norm(err[:3]) <= tol_pos and np.linalg.norm(err[3:]) <= tol_rot:
             break
     pos_err, rot_err = float(np.linalg.norm(best_err[:3])), float(np.linalg.norm(best_err[3:]))
-    return IKResult(pos_err <= tol_pos and rot_err <= tol_rot, kin.dict_from_q(best_q), pos_err, rot_err,
-                    total_iters)
+    return IKResult(pos_err <= tol_pos and rot_err <= tol_rot, kin.dict_from_q(best_q), pos_err, rot_err, total_iters)
 
 
-def _restart_seed(kin: HsrKinematics, q_start: np.ndarray, target: np.ndarray, frame: str,
-                  rng: np.random.Generator, scale: np.ndarray, candidates: int = 24) -> np.ndarray:
+def _restart_seed(
+    kin: HsrKinematics,
+    q_start: np.ndarray,
+    target: np.ndarray,
+    frame: str,
+    rng: np.random.Generator,
+    scale: np.ndarray,
+    candidates: int = 24,
+) -> np.ndarray:
     """A restart: of ``candidates`` random arm configurations, the one nearest the target.
 
     The base stays where the start put it; the search then only has to finish the job.
@@ -173,10 +206,23 @@ def _restart_seed(kin: HsrKinematics, q_start: np.ndarray, target: np.ndarray, f
     return best
 
 
-def _dls(kin: HsrKinematics, q: np.ndarray, target: np.ndarray, frame: str, cols: np.ndarray,
-         lower: np.ndarray, upper: np.ndarray, w_inv: np.ndarray, scale: np.ndarray,
-         posture_idx: np.ndarray, posture_val: np.ndarray, posture_gain: float, max_iters: int,
-         tol_pos: float, tol_rot: float) -> tuple[np.ndarray, np.ndarray, int]:
+def _dls(
+    kin: HsrKinematics,
+    q: np.ndarray,
+    target: np.ndarray,
+    frame: str,
+    cols: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    w_inv: np.ndarray,
+    scale: np.ndarray,
+    posture_idx: np.ndarray,
+    posture_val: np.ndarray,
+    posture_gain: float,
+    max_iters: int,
+    tol_pos: float,
+    tol_rot: float,
+) -> tuple[np.ndarray, np.ndarray, int]:
     """One damped-least-squares descent from ``q``; returns (q, error, iterations)."""
     lam = 1e-2
     max_step = 0.4  # trust radius on the joint step (rad or m)
@@ -202,7 +248,7 @@ def _dls(kin: HsrKinematics, q: np.ndarray, target: np.ndarray, frame: str, cols
         for _ in range(n):
             wa = np.where(active, w_inv, 0.0)
             jw = js * wa[None, :]
-            a = jw @ js.T + (lam ** 2) * np.eye(6)
+            a = jw @ js.T + (lam**2) * np.eye(6)
             residual = scale * err - js @ fixed_dq
             dq = jw.T @ np.linalg.solve(a, residual)
             p_act = np.where(active, pull, 0.0)

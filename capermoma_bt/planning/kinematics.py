@@ -155,8 +155,13 @@ class HsrKinematics:
         pin.updateFramePlacements(self.model, self.data)
         return {f: self.data.oMf[self.frame_id(f)].homogeneous.copy() for f in frames}
 
-    def jacobian(self, q: ConfigLike, frame: str, joints: Sequence[str] | None = None,
-                 reference: pin.ReferenceFrame | None = None) -> np.ndarray:
+    def jacobian(
+        self,
+        q: ConfigLike,
+        frame: str,
+        joints: Sequence[str] | None = None,
+        reference: pin.ReferenceFrame | None = None,
+    ) -> np.ndarray:
         """Frame Jacobian (6 x n: linear rows first, then angular), mimic folded in.
 
         The torso's column is added, times 0.5, to the arm lift's and then zeroed, so the
@@ -176,9 +181,13 @@ class HsrKinematics:
             jac = jac[:, self.indices(joints)]
         return jac
 
-    def frame_pose_and_jacobian(self, q: np.ndarray, frame: str, columns: np.ndarray,
-                                reference: pin.ReferenceFrame | None = None,
-                                ) -> tuple[np.ndarray, np.ndarray]:
+    def frame_pose_and_jacobian(
+        self,
+        q: np.ndarray,
+        frame: str,
+        columns: np.ndarray,
+        reference: pin.ReferenceFrame | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Pose and selected Jacobian columns in one pass; ``q`` must already obey the mimic.
 
         The inner loops of IK and head solving call this; it skips the dict handling.
@@ -197,8 +206,9 @@ class HsrKinematics:
             jac[:, il] += hsrb_model.TORSO_RATIO * jac[:, it]
         return pose, jac[:, columns]
 
-    def manipulability(self, q: ConfigLike, frame: str = "hand_palm_link",
-                       joints: Sequence[str] = hsrb_model.ARM_JOINTS) -> float:
+    def manipulability(
+        self, q: ConfigLike, frame: str = "hand_palm_link", joints: Sequence[str] = hsrb_model.ARM_JOINTS
+    ) -> float:
         """Yoshikawa's measure sqrt(det(J J^T)) over ``joints`` (arm only by default)."""
         jac = self.jacobian(q, frame, joints)
         jjt = jac @ jac.T

@@ -38,9 +38,9 @@ csgraph = lazy_module("scipy.sparse.csgraph")
 class PlanFailure(str, Enum):
     """Why :func:`plan_path` found no path."""
 
-    START_BLOCKED = "start_blocked"   # start in an obstacle and no free cell within the escape radius
-    GOAL_BLOCKED = "goal_blocked"     # goal in a blocked (inflated) cell or off the grid
-    NO_PATH = "no_path"               # start and goal not connected, or OMPL ran out of time
+    START_BLOCKED = "start_blocked"  # start in an obstacle and no free cell within the escape radius
+    GOAL_BLOCKED = "goal_blocked"  # goal in a blocked (inflated) cell or off the grid
+    NO_PATH = "no_path"  # start and goal not connected, or OMPL ran out of time
 
 
 @dataclass(frozen=True)
@@ -50,17 +50,21 @@ class PathPlanResult:
     path: Path2D | None
     failure: PlanFailure | None
     start_used_xy: tuple[float, float] | None = None  # the free cell planning began from
-    raw_waypoints: int = 0                            # waypoints of OMPL's path before smoothing
+    raw_waypoints: int = 0  # waypoints of OMPL's path before smoothing
 
     @property
     def ok(self) -> bool:
         return self.path is not None
 
 
-
 # ------------------------------------------------------------------------------- planning
-def _ompl_plan(grid: GridChecker, start: np.ndarray, goal: np.ndarray, time_limit: float, seed: int,
-               ) -> np.ndarray | None:
+def _ompl_plan(
+    grid: GridChecker,
+    start: np.ndarray,
+    goal: np.ndarray,
+    time_limit: float,
+    seed: int,
+) -> np.ndarray | None:
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
@@ -101,10 +105,18 @@ def _ompl_plan(grid: GridChecker, start: np.ndarray, goal: np.ndarray, time_limi
     return np.array([[st[0], st[1]] for st in path.getStates()], dtype=float)
 
 
-def plan_path_result(blocked: np.ndarray, resolution: float, origin_xy: Sequence[float],
-                     start_xy: Sequence[float], goal_xy: Sequence[float], *, time_limit: float = 0.2,
-                     seed: int = 0, simplify: bool = True, escape_radius: float = 0.6,
-                     ) -> PathPlanResult:
+def plan_path_result(
+    blocked: np.ndarray,
+    resolution: float,
+    origin_xy: Sequence[float],
+    start_xy: Sequence[float],
+    goal_xy: Sequence[float],
+    *,
+    time_limit: float = 0.2,
+    seed: int = 0,
+    simplify: bool = True,
+    escape_radius: float = 0.6,
+) -> PathPlanResult:
     """Plan a base path; like :func:`plan_path` but says why it failed.
 
     Args:
@@ -163,19 +175,29 @@ def plan_path_result(blocked: np.ndarray, resolution: float, origin_xy: Sequence
     return PathPlanResult(path, None, (float(plan_start[0]), float(plan_start[1])), len(raw))
 
 
-def plan_path(blocked: np.ndarray, resolution: float, origin_xy: Sequence[float],
-              start_xy: Sequence[float], goal_xy: Sequence[float], *, time_limit: float = 0.2,
-              seed: int = 0, simplify: bool = True) -> Path2D | None:
+def plan_path(
+    blocked: np.ndarray,
+    resolution: float,
+    origin_xy: Sequence[float],
+    start_xy: Sequence[float],
+    goal_xy: Sequence[float],
+    *,
+    time_limit: float = 0.2,
+    seed: int = 0,
+    simplify: bool = True,
+) -> Path2D | None:
     """A collision-free, smoothed base path from start to goal on the grid, or None.
 
     See :func:`plan_path_result` for the arguments and the reason of a failure.
     """
-    return plan_path_result(blocked, resolution, origin_xy, start_xy, goal_xy, time_limit=time_limit,
-                            seed=seed, simplify=simplify).path
+    return plan_path_result(
+        blocked, resolution, origin_xy, start_xy, goal_xy, time_limit=time_limit, seed=seed, simplify=simplify
+    ).path
 
 
-def grid_distance(blocked: np.ndarray, resolution: float, origin_xy: Sequence[float],
-                  start_xy: Sequence[float]) -> np.ndarray:
+def grid_distance(
+    blocked: np.ndarray, resolution: float, origin_xy: Sequence[float], start_xy: Sequence[float]
+) -> np.ndarray:
     """Travel distance (metres) from ``start_xy`` to every cell, 8-connected Dijkstra.
 
     Blocked and unreachable cells get ``inf``. Diagonal steps cost sqrt(2) cells, so the value
@@ -202,8 +224,9 @@ def grid_distance(blocked: np.ndarray, resolution: float, origin_xy: Sequence[fl
         rows.append(a)
         cols.append(b)
         costs.append(np.full(len(a), cost))
-    graph = sparse.csr_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))),
-                              shape=(h * w, h * w))
+    graph = sparse.csr_matrix(
+        (np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(h * w, h * w)
+    )
     dist = csgraph.dijkstra(graph, directed=False, indices=int(idx[sy, sx]))
     out[:] = dist.reshape(h, w)
     out[grid.blocked] = np.inf

@@ -37,13 +37,13 @@ class NavStatus(str, Enum):
 class NavigatorConfig:
     """Parameters of :class:`Navigator`."""
 
-    plan_time_limit: float = 0.25       # OMPL budget per plan, compute seconds
-    max_replans: int = 12               # plans after the first before giving up
-    stuck_window_s: float = 6.0         # sim seconds without 5 cm of progress -> replan
+    plan_time_limit: float = 0.25  # OMPL budget per plan, compute seconds
+    max_replans: int = 12  # plans after the first before giving up
+    stuck_window_s: float = 6.0  # sim seconds without 5 cm of progress -> replan
     stuck_distance: float = 0.05
-    max_stuck: int = 3                  # stuck replans before failing with "stuck"
-    check_horizon: float = 1.5          # metres of path ahead checked against the new grid
-    ignore_within: float = 0.15         # fresh inflation right around the robot does not force a replan
+    max_stuck: int = 3  # stuck replans before failing with "stuck"
+    check_horizon: float = 1.5  # metres of path ahead checked against the new grid
+    ignore_within: float = 0.15  # fresh inflation right around the robot does not force a replan
     follower: FollowerConfig = FollowerConfig()
 
 
@@ -66,9 +66,17 @@ class Navigator:
         position_tolerance: arrival tolerance, metres.
     """
 
-    def __init__(self, goal: Pose2D | Sequence[float], *, face_point: Sequence[float] | None = None,
-                 final_heading: float | None = None, seed: int = 0, position_tolerance: float = 0.05,
-                 heading_tolerance: float = 0.08, config: NavigatorConfig = NavigatorConfig()) -> None:
+    def __init__(
+        self,
+        goal: Pose2D | Sequence[float],
+        *,
+        face_point: Sequence[float] | None = None,
+        final_heading: float | None = None,
+        seed: int = 0,
+        position_tolerance: float = 0.05,
+        heading_tolerance: float = 0.08,
+        config: NavigatorConfig = NavigatorConfig(),
+    ) -> None:
         if isinstance(goal, Pose2D):
             self.goal_xy = np.array([goal.x, goal.y])
             if final_heading is None and face_point is None:
@@ -79,8 +87,14 @@ class Navigator:
         self.final_heading = final_heading
         self.seed = int(seed)
         fcfg = config.follower
-        self.config = NavigatorConfig(**{**config.__dict__, "follower": FollowerConfig(
-            **{**fcfg.__dict__, "pos_tol": position_tolerance, "heading_tol": heading_tolerance})})
+        self.config = NavigatorConfig(
+            **{
+                **config.__dict__,
+                "follower": FollowerConfig(
+                    **{**fcfg.__dict__, "pos_tol": position_tolerance, "heading_tol": heading_tolerance}
+                ),
+            }
+        )
         self.path: Path2D | None = None
         self.follower: PathFollower | None = None
         self.plans = 0
@@ -91,14 +105,22 @@ class Navigator:
         self.on_hard_grid = False
 
     # ------------------------------------------------------------------------------ planning
-    def _plan(self, pose: Pose2D, blocked: np.ndarray, resolution: float, origin_xy,
-              blocked_hard: np.ndarray | None = None) -> str | None:
+    def _plan(
+        self, pose: Pose2D, blocked: np.ndarray, resolution: float, origin_xy, blocked_hard: np.ndarray | None = None
+    ) -> str | None:
         self.plans += 1
         grids = [(blocked, False)] + ([(blocked_hard, True)] if blocked_hard is not None else [])
         reason = PlanFailure.NO_PATH.value
         for grid, hard in grids:
-            result = plan_path_result(grid, resolution, origin_xy, (pose.x, pose.y), self.goal_xy,
-                                      time_limit=self.config.plan_time_limit, seed=self.seed + self.plans)
+            result = plan_path_result(
+                grid,
+                resolution,
+                origin_xy,
+                (pose.x, pose.y),
+                self.goal_xy,
+                time_limit=self.config.plan_time_limit,
+                seed=self.seed + self.plans,
+            )
             if result.ok:
                 break
             reason = result.failure.value if result.failure else PlanFailure.NO_PATH.value
@@ -107,8 +129,9 @@ class Navigator:
             return reason
         self.on_hard_grid = hard
         self.path = result.path
-        self.follower = PathFollower(result.path, final_heading=self.final_heading, face_point=self.face_point,
-                                     config=self.config.follower)
+        self.follower = PathFollower(
+            result.path, final_heading=self.final_heading, face_point=self.face_point, config=self.config.follower
+        )
         return None
 
     @property
@@ -119,9 +142,19 @@ class Navigator:
         return max(self.path.length() - self.follower.progress, 0.0)
 
     # ------------------------------------------------------------------------------ stepping
-    def step(self, now: float, pose: Pose2D, blocked: np.ndarray, resolution: float,
-             origin_xy: Sequence[float], dt: float, *, base_contact: bool = False,
-             velocity: Sequence[float] | None = None, blocked_hard: np.ndarray | None = None) -> NavStep:
+    def step(
+        self,
+        now: float,
+        pose: Pose2D,
+        blocked: np.ndarray,
+        resolution: float,
+        origin_xy: Sequence[float],
+        dt: float,
+        *,
+        base_contact: bool = False,
+        velocity: Sequence[float] | None = None,
+        blocked_hard: np.ndarray | None = None,
+    ) -> NavStep:
         """One control period: the command to send and where things stand.
 
         ``blocked`` is the planning grid (obstacles inflated by robot radius + inflation);
@@ -138,9 +171,13 @@ class Navigator:
             replan_reason = "first plan"
         elif base_contact:
             replan_reason = "contact"
-        elif self.follower.blocked_ahead(blocked_hard if self.on_hard_grid and blocked_hard is not None
-                                         else blocked, resolution, origin_xy, horizon=self.config.check_horizon,
-                                         ignore_within=self.config.ignore_within):
+        elif self.follower.blocked_ahead(
+            blocked_hard if self.on_hard_grid and blocked_hard is not None else blocked,
+            resolution,
+            origin_xy,
+            horizon=self.config.check_horizon,
+            ignore_within=self.config.ignore_within,
+        ):
             replan_reason = "blocked ahead"
         else:
             if self._progress_ref is None:

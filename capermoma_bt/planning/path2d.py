@@ -101,7 +101,6 @@ class Path2D:
         return np.array([self.point_at(v) for v in np.linspace(0.0, total, n + 1)])
 
 
-
 # ------------------------------------------------------------------------------- grid helpers
 class GridChecker:
     """The blocked array with its geometry; point and segment checks, vectorised."""

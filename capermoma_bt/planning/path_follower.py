@@ -18,17 +18,17 @@ from capermoma_bt.robot.interface import Pose2D
 class FollowerConfig:
     """Parameters of :class:`PathFollower`; limits default to the HSR's (hsrb_model)."""
 
-    lookahead: float = 0.12            # pure-pursuit carrot distance, m (short: omnidirectional base tracks tightly)
-    max_vel_xy: float = hsrb_model.BASE_MAX_VEL_XY       # norm of (vx, vy), m/s
+    lookahead: float = 0.12  # pure-pursuit carrot distance, m (short: omnidirectional base tracks tightly)
+    max_vel_xy: float = hsrb_model.BASE_MAX_VEL_XY  # norm of (vx, vy), m/s
     max_vel_theta: float = hsrb_model.BASE_MAX_VEL_THETA  # rad/s
-    max_acc_xy: float = hsrb_model.BASE_MAX_ACC_XY        # m/s^2
+    max_acc_xy: float = hsrb_model.BASE_MAX_ACC_XY  # m/s^2
     max_acc_theta: float = hsrb_model.BASE_MAX_ACC_THETA  # rad/s^2
-    decel_xy: float = 0.6              # planned braking toward the goal, m/s^2 (gentler than the limit)
-    decel_theta: float = 3.0           # planned braking of the turn, rad/s^2
-    k_position: float = 1.5            # 1/s, final approach gain
-    k_heading: float = 2.5             # 1/s, heading gain
-    pos_tol: float = 0.03              # m
-    heading_tol: float = 0.05          # rad
+    decel_xy: float = 0.6  # planned braking toward the goal, m/s^2 (gentler than the limit)
+    decel_theta: float = 3.0  # planned braking of the turn, rad/s^2
+    k_position: float = 1.5  # 1/s, final approach gain
+    k_heading: float = 2.5  # 1/s, heading gain
+    pos_tol: float = 0.03  # m
+    heading_tol: float = 0.05  # rad
     final_heading_radius: float = 0.5  # m before the goal where the final heading takes over
 
 
@@ -49,8 +49,14 @@ class PathFollower:
         config: gains, tolerances and limits.
     """
 
-    def __init__(self, path: Path2D, *, final_heading: float | None = None,
-                 face_point: Sequence[float] | None = None, config: FollowerConfig = FollowerConfig()) -> None:
+    def __init__(
+        self,
+        path: Path2D,
+        *,
+        final_heading: float | None = None,
+        face_point: Sequence[float] | None = None,
+        config: FollowerConfig = FollowerConfig(),
+    ) -> None:
         self.path = path
         self.final_heading = final_heading
         self.face_point = None if face_point is None else np.asarray(face_point, dtype=float).reshape(2)
@@ -68,8 +74,9 @@ class PathFollower:
                 return math.atan2(d[1], d[0])
             return pose.theta
         remaining = float(np.linalg.norm(self.path.goal - xy))
-        if self.final_heading is not None and (remaining < self.config.final_heading_radius
-                                               or self._length < self.config.final_heading_radius):
+        if self.final_heading is not None and (
+            remaining < self.config.final_heading_radius or self._length < self.config.final_heading_radius
+        ):
             return float(self.final_heading)
         tangent = self.path.tangent_at(self.progress)
         return math.atan2(tangent[1], tangent[0])
@@ -94,8 +101,9 @@ class PathFollower:
         cfg = self.config
         xy = np.array([pose.x, pose.y])
         window_back, window_ahead = 0.25, cfg.lookahead + 0.5
-        self.progress = max(self.progress, self.path.project(xy, self.progress - window_back,
-                                                             self.progress + window_ahead))
+        self.progress = max(
+            self.progress, self.path.project(xy, self.progress - window_back, self.progress + window_ahead)
+        )
         goal = self.path.goal
         to_goal = goal - xy
         dist_goal = float(np.linalg.norm(to_goal))
@@ -116,8 +124,9 @@ class PathFollower:
         v_map = (to_carrot / n) * speed if n > 1e-9 else np.zeros(2)
         # heading
         err = wrap_angle(self.desired_heading(pose) - pose.theta)
-        wz = math.copysign(min(cfg.max_vel_theta, cfg.k_heading * abs(err),
-                               math.sqrt(2.0 * cfg.decel_theta * abs(err))), err)
+        wz = math.copysign(
+            min(cfg.max_vel_theta, cfg.k_heading * abs(err), math.sqrt(2.0 * cfg.decel_theta * abs(err))), err
+        )
         # the command is in the base frame; rotate by the heading at mid-step so that the
         # map-frame motion matches while turning
         mid = pose.theta + 0.5 * wz * dt
@@ -151,8 +160,15 @@ class PathFollower:
         heading = self._goal_heading(pose)
         return heading is None or abs(wrap_angle(heading - pose.theta)) <= self.config.heading_tol
 
-    def blocked_ahead(self, blocked: np.ndarray, resolution: float, origin_xy: Sequence[float], *,
-                      horizon: float = 1.5, ignore_within: float = 0.0) -> bool:
+    def blocked_ahead(
+        self,
+        blocked: np.ndarray,
+        resolution: float,
+        origin_xy: Sequence[float],
+        *,
+        horizon: float = 1.5,
+        ignore_within: float = 0.0,
+    ) -> bool:
         """Whether the next ``horizon`` metres of the path cross a blocked cell of a (new) grid.
 
         The escape leg at the path's start is skipped, and so are points within
@@ -164,6 +180,7 @@ class PathFollower:
         s1 = min(self.progress + horizon, self._length)
         if s1 <= s0:
             return False
-        samples = np.array([self.path.point_at(s) for s in np.arange(s0, s1, 0.5 * resolution)] +
-                           [self.path.point_at(s1)])
+        samples = np.array(
+            [self.path.point_at(s) for s in np.arange(s0, s1, 0.5 * resolution)] + [self.path.point_at(s1)]
+        )
         return bool(np.any(grid.blocked_at(samples)))

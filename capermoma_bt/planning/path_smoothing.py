@@ -25,8 +25,12 @@ def shortcut(points: np.ndarray, grid: GridChecker) -> np.ndarray:
     return np.array(out)
 
 
-def random_shortcuts(points: np.ndarray, grid: GridChecker, rng: np.random.Generator, attempts: int = 80,
-                     ) -> np.ndarray:
+def random_shortcuts(
+    points: np.ndarray,
+    grid: GridChecker,
+    rng: np.random.Generator,
+    attempts: int = 80,
+) -> np.ndarray:
     """Shortcuts between random points anywhere on the path (not only its vertices).
 
     Two arc-length positions are drawn; if the straight segment between them is free, it
@@ -47,7 +51,7 @@ def random_shortcuts(points: np.ndarray, grid: GridChecker, rng: np.random.Gener
         p1 = pts[i1] + (s1 - cum[i1]) / max(cum[i1 + 1] - cum[i1], 1e-12) * (pts[i1 + 1] - pts[i1])
         p2 = pts[i2] + (s2 - cum[i2]) / max(cum[i2 + 1] - cum[i2], 1e-12) * (pts[i2 + 1] - pts[i2])
         if grid.segment_free(p1, p2):
-            pts = np.vstack([pts[: i1 + 1], p1, p2, pts[i2 + 1:]])
+            pts = np.vstack([pts[: i1 + 1], p1, p2, pts[i2 + 1 :]])
     return pts
 
 

@@ -9,8 +9,13 @@ from typing import Any
 from capermoma_bt.robot import hsrb_model
 
 #: The arm's folded pose for driving: arm up, hand forward and down (the HSR's "go" pose).
-STOW_POSE: dict[str, float] = {"arm_lift_joint": 0.0, "arm_flex_joint": 0.0, "arm_roll_joint": -math.pi / 2,
-                               "wrist_flex_joint": -math.pi / 2, "wrist_roll_joint": 0.0}
+STOW_POSE: dict[str, float] = {
+    "arm_lift_joint": 0.0,
+    "arm_flex_joint": 0.0,
+    "arm_roll_joint": -math.pi / 2,
+    "wrist_flex_joint": -math.pi / 2,
+    "wrist_roll_joint": 0.0,
+}
 
 
 def carry_posture(kin: Any, q: Mapping[str, float], lift: float = 0.0) -> dict[str, float]:
@@ -29,8 +34,11 @@ def carry_posture(kin: Any, q: Mapping[str, float], lift: float = 0.0) -> dict[s
     """
     lo, hi = hsrb_model.joint_limits("wrist_roll_joint")
     best: tuple[float, float, dict[str, float]] | None = None
-    for roll in (STOW_POSE["wrist_roll_joint"] - math.pi / 2, STOW_POSE["wrist_roll_joint"] + math.pi / 2,
-                 STOW_POSE["wrist_roll_joint"]):
+    for roll in (
+        STOW_POSE["wrist_roll_joint"] - math.pi / 2,
+        STOW_POSE["wrist_roll_joint"] + math.pi / 2,
+        STOW_POSE["wrist_roll_joint"],
+    ):
         if not lo <= roll <= hi:
             continue
         goal = {**q, **STOW_POSE, "arm_lift_joint": lift, "wrist_roll_joint": roll}

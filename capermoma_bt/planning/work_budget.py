@@ -93,9 +93,11 @@ class WorkBudget:
         if self.tripped:
             from capermoma_bt.errors import WallClockGuard
 
-            raise WallClockGuard(f"{self.what} ran past {self.wall_cap_s:g} s of wall time (its budget: "
-                                 f"{self.time_limit:g} s) after {self.counter[0]} of {self.max_checks} validity "
-                                 "checks (the machine is starved or the planner hangs)")
+            raise WallClockGuard(
+                f"{self.what} ran past {self.wall_cap_s:g} s of wall time (its budget: "
+                f"{self.time_limit:g} s) after {self.counter[0]} of {self.max_checks} validity "
+                "checks (the machine is starved or the planner hangs)"
+            )
 
 
 def work_budget(time_limit: float, checks_per_second: float, what: str = "planning") -> WorkBudget:

@@ -13,7 +13,7 @@ wins, so the spot the arm reaches best from a free base pose is chosen.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -27,8 +27,15 @@ MAX_SPOTS = 25
 OBSTACLE_HEIGHT = 0.015
 
 
-def region_spots(center: Sequence[float], size: Sequence[float], yaw: float, *, margin: float = 0.0,
-                 step: float = SPOT_STEP, max_spots: int = MAX_SPOTS) -> np.ndarray:
+def region_spots(
+    center: Sequence[float],
+    size: Sequence[float],
+    yaw: float,
+    *,
+    margin: float = 0.0,
+    step: float = SPOT_STEP,
+    max_spots: int = MAX_SPOTS,
+) -> np.ndarray:
     """Candidate object centres ``(N, 2)`` in the region, the centre first, then by distance from it.
 
     Args:
@@ -54,8 +61,15 @@ def region_spots(center: Sequence[float], size: Sequence[float], yaw: float, *, 
     return local @ rot.T + np.asarray(center, float)[:2]
 
 
-def free_spots(spots: np.ndarray, points: np.ndarray | None, surface_height: float, radius: float, *,
-               obstacle_height: float = OBSTACLE_HEIGHT, max_height: float = 0.5) -> np.ndarray:
+def free_spots(
+    spots: np.ndarray,
+    points: np.ndarray | None,
+    surface_height: float,
+    radius: float,
+    *,
+    obstacle_height: float = OBSTACLE_HEIGHT,
+    max_height: float = 0.5,
+) -> np.ndarray:
     """Which spots ``(N,)`` have nothing seen standing within ``radius`` of them.
 
     Args:
@@ -79,8 +93,16 @@ def free_spots(spots: np.ndarray, points: np.ndarray | None, surface_height: flo
     return ~(d2 <= radius * radius).any(axis=1)
 
 
-def stop_near(center: Sequence[float], robot_xy: Sequence[float], passable: np.ndarray, resolution: float,
-              origin_xy: Sequence[float], *, distance: float, directions: int = 16) -> np.ndarray | None:
+def stop_near(
+    center: Sequence[float],
+    robot_xy: Sequence[float],
+    passable: np.ndarray,
+    resolution: float,
+    origin_xy: Sequence[float],
+    *,
+    distance: float,
+    directions: int = 16,
+) -> np.ndarray | None:
     """Where to stop ``distance`` from a place region before planning the base: ``(x, y, heading)`` or None.
 
     The first stop used to lie on the straight line from the region to the robot, which ends in a
@@ -107,8 +129,7 @@ def stop_near(center: Sequence[float], robot_xy: Sequence[float], passable: np.n
     return np.array([pts[best, 0], pts[best, 1], heading])
 
 
-def nearest_in_region(point: Sequence[float], center: Sequence[float], size: Sequence[float], yaw: float
-                      ) -> np.ndarray:
+def nearest_in_region(point: Sequence[float], center: Sequence[float], size: Sequence[float], yaw: float) -> np.ndarray:
     """The point of the region (a rectangle) nearest ``point``: where to head for from afar."""
     c, s = math.cos(yaw), math.sin(yaw)
     d = np.asarray(point, float)[:2] - np.asarray(center, float)[:2]

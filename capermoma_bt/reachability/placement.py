@@ -16,8 +16,8 @@ Everything is vectorised over all proposals of all grasps at once.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -27,7 +27,7 @@ from capermoma_bt.robot.hsrb_model import BASE_RADIUS
 from capermoma_bt.robot.interface import Pose2D
 
 REASON_NO_GRASPS = "no_grasps"
-REASON_UNREACHABLE = "no_reachable_base_pose"       # no map cell matches any grasp's height/roll/pitch
+REASON_UNREACHABLE = "no_reachable_base_pose"  # no map cell matches any grasp's height/roll/pitch
 REASON_DISTANCE = "all_base_poses_outside_distance_band"
 REASON_COLLISION = "all_base_poses_in_collision"
 
@@ -85,12 +85,19 @@ class PlacementResult:
 
 
 def _square_offsets(radius_cells: int) -> np.ndarray:
-    di, dj = np.mgrid[-radius_cells:radius_cells + 1, -radius_cells:radius_cells + 1]
+    di, dj = np.mgrid[-radius_cells : radius_cells + 1, -radius_cells : radius_cells + 1]
     return np.column_stack([di.ravel(), dj.ravel()])
 
 
-def footprint_free(xy: np.ndarray, blocked: np.ndarray, resolution: float, origin_xy: Sequence[float], *,
-                   footprint_radius: float | None, outside_is_blocked: bool = True) -> np.ndarray:
+def footprint_free(
+    xy: np.ndarray,
+    blocked: np.ndarray,
+    resolution: float,
+    origin_xy: Sequence[float],
+    *,
+    footprint_radius: float | None,
+    outside_is_blocked: bool = True,
+) -> np.ndarray:
     """Whether a round footprint at each ``xy`` ``(N, 2)`` is free on a grid.
 
     ``blocked[row, col]`` is indexed ``row = floor((y - oy) / res)``, ``col = floor((x - ox) / res)``.
@@ -114,7 +121,7 @@ def footprint_free(xy: np.ndarray, blocked: np.ndarray, resolution: float, origi
         y0 = origin_xy[1] + rr * resolution
         dx = np.maximum(np.maximum(x0 - xy[:, :1], 0.0), xy[:, :1] - (x0 + resolution))
         dy = np.maximum(np.maximum(y0 - xy[:, 1:], 0.0), xy[:, 1:] - (y0 + resolution))
-        touches = dx * dx + dy * dy <= footprint_radius ** 2
+        touches = dx * dx + dy * dy <= footprint_radius**2
     inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
     hit = np.zeros(rr.shape, dtype=bool)
     sel = inside & touches
@@ -124,12 +131,25 @@ def footprint_free(xy: np.ndarray, blocked: np.ndarray, resolution: float, origi
     return ~hit.any(axis=1)
 
 
-def place_base(grasps: Sequence[GraspCandidate], inverse_map: ReachabilityMap, blocked: np.ndarray,
-               resolution: float, origin_xy: Sequence[float], robot_xy: Sequence[float], *,
-               target_xyz: Sequence[float], min_dist: float = 0.25, max_dist: float = 1.0,
-               footprint_radius: float | None = BASE_RADIUS + 0.03, weights: PlacementWeights = PlacementWeights(),
-               distance_field: np.ndarray | None = None, consider_flipped: bool = True, floor_z: float = 0.0,
-               outside_is_blocked: bool = True, max_ranked: int = 20) -> PlacementResult:
+def place_base(
+    grasps: Sequence[GraspCandidate],
+    inverse_map: ReachabilityMap,
+    blocked: np.ndarray,
+    resolution: float,
+    origin_xy: Sequence[float],
+    robot_xy: Sequence[float],
+    *,
+    target_xyz: Sequence[float],
+    min_dist: float = 0.25,
+    max_dist: float = 1.0,
+    footprint_radius: float | None = BASE_RADIUS + 0.03,
+    weights: PlacementWeights = PlacementWeights(),
+    distance_field: np.ndarray | None = None,
+    consider_flipped: bool = True,
+    floor_z: float = 0.0,
+    outside_is_blocked: bool = True,
+    max_ranked: int = 20,
+) -> PlacementResult:
     """The best (base pose, grasp) pair for a set of grasps.
 
     Args:
@@ -178,8 +198,14 @@ def place_base(grasps: Sequence[GraspCandidate], inverse_map: ReachabilityMap, b
     if not band.any():
         return PlacementResult(None, [], REASON_DISTANCE, stats)
     base, cell, var = base[band], cell[band], var[band]
-    free = footprint_free(base[:, :2], np.asarray(blocked, dtype=bool), resolution, origin_xy,
-                          footprint_radius=footprint_radius, outside_is_blocked=outside_is_blocked)
+    free = footprint_free(
+        base[:, :2],
+        np.asarray(blocked, dtype=bool),
+        resolution,
+        origin_xy,
+        footprint_radius=footprint_radius,
+        outside_is_blocked=outside_is_blocked,
+    )
     if distance_field is not None:
         h, w = distance_field.shape
         col = np.clip(np.floor((base[:, 0] - origin_xy[0]) / resolution).astype(int), 0, w - 1)
@@ -194,8 +220,9 @@ def place_base(grasps: Sequence[GraspCandidate], inverse_map: ReachabilityMap, b
     base, cell, var, path = base[free], cell[free], var[free], path[free]
     max_manip = float(inverse_map.manip_max.max()) or 1.0
     max_count = float(inverse_map.counts.max())
-    reach = (0.5 * inverse_map.manip_max[cell] / max_manip
-             + 0.5 * np.log1p(inverse_map.counts[cell]) / np.log1p(max_count))
+    reach = 0.5 * inverse_map.manip_max[cell] / max_manip + 0.5 * np.log1p(inverse_map.counts[cell]) / np.log1p(
+        max_count
+    )
     grasp_score = np.array([variants[v][1].score for v in range(len(variants))])[var]
     score = weights.reach * reach + weights.grasp * grasp_score - weights.path * path
     order = np.argsort(-score, kind="stable")
@@ -211,8 +238,17 @@ def place_base(grasps: Sequence[GraspCandidate], inverse_map: ReachabilityMap, b
         q = inverse_map.best_q[cell[k]].astype(float)
         seed = dict(zip(SAMPLED_JOINTS, q.tolist()))
         seed["torso_lift_joint"] = 0.5 * seed["arm_lift_joint"]
-        ranked.append(PlacementChoice(Pose2D(float(base[k, 0]), float(base[k, 1]), float(base[k, 2])), g,
-                                      float(score[k]), gi, float(reach[k]), float(path[k]), seed))
+        ranked.append(
+            PlacementChoice(
+                Pose2D(float(base[k, 0]), float(base[k, 1]), float(base[k, 2])),
+                g,
+                float(score[k]),
+                gi,
+                float(reach[k]),
+                float(path[k]),
+                seed,
+            )
+        )
         if len(ranked) >= max_ranked:
             break
     return PlacementResult(ranked[0], ranked, None, stats)

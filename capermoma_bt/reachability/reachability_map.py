@@ -20,9 +20,9 @@ order (CSR), so a query is one slice; each cell gives the base's pose relative t
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -117,10 +117,9 @@ class ReachabilityMap:
             return np.zeros(0, dtype=np.int64)
         ang = g.angle_index(np.array([roll, pitch, 0.0]))
         k = int(self.inverse_key(iz, ang[0], ang[1]))
-        return self.inverse_order[self.inverse_offsets[k]:self.inverse_offsets[k + 1]]
+        return self.inverse_order[self.inverse_offsets[k] : self.inverse_offsets[k + 1]]
 
-    def base_poses_for_target(self, palm_pose_world: np.ndarray, floor_z: float = 0.0
-                              ) -> tuple[np.ndarray, np.ndarray]:
+    def base_poses_for_target(self, palm_pose_world: np.ndarray, floor_z: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Base poses (x, y, yaw) ``(K, 3)`` on the floor from which the arm reaches a palm pose.
 
         For every cell consistent with the target's height, roll and pitch, the base is placed
@@ -150,17 +149,27 @@ class ReachabilityMap:
         path.parent.mkdir(parents=True, exist_ok=True)
         g = self.grid
         np.savez_compressed(
-            path, version=np.int64(FORMAT_VERSION), origin=np.asarray(g.origin), shape_xyz=np.asarray(g.shape_xyz),
-            resolution=np.float64(g.resolution), angle_bins=np.asarray([g.roll_bins, g.pitch_bins, g.yaw_bins]),
-            keys=self.keys, counts=self.counts, manip_mean=self.manip_mean, manip_max=self.manip_max,
-            best_pose=self.best_pose, best_q=self.best_q, inverse_order=self.inverse_order.astype(np.int32),
+            path,
+            version=np.int64(FORMAT_VERSION),
+            origin=np.asarray(g.origin),
+            shape_xyz=np.asarray(g.shape_xyz),
+            resolution=np.float64(g.resolution),
+            angle_bins=np.asarray([g.roll_bins, g.pitch_bins, g.yaw_bins]),
+            keys=self.keys,
+            counts=self.counts,
+            manip_mean=self.manip_mean,
+            manip_max=self.manip_max,
+            best_pose=self.best_pose,
+            best_q=self.best_q,
+            inverse_order=self.inverse_order.astype(np.int32),
             inverse_offsets=self.inverse_offsets.astype(np.int64),
             meta_keys=np.asarray(list(self.meta.keys()), dtype=str),
-            meta_values=np.asarray([str(v) for v in self.meta.values()], dtype=str))
+            meta_values=np.asarray([str(v) for v in self.meta.values()], dtype=str),
+        )
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> "ReachabilityMap":
+    def load(cls, path: str | Path) -> ReachabilityMap:
         """Read a map written by :meth:`save`.
 
         Raises:
@@ -170,21 +179,39 @@ class ReachabilityMap:
             if "version" not in data or int(data["version"]) != FORMAT_VERSION:
                 raise ValueError(f"{path}: not a capermoma reachability map (format {FORMAT_VERSION})")
             bins = data["angle_bins"]
-            grid = MapGrid(tuple(float(v) for v in data["origin"]), tuple(int(v) for v in data["shape_xyz"]),
-                           float(data["resolution"]), int(bins[0]), int(bins[1]), int(bins[2]))
+            grid = MapGrid(
+                tuple(float(v) for v in data["origin"]),
+                tuple(int(v) for v in data["shape_xyz"]),
+                float(data["resolution"]),
+                int(bins[0]),
+                int(bins[1]),
+                int(bins[2]),
+            )
             meta = dict(zip(data["meta_keys"].tolist(), data["meta_values"].tolist()))
-            return cls(grid, data["keys"], data["counts"], data["manip_mean"], data["manip_max"], data["best_pose"],
-                       data["best_q"], data["inverse_order"].astype(np.int64), data["inverse_offsets"], meta)
+            return cls(
+                grid,
+                data["keys"],
+                data["counts"],
+                data["manip_mean"],
+                data["manip_max"],
+                data["best_pose"],
+                data["best_q"],
+                data["inverse_order"].astype(np.int64),
+                data["inverse_offsets"],
+                meta,
+            )
 
 
 def _arm_model():
     import pinocchio as pin
+
     model = pin.buildModelFromUrdf(str(kinematic_urdf_path()))
     return pin, model
 
 
-def sample_arm(num_samples: int, rng: np.random.Generator, *, chunk: int = 50_000,
-               progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def sample_arm(
+    num_samples: int, rng: np.random.Generator, *, chunk: int = 50_000, progress: Callable[[int], None] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Random arm configurations and their palm poses and manipulability, with pinocchio.
 
     Returns:
@@ -221,8 +248,13 @@ def sample_arm(num_samples: int, rng: np.random.Generator, *, chunk: int = 50_00
     return q_arm, poses, manip
 
 
-def build_reachability_map(num_samples: int = 1_500_000, *, rng: np.random.Generator | None = None,
-                           resolution: float = 0.05, show_progress: bool = False) -> ReachabilityMap:
+def build_reachability_map(
+    num_samples: int = 1_500_000,
+    *,
+    rng: np.random.Generator | None = None,
+    resolution: float = 0.05,
+    show_progress: bool = False,
+) -> ReachabilityMap:
     """Sample the arm and fill the map (see the module's docstring).
 
     Args:
@@ -236,6 +268,7 @@ def build_reachability_map(num_samples: int = 1_500_000, *, rng: np.random.Gener
     bar = None
     if show_progress:
         from tqdm import tqdm
+
         bar = tqdm(total=num_samples, unit="sample", desc="reachability", unit_scale=True)
     try:
         q, poses, manip = sample_arm(num_samples, rng, progress=bar.update if bar else None)
@@ -261,9 +294,19 @@ def build_reachability_map(num_samples: int = 1_500_000, *, rng: np.random.Gener
     manip_sum = np.add.reduceat(m_sorted, starts)
     best = order[ends - 1]
     cell_map = ReachabilityMap(
-        grid=grid, keys=sk[starts].astype(np.int64), counts=counts,
-        manip_mean=(manip_sum / counts).astype(np.float32), manip_max=m_sorted[ends - 1].astype(np.float32),
-        best_pose=np.column_stack([xyz[best], rpy[best]]).astype(np.float32), best_q=q[best].astype(np.float32),
-        meta={"samples": num_samples, "resolution": resolution, "seconds": round(time.perf_counter() - t0, 2),
-              "joints": ",".join(SAMPLED_JOINTS), "frame": PALM_FRAME})
+        grid=grid,
+        keys=sk[starts].astype(np.int64),
+        counts=counts,
+        manip_mean=(manip_sum / counts).astype(np.float32),
+        manip_max=m_sorted[ends - 1].astype(np.float32),
+        best_pose=np.column_stack([xyz[best], rpy[best]]).astype(np.float32),
+        best_q=q[best].astype(np.float32),
+        meta={
+            "samples": num_samples,
+            "resolution": resolution,
+            "seconds": round(time.perf_counter() - t0, 2),
+            "joints": ",".join(SAMPLED_JOINTS),
+            "frame": PALM_FRAME,
+        },
+    )
     return cell_map

@@ -47,8 +47,9 @@ def cached_map_path() -> Path:
     return cache_dir() / f"hsrb_reachability_{model_hash()}.npz"
 
 
-def build_and_save(path: Path, num_samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
-                   show_progress: bool = False) -> ReachabilityMap:
+def build_and_save(
+    path: Path, num_samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED, show_progress: bool = False
+) -> ReachabilityMap:
     """Build a map, stamp it with the model hash and seed, save it to ``path``."""
     rmap = build_reachability_map(num_samples, rng=np.random.default_rng(seed), show_progress=show_progress)
     rmap.meta["model_hash"] = model_hash()

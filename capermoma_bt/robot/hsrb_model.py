@@ -62,35 +62,144 @@ class JointSpec:
 #: The kinematic chain. Order matters: parents come before children.
 JOINTS: tuple[JointSpec, ...] = (
     # virtual base joints (omnidirectional base)
-    JointSpec("odom_x_joint", "prismatic", "odom", "odom_x_link", axis=(1, 0, 0),
-              lower=-100.0, upper=100.0, velocity=BASE_MAX_VEL_XY, effort=10000),
-    JointSpec("odom_y_joint", "prismatic", "odom_x_link", "odom_y_link", axis=(0, 1, 0),
-              lower=-100.0, upper=100.0, velocity=BASE_MAX_VEL_XY, effort=10000),
-    JointSpec("odom_t_joint", "revolute", "odom_y_link", "base_footprint", axis=(0, 0, 1),
-              lower=-1000.0, upper=1000.0, velocity=BASE_MAX_VEL_THETA, effort=10000),
+    JointSpec(
+        "odom_x_joint",
+        "prismatic",
+        "odom",
+        "odom_x_link",
+        axis=(1, 0, 0),
+        lower=-100.0,
+        upper=100.0,
+        velocity=BASE_MAX_VEL_XY,
+        effort=10000,
+    ),
+    JointSpec(
+        "odom_y_joint",
+        "prismatic",
+        "odom_x_link",
+        "odom_y_link",
+        axis=(0, 1, 0),
+        lower=-100.0,
+        upper=100.0,
+        velocity=BASE_MAX_VEL_XY,
+        effort=10000,
+    ),
+    JointSpec(
+        "odom_t_joint",
+        "revolute",
+        "odom_y_link",
+        "base_footprint",
+        axis=(0, 0, 1),
+        lower=-1000.0,
+        upper=1000.0,
+        velocity=BASE_MAX_VEL_THETA,
+        effort=10000,
+    ),
     JointSpec("base_footprint_joint", "fixed", "base_footprint", "base_link"),
     # torso and head
-    JointSpec("torso_lift_joint", "prismatic", "base_link", "torso_lift_link", xyz=(0, 0, 0.752),
-              axis=(0, 0, 1), lower=0.0, upper=0.345, velocity=0.1, effort=300),
-    JointSpec("head_pan_joint", "revolute", "torso_lift_link", "head_pan_link",
-              axis=(0, 0, 1), lower=-3.84, upper=1.75, velocity=1.0, effort=100),
-    JointSpec("head_tilt_joint", "revolute", "head_pan_link", "head_tilt_link", xyz=(0.02, 0, 0),
-              axis=(0, -1, 0), lower=-1.57, upper=0.52, velocity=1.0, effort=100),
-    JointSpec("head_rgbd_sensor_joint", "fixed", "head_tilt_link", "head_rgbd_sensor_link",
-              xyz=(-0.079796, 0.022, 0.215172), rpy=(-PI / 2, 0.0, -PI / 2)),
+    JointSpec(
+        "torso_lift_joint",
+        "prismatic",
+        "base_link",
+        "torso_lift_link",
+        xyz=(0, 0, 0.752),
+        axis=(0, 0, 1),
+        lower=0.0,
+        upper=0.345,
+        velocity=0.1,
+        effort=300,
+    ),
+    JointSpec(
+        "head_pan_joint",
+        "revolute",
+        "torso_lift_link",
+        "head_pan_link",
+        axis=(0, 0, 1),
+        lower=-3.84,
+        upper=1.75,
+        velocity=1.0,
+        effort=100,
+    ),
+    JointSpec(
+        "head_tilt_joint",
+        "revolute",
+        "head_pan_link",
+        "head_tilt_link",
+        xyz=(0.02, 0, 0),
+        axis=(0, -1, 0),
+        lower=-1.57,
+        upper=0.52,
+        velocity=1.0,
+        effort=100,
+    ),
+    JointSpec(
+        "head_rgbd_sensor_joint",
+        "fixed",
+        "head_tilt_link",
+        "head_rgbd_sensor_link",
+        xyz=(-0.079796, 0.022, 0.215172),
+        rpy=(-PI / 2, 0.0, -PI / 2),
+    ),
     # arm
-    JointSpec("arm_lift_joint", "prismatic", "base_link", "arm_lift_link", xyz=(0, 0, 0.340),
-              axis=(0, 0, 1), lower=0.0, upper=0.69, velocity=0.2, effort=300),
-    JointSpec("arm_flex_joint", "revolute", "arm_lift_link", "arm_flex_link", xyz=(0.141, 0.078, 0),
-              axis=(0, -1, 0), lower=-2.62, upper=0.0, velocity=1.2, effort=100),
-    JointSpec("arm_roll_joint", "revolute", "arm_flex_link", "arm_roll_link", xyz=(0.005, 0, 0.345),
-              axis=(0, 0, 1), lower=-2.09, upper=3.84, velocity=2.0, effort=100),
-    JointSpec("wrist_flex_joint", "revolute", "arm_roll_link", "wrist_flex_link",
-              axis=(0, -1, 0), lower=-1.92, upper=1.22, velocity=1.5, effort=100),
-    JointSpec("wrist_roll_joint", "revolute", "wrist_flex_link", "wrist_roll_link",
-              axis=(0, 0, 1), lower=-1.92, upper=3.67, velocity=1.5, effort=100),
-    JointSpec("hand_palm_joint", "fixed", "wrist_roll_link", "hand_palm_link", xyz=(0.012, 0, 0.1405),
-              rpy=(0, 0, PI)),
+    JointSpec(
+        "arm_lift_joint",
+        "prismatic",
+        "base_link",
+        "arm_lift_link",
+        xyz=(0, 0, 0.340),
+        axis=(0, 0, 1),
+        lower=0.0,
+        upper=0.69,
+        velocity=0.2,
+        effort=300,
+    ),
+    JointSpec(
+        "arm_flex_joint",
+        "revolute",
+        "arm_lift_link",
+        "arm_flex_link",
+        xyz=(0.141, 0.078, 0),
+        axis=(0, -1, 0),
+        lower=-2.62,
+        upper=0.0,
+        velocity=1.2,
+        effort=100,
+    ),
+    JointSpec(
+        "arm_roll_joint",
+        "revolute",
+        "arm_flex_link",
+        "arm_roll_link",
+        xyz=(0.005, 0, 0.345),
+        axis=(0, 0, 1),
+        lower=-2.09,
+        upper=3.84,
+        velocity=2.0,
+        effort=100,
+    ),
+    JointSpec(
+        "wrist_flex_joint",
+        "revolute",
+        "arm_roll_link",
+        "wrist_flex_link",
+        axis=(0, -1, 0),
+        lower=-1.92,
+        upper=1.22,
+        velocity=1.5,
+        effort=100,
+    ),
+    JointSpec(
+        "wrist_roll_joint",
+        "revolute",
+        "wrist_flex_link",
+        "wrist_roll_link",
+        axis=(0, 0, 1),
+        lower=-1.92,
+        upper=3.67,
+        velocity=1.5,
+        effort=100,
+    ),
+    JointSpec("hand_palm_joint", "fixed", "wrist_roll_link", "hand_palm_link", xyz=(0.012, 0, 0.1405), rpy=(0, 0, PI)),
 )
 
 #: The joints of the arm, in the order skills and planners use.
@@ -135,43 +244,88 @@ LINKS: dict[str, LinkSpec] = {
     "odom_x_link": LinkSpec("odom_x_link", mass=0.01),
     "odom_y_link": LinkSpec("odom_y_link", mass=0.01),
     "base_footprint": LinkSpec("base_footprint", mass=0.01),
-    "base_link": LinkSpec("base_link", mass=28.0, com=(0, 0, 0.15), shapes=[
-        ("cylinder", (0.215, 0.24), (0, 0, 0.135), (0, 0, 0), WHITE, True),
-        ("box", (0.16, 0.24, 0.40), (-0.06, 0, 0.45), (0, 0, 0), WHITE, True),   # body column
-        ("cylinder", (0.03, 0.02), (0.17, 0, 0.26), (0, 0, 0), DARK, False),      # laser window
-    ]),
-    "torso_lift_link": LinkSpec("torso_lift_link", mass=3.0, com=(-0.05, 0, -0.1), shapes=[
-        ("box", (0.12, 0.20, 0.30), (-0.06, 0, -0.15), (0, 0, 0), WHITE, True),
-    ]),
-    "head_pan_link": LinkSpec("head_pan_link", mass=0.5, shapes=[
-        ("cylinder", (0.04, 0.03), (0, 0, 0.015), (0, 0, 0), DARK, False),
-    ]),
-    "head_tilt_link": LinkSpec("head_tilt_link", mass=1.0, com=(-0.03, 0, 0.12), shapes=[
-        # the head's shell sits low and back, and the Xtion's body behind its optical centre, so
-        # that neither shows in the head camera's view (its lower edge looks 24.5 deg down)
-        ("box", (0.12, 0.22, 0.12), (-0.05, 0, 0.11), (0, 0, 0), WHITE, True),
-        ("box", (0.03, 0.18, 0.04), (-0.096, 0.0, 0.215), (0, 0, 0), DARK, False),  # the Xtion
-    ]),
+    "base_link": LinkSpec(
+        "base_link",
+        mass=28.0,
+        com=(0, 0, 0.15),
+        shapes=[
+            ("cylinder", (0.215, 0.24), (0, 0, 0.135), (0, 0, 0), WHITE, True),
+            ("box", (0.16, 0.24, 0.40), (-0.06, 0, 0.45), (0, 0, 0), WHITE, True),  # body column
+            ("cylinder", (0.03, 0.02), (0.17, 0, 0.26), (0, 0, 0), DARK, False),  # laser window
+        ],
+    ),
+    "torso_lift_link": LinkSpec(
+        "torso_lift_link",
+        mass=3.0,
+        com=(-0.05, 0, -0.1),
+        shapes=[
+            ("box", (0.12, 0.20, 0.30), (-0.06, 0, -0.15), (0, 0, 0), WHITE, True),
+        ],
+    ),
+    "head_pan_link": LinkSpec(
+        "head_pan_link",
+        mass=0.5,
+        shapes=[
+            ("cylinder", (0.04, 0.03), (0, 0, 0.015), (0, 0, 0), DARK, False),
+        ],
+    ),
+    "head_tilt_link": LinkSpec(
+        "head_tilt_link",
+        mass=1.0,
+        com=(-0.03, 0, 0.12),
+        shapes=[
+            # the head's shell sits low and back, and the Xtion's body behind its optical centre, so
+            # that neither shows in the head camera's view (its lower edge looks 24.5 deg down)
+            ("box", (0.12, 0.22, 0.12), (-0.05, 0, 0.11), (0, 0, 0), WHITE, True),
+            ("box", (0.03, 0.18, 0.04), (-0.096, 0.0, 0.215), (0, 0, 0), DARK, False),  # the Xtion
+        ],
+    ),
     "head_rgbd_sensor_link": LinkSpec("head_rgbd_sensor_link", mass=0.01),
-    "arm_lift_link": LinkSpec("arm_lift_link", mass=1.0, shapes=[
-        ("box", (0.14, 0.16, 0.10), (0.08, 0.078, 0.0), (0, 0, 0), WHITE, True),
-    ]),
-    "arm_flex_link": LinkSpec("arm_flex_link", mass=1.0, com=(0, 0, 0.17), shapes=[
-        ("cylinder", (0.045, 0.09), (0, 0, 0), (PI / 2, 0, 0), DARK, True),
-        ("box", (0.07, 0.08, 0.30), (0.005, 0, 0.17), (0, 0, 0), WHITE, True),
-    ]),
-    "arm_roll_link": LinkSpec("arm_roll_link", mass=0.5, shapes=[
-        ("cylinder", (0.04, 0.06), (0, 0, -0.01), (0, 0, 0), WHITE, True),
-    ]),
-    "wrist_flex_link": LinkSpec("wrist_flex_link", mass=0.5, shapes=[
-        ("cylinder", (0.035, 0.08), (0, 0, 0), (PI / 2, 0, 0), DARK, True),
-    ]),
-    "wrist_roll_link": LinkSpec("wrist_roll_link", mass=0.5, com=(0, 0, 0.07), shapes=[
-        ("cylinder", (0.035, 0.11), (0.0, 0, 0.075), (0, 0, 0), GREY, True),
-    ]),
-    "hand_palm_link": LinkSpec("hand_palm_link", mass=0.3, shapes=[
-        ("box", (0.07, 0.10, 0.03), (0.0, 0, -0.015), (0, 0, 0), DARK, True),
-    ]),
+    "arm_lift_link": LinkSpec(
+        "arm_lift_link",
+        mass=1.0,
+        shapes=[
+            ("box", (0.14, 0.16, 0.10), (0.08, 0.078, 0.0), (0, 0, 0), WHITE, True),
+        ],
+    ),
+    "arm_flex_link": LinkSpec(
+        "arm_flex_link",
+        mass=1.0,
+        com=(0, 0, 0.17),
+        shapes=[
+            ("cylinder", (0.045, 0.09), (0, 0, 0), (PI / 2, 0, 0), DARK, True),
+            ("box", (0.07, 0.08, 0.30), (0.005, 0, 0.17), (0, 0, 0), WHITE, True),
+        ],
+    ),
+    "arm_roll_link": LinkSpec(
+        "arm_roll_link",
+        mass=0.5,
+        shapes=[
+            ("cylinder", (0.04, 0.06), (0, 0, -0.01), (0, 0, 0), WHITE, True),
+        ],
+    ),
+    "wrist_flex_link": LinkSpec(
+        "wrist_flex_link",
+        mass=0.5,
+        shapes=[
+            ("cylinder", (0.035, 0.08), (0, 0, 0), (PI / 2, 0, 0), DARK, True),
+        ],
+    ),
+    "wrist_roll_link": LinkSpec(
+        "wrist_roll_link",
+        mass=0.5,
+        com=(0, 0, 0.07),
+        shapes=[
+            ("cylinder", (0.035, 0.11), (0.0, 0, 0.075), (0, 0, 0), GREY, True),
+        ],
+    ),
+    "hand_palm_link": LinkSpec(
+        "hand_palm_link",
+        mass=0.3,
+        shapes=[
+            ("box", (0.07, 0.10, 0.03), (0.0, 0, -0.015), (0, 0, 0), DARK, True),
+        ],
+    ),
 }
 
 
@@ -194,8 +348,10 @@ def _inertia(link: LinkSpec) -> str:
         return ""
     # a point-ish inertia, large enough to be stable in Bullet
     i = max(link.mass * 0.01, 1e-4)
-    return (f'    <inertial><origin xyz="{_fmt(link.com)}" rpy="0 0 0"/><mass value="{link.mass:.6g}"/>'
-            f'<inertia ixx="{i:.6g}" ixy="0" ixz="0" iyy="{i:.6g}" iyz="0" izz="{i:.6g}"/></inertial>\n')
+    return (
+        f'    <inertial><origin xyz="{_fmt(link.com)}" rpy="0 0 0"/><mass value="{link.mass:.6g}"/>'
+        f'<inertia ixx="{i:.6g}" ixy="0" ixz="0" iyy="{i:.6g}" iyz="0" izz="{i:.6g}"/></inertial>\n'
+    )
 
 
 def link_xml(link: LinkSpec) -> str:
@@ -203,8 +359,10 @@ def link_xml(link: LinkSpec) -> str:
     for k, (shape, size, xyz, rpy, rgba, collide) in enumerate(link.shapes):
         geom = _geometry(shape, size)
         origin = f'<origin xyz="{_fmt(xyz)}" rpy="{_fmt(rpy)}"/>'
-        out.append(f'    <visual name="{link.name}_v{k}">{origin}<geometry>{geom}</geometry>'
-                   f'<material name="m_{link.name}_{k}"><color rgba="{_fmt(rgba)}"/></material></visual>\n')
+        out.append(
+            f'    <visual name="{link.name}_v{k}">{origin}<geometry>{geom}</geometry>'
+            f'<material name="m_{link.name}_{k}"><color rgba="{_fmt(rgba)}"/></material></visual>\n'
+        )
         if collide:
             out.append(f'    <collision name="{link.name}_c{k}">{origin}<geometry>{geom}</geometry></collision>\n')
     out.append("  </link>\n")
@@ -213,12 +371,18 @@ def link_xml(link: LinkSpec) -> str:
 
 def joint_xml(joint: JointSpec) -> str:
     origin = f'<origin xyz="{_fmt(joint.xyz)}" rpy="{_fmt(joint.rpy)}"/>'
-    body = [f'  <joint name="{joint.name}" type="{joint.type}">', f"<parent link=\"{joint.parent}\"/>",
-            f"<child link=\"{joint.child}\"/>", origin]
+    body = [
+        f'  <joint name="{joint.name}" type="{joint.type}">',
+        f'<parent link="{joint.parent}"/>',
+        f'<child link="{joint.child}"/>',
+        origin,
+    ]
     if joint.type != "fixed":
         body.append(f'<axis xyz="{_fmt(joint.axis)}"/>')
-        body.append(f'<limit lower="{joint.lower:.6g}" upper="{joint.upper:.6g}" '
-                    f'velocity="{joint.velocity:.6g}" effort="{joint.effort:.6g}"/>')
+        body.append(
+            f'<limit lower="{joint.lower:.6g}" upper="{joint.upper:.6g}" '
+            f'velocity="{joint.velocity:.6g}" effort="{joint.effort:.6g}"/>'
+        )
     if joint.name == "torso_lift_joint":
         body.append('<mimic joint="arm_lift_joint" multiplier="0.5" offset="0"/>')
     body.append("</joint>\n")
@@ -227,10 +391,12 @@ def joint_xml(joint: JointSpec) -> str:
 
 def build_urdf(joints=JOINTS, links=LINKS, extra_links: str = "", extra_joints: str = "") -> str:
     """The model as URDF text. ``extra_*`` lets the simulator add parts (the hand's fingers)."""
-    parts = ['<?xml version="1.0"?>\n',
-             "<!-- capermoma_bt's HSR-B model: our own primitives over the hsrb4s kinematics. "
-             "Generated by capermoma_bt.robot.hsrb_model; do not edit by hand. -->\n",
-             '<robot name="hsrb_capermoma">\n']
+    parts = [
+        '<?xml version="1.0"?>\n',
+        "<!-- capermoma_bt's HSR-B model: our own primitives over the hsrb4s kinematics. "
+        "Generated by capermoma_bt.robot.hsrb_model; do not edit by hand. -->\n",
+        '<robot name="hsrb_capermoma">\n',
+    ]
     for link in links.values():
         parts.append(link_xml(link))
     parts.append(extra_links)

@@ -66,8 +66,9 @@ class CameraIntrinsics:
 
     def scaled(self, width: int, height: int) -> CameraIntrinsics:
         sx, sy = width / self.width, height / self.height
-        return CameraIntrinsics(width, height, self.fx * sx, self.fy * sy, self.cx * sx, self.cy * sy,
-                                self.near, self.far)
+        return CameraIntrinsics(
+            width, height, self.fx * sx, self.fy * sy, self.cx * sx, self.cy * sy, self.near, self.far
+        )
 
 
 @dataclass(frozen=True)
@@ -81,8 +82,8 @@ class CameraFrame:
     """
 
     stamp: float
-    rgb: np.ndarray          # (H, W, 3) uint8
-    depth: np.ndarray        # (H, W) float32, metres
+    rgb: np.ndarray  # (H, W, 3) uint8
+    depth: np.ndarray  # (H, W) float32, metres
     segmentation: np.ndarray  # (H, W) int32 instance ids
     intrinsics: CameraIntrinsics
     T_map_camera: np.ndarray
@@ -114,7 +115,7 @@ class LaserScan:
 
 @dataclass(frozen=True)
 class GripperState:
-    width: float                 # fingertip separation, metres
+    width: float  # fingertip separation, metres
     moving: bool
     contact_bodies: tuple[int, ...]  # body ids touched by either finger
     both_fingers_in_contact: bool
@@ -183,8 +184,9 @@ class Robot(Protocol):
     def urdf_path(self) -> str:
         """The URDF of the model the simulator drives (the kinematics library loads it too)."""
 
-    def collision_checker(self, ignore_bodies: Sequence[int] = (), attached_body: int | None = None
-                          ) -> CollisionChecker:
+    def collision_checker(
+        self, ignore_bodies: Sequence[int] = (), attached_body: int | None = None
+    ) -> CollisionChecker:
         """A checker of whole-body configurations (joint names incl. odom_x/y/t) against the scene."""
 
 

@@ -48,9 +48,13 @@ _MOVING_JOINTS = tuple(j.name for j in hsr.JOINTS if j.type != "fixed" and j.nam
 def _rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
 
 
 def _axis_angle(axis: Sequence[float], angle: float) -> np.ndarray:
@@ -93,13 +97,18 @@ class StandinRobot:
         start_time: initial sim time.
     """
 
-    def __init__(self, room_size: float = 6.0, start: Pose2D = ORIGIN,
-                 camera_size: tuple[int, int] = (160, 120), start_time: float = 0.0) -> None:
+    def __init__(
+        self,
+        room_size: float = 6.0,
+        start: Pose2D = ORIGIN,
+        camera_size: tuple[int, int] = (160, 120),
+        start_time: float = 0.0,
+    ) -> None:
         self.room_size = float(room_size)
         self._time = float(start_time)
         self._pose = np.array([start.x, start.y, start.theta], dtype=float)
-        self._cmd_vel = np.zeros(3)   # commanded, base frame
-        self._vel = np.zeros(3)       # actual, base frame
+        self._cmd_vel = np.zeros(3)  # commanded, base frame
+        self._vel = np.zeros(3)  # actual, base frame
         self._contact = False
         self._q = {name: 0.0 for name in _MOVING_JOINTS}
         self._q_target = dict(self._q)
@@ -107,9 +116,16 @@ class StandinRobot:
         self._waypoints: list[dict[str, float]] = []
         self._gripper_width = hsr.GRIPPER_MAX_OPENING
         self._gripper_target = hsr.GRIPPER_MAX_OPENING
-        self._intrinsics = CameraIntrinsics(hsr.CAMERA_WIDTH, hsr.CAMERA_HEIGHT, hsr.CAMERA_FX, hsr.CAMERA_FY,
-                                            hsr.CAMERA_CX, hsr.CAMERA_CY, hsr.CAMERA_NEAR,
-                                            hsr.CAMERA_FAR).scaled(*camera_size)
+        self._intrinsics = CameraIntrinsics(
+            hsr.CAMERA_WIDTH,
+            hsr.CAMERA_HEIGHT,
+            hsr.CAMERA_FX,
+            hsr.CAMERA_FY,
+            hsr.CAMERA_CX,
+            hsr.CAMERA_CY,
+            hsr.CAMERA_NEAR,
+            hsr.CAMERA_FAR,
+        ).scaled(*camera_size)
         self._frame_cache: CameraFrame | None = None
 
     # ---- time / Simulation ------------------------------------------------------------------------
@@ -164,8 +180,9 @@ class StandinRobot:
         # The planar speed, not each axis, is limited to 0.3 m/s: a diagonal is no faster than the HSR.
         speed = math.hypot(vx, vy)
         scale = min(1.0, hsr.BASE_MAX_VEL_XY / speed) if speed > 0 else 1.0
-        self._cmd_vel = np.array([vx * scale, vy * scale,
-                                  np.clip(wz, -hsr.BASE_MAX_VEL_THETA, hsr.BASE_MAX_VEL_THETA)], dtype=float)
+        self._cmd_vel = np.array(
+            [vx * scale, vy * scale, np.clip(wz, -hsr.BASE_MAX_VEL_THETA, hsr.BASE_MAX_VEL_THETA)], dtype=float
+        )
 
     def stop_base(self) -> None:
         self._cmd_vel = np.zeros(3)
@@ -220,8 +237,7 @@ class StandinRobot:
 
     def gripper_state(self) -> GripperState:
         moving = abs(self._gripper_width - self._gripper_target) > 1e-9
-        return GripperState(width=self._gripper_width, moving=moving, contact_bodies=(),
-                            both_fingers_in_contact=False)
+        return GripperState(width=self._gripper_width, moving=moving, contact_bodies=(), both_fingers_in_contact=False)
 
     # ---- kinematics -----------------------------------------------------------------------------
     def _all_q(self) -> dict[str, float]:
@@ -243,8 +259,10 @@ class StandinRobot:
         limit = self.room_size / 2.0 - hsr.BASE_RADIUS
 
         def is_free(q: Mapping[str, float]) -> bool:
-            return abs(q.get("odom_x_joint", self._pose[0])) <= limit and \
-                abs(q.get("odom_y_joint", self._pose[1])) <= limit
+            return (
+                abs(q.get("odom_x_joint", self._pose[0])) <= limit
+                and abs(q.get("odom_y_joint", self._pose[1])) <= limit
+            )
 
         return is_free
 
@@ -253,10 +271,16 @@ class StandinRobot:
         """Distance along each unit 2-D direction from ``origin`` (inside the room) to the walls."""
         half = self.room_size / 2.0
         with np.errstate(divide="ignore", invalid="ignore"):
-            tx = np.where(directions[:, 0] > 0, (half - origin[0]) / directions[:, 0],
-                          np.where(directions[:, 0] < 0, (-half - origin[0]) / directions[:, 0], np.inf))
-            ty = np.where(directions[:, 1] > 0, (half - origin[1]) / directions[:, 1],
-                          np.where(directions[:, 1] < 0, (-half - origin[1]) / directions[:, 1], np.inf))
+            tx = np.where(
+                directions[:, 0] > 0,
+                (half - origin[0]) / directions[:, 0],
+                np.where(directions[:, 0] < 0, (-half - origin[0]) / directions[:, 0], np.inf),
+            )
+            ty = np.where(
+                directions[:, 1] > 0,
+                (half - origin[1]) / directions[:, 1],
+                np.where(directions[:, 1] < 0, (-half - origin[1]) / directions[:, 1], np.inf),
+            )
         return np.minimum(tx, ty)
 
     def laser_scan(self) -> LaserScan:
@@ -268,8 +292,14 @@ class StandinRobot:
         dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
         ranges = self._wall_distance(T_laser[:2, 3], dirs)
         ranges = np.where(ranges <= LASER_RANGE_MAX, ranges, np.inf)
-        return LaserScan(stamp=self._time, angle_min=-LASER_FOV / 2, angle_increment=LASER_INCREMENT,
-                         ranges=ranges.astype(float), range_max=LASER_RANGE_MAX, T_map_laser=T_laser)
+        return LaserScan(
+            stamp=self._time,
+            angle_min=-LASER_FOV / 2,
+            angle_increment=LASER_INCREMENT,
+            ranges=ranges.astype(float),
+            range_max=LASER_RANGE_MAX,
+            T_map_laser=T_laser,
+        )
 
     def camera_intrinsics(self) -> CameraIntrinsics:
         return self._intrinsics
@@ -296,7 +326,7 @@ class StandinRobot:
         shade = np.where(t_floor <= np.minimum(t_wall, t_ceiling), 90, 200).reshape(K.height, K.width)
         rgb = np.repeat(shade[..., None], 3, axis=2).astype(np.uint8)
         seg = np.full((K.height, K.width), -1, dtype=np.int32)
-        self._frame_cache = CameraFrame(stamp=self._time, rgb=rgb, depth=depth, segmentation=seg,
-                                        intrinsics=K, T_map_camera=T)
+        self._frame_cache = CameraFrame(
+            stamp=self._time, rgb=rgb, depth=depth, segmentation=seg, intrinsics=K, T_map_camera=T
+        )
         return self._frame_cache
-

@@ -67,8 +67,9 @@ class BaseController:
             return np.zeros(3)
         # v = sqrt(2 a d) stops exactly at the goal under the acceleration limit; 0.8 leaves margin.
         speed = min(hm.BASE_MAX_VEL_XY, 0.8 * math.sqrt(2.0 * hm.BASE_MAX_ACC_XY * dist), 4.0 * dist)
-        wz = math.copysign(min(hm.BASE_MAX_VEL_THETA, 0.8 * math.sqrt(2.0 * hm.BASE_MAX_ACC_THETA * abs(et)),
-                               4.0 * abs(et)), et)
+        wz = math.copysign(
+            min(hm.BASE_MAX_VEL_THETA, 0.8 * math.sqrt(2.0 * hm.BASE_MAX_ACC_THETA * abs(et)), 4.0 * abs(et)), et
+        )
         c, s = math.cos(t), math.sin(t)
         vxw, vyw = (ex / dist * speed, ey / dist * speed) if dist > 1e-9 else (0.0, 0.0)
         return np.array([c * vxw + s * vyw, -s * vxw + c * vyw, wz])

@@ -23,23 +23,44 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     show = wsub.add_parser("show", help="draw a world top-down to a PNG")
     show.add_argument("file", help="a world YAML file or a shipped name (scenario2)")
     show.add_argument("--png", required=True, metavar="OUT.png", help="where to write the picture")
-    show.add_argument("--pose", type=cli_args.number(minimum=0, integer=True), default=0, metavar="K",
-                      help="target pose index (0-based; default 0)")
-    show.add_argument("--seed", type=cli_args.seed, default=None, metavar="S",
-                      help="draw seed S's randomised layout (default: the nominal layout)")
+    show.add_argument(
+        "--pose",
+        type=cli_args.number(minimum=0, integer=True),
+        default=0,
+        metavar="K",
+        help="target pose index (0-based; default 0)",
+    )
+    show.add_argument(
+        "--seed",
+        type=cli_args.seed,
+        default=None,
+        metavar="S",
+        help="draw seed S's randomised layout (default: the nominal layout)",
+    )
     show.add_argument("--object", default=None, metavar="KIND", help="replace the target (e.g. mustard_bottle)")
     show.set_defaults(func=_show)
-    gen = wsub.add_parser("generate", help="write a procedurally generated world file (deterministic per seed)",
-                          description="Rooms joined by doorways, furniture of realistic sizes and heights (against "
-                                      "walls, in corners, turned), obstacles, distractors and decoys, a target on a "
-                                      "reachable table, a place region on another support and a start that has to "
-                                      "search (docs/simulator.md, 'Generated worlds'). The file passes 'world check'.")
+    gen = wsub.add_parser(
+        "generate",
+        help="write a procedurally generated world file (deterministic per seed)",
+        description="Rooms joined by doorways, furniture of realistic sizes and heights (against "
+        "walls, in corners, turned), obstacles, distractors and decoys, a target on a "
+        "reachable table, a place region on another support and a start that has to "
+        "search (docs/simulator.md, 'Generated worlds'). The file passes 'world check'.",
+    )
     gen.add_argument("--seed", type=int, required=True, metavar="S", help="the world's seed (same seed, same file)")
     gen.add_argument("--rooms", default="1-4", metavar="N|LO-HI", help="room count or range, 1-4 (default 1-4)")
-    gen.add_argument("--clutter", choices=("low", "high"), default=None,
-                     help="distractors on the target's table and elsewhere (default: the seed picks)")
-    gen.add_argument("--objects", default=None, metavar="KIND,...",
-                     help="catalogue kinds the target is drawn from (default: every kind the hand can hold)")
+    gen.add_argument(
+        "--clutter",
+        choices=("low", "high"),
+        default=None,
+        help="distractors on the target's table and elsewhere (default: the seed picks)",
+    )
+    gen.add_argument(
+        "--objects",
+        default=None,
+        metavar="KIND,...",
+        help="catalogue kinds the target is drawn from (default: every kind the hand can hold)",
+    )
     gen.add_argument("--out", required=True, metavar="FILE.yaml", help="where to write the world file")
     gen.set_defaults(func=_generate)
     lst = wsub.add_parser("list", help="list the shipped worlds (sim_worlds/)")
@@ -66,8 +87,10 @@ def _check(args: argparse.Namespace) -> int:
             print(line)
         print(f"{len(err.errors)} error(s)")
         return 2
-    print(f"{spec.path}: ok ({len(spec.walls)} walls, {len(spec.tables)} tables, {len(spec.objects)} objects, "
-          f"{len(spec.target.poses)} target poses)")
+    print(
+        f"{spec.path}: ok ({len(spec.walls)} walls, {len(spec.tables)} tables, {len(spec.objects)} objects, "
+        f"{len(spec.target.poses)} target poses)"
+    )
     return 0
 
 
@@ -103,9 +126,11 @@ def _generate(args: argparse.Namespace) -> int:
         print(f"{len(err.errors)} error(s) in the generated world; please report seed {args.seed}")
         return 2
     f = world.features
-    print(f"{out}: {len(spec.rooms)} room(s), {len(spec.tables)} tables, {len(spec.objects) + 1} objects; target "
-          f"{f['object']} on {spec.target.on} (h {f['target_height']:g} m, {f['target_placement']}), place on "
-          f"{spec.place_target.on if spec.place_target else '-'}, clutter {f['clutter']}")
+    print(
+        f"{out}: {len(spec.rooms)} room(s), {len(spec.tables)} tables, {len(spec.objects) + 1} objects; target "
+        f"{f['object']} on {spec.target.on} (h {f['target_height']:g} m, {f['target_placement']}), place on "
+        f"{spec.place_target.on if spec.place_target else '-'}, clutter {f['clutter']}"
+    )
     return 0
 
 

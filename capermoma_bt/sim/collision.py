@@ -24,8 +24,13 @@ ROBOT_TOLERANCE = 0.001
 #: The attached object may sink this deep into what it rests on (at the start of a lift).
 ATTACHED_TOLERANCE = 0.005
 
-_HAND_LINKS = ("hand_palm_link", "hand_motor_dummy_link", *hsrb.FINGER_LINKS, *hsrb.FINGER_TIP_FRAMES,
-               "wrist_roll_link")
+_HAND_LINKS = (
+    "hand_palm_link",
+    "hand_motor_dummy_link",
+    *hsrb.FINGER_LINKS,
+    *hsrb.FINGER_TIP_FRAMES,
+    "wrist_roll_link",
+)
 
 
 def _base_name(name: str) -> str:
@@ -45,7 +50,7 @@ class SceneCollisionChecker:
         self._robot = robot
         self.client = p.connect(p.DIRECT)
         self._map = dict(copy_scene(self.client))
-        flags = (p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS | p.URDF_USE_IMPLICIT_CYLINDER)
+        flags = p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS | p.URDF_USE_IMPLICIT_CYLINDER
         self.body = p.loadURDF(robot.urdf_path(), useFixedBase=True, flags=flags, physicsClientId=self.client)
         self._joint: dict[str, int] = {}
         self._link: dict[str, int] = {}
@@ -65,8 +70,12 @@ class SceneCollisionChecker:
             if name in self._joint:
                 p.resetJointState(self.body, self._joint[name], float(value), physicsClientId=cid)
         if "arm_lift_joint" in q:
-            p.resetJointState(self.body, self._joint["torso_lift_joint"], hm.TORSO_RATIO * float(q["arm_lift_joint"]),
-                              physicsClientId=cid)
+            p.resetJointState(
+                self.body,
+                self._joint["torso_lift_joint"],
+                hm.TORSO_RATIO * float(q["arm_lift_joint"]),
+                physicsClientId=cid,
+            )
         if "hand_motor_joint" in q:
             h = float(q["hand_motor_joint"])
             for side in ("l", "r"):
@@ -141,8 +150,13 @@ class CollisionCheck:
     values at the time the checker was made. ``last_contacts`` lists what collided last time.
     """
 
-    def __init__(self, owner: SceneCollisionChecker, defaults: Mapping[str, float], ignore: set[int],
-                 attached: tuple[int, np.ndarray] | None) -> None:
+    def __init__(
+        self,
+        owner: SceneCollisionChecker,
+        defaults: Mapping[str, float],
+        ignore: set[int],
+        attached: tuple[int, np.ndarray] | None,
+    ) -> None:
         self._owner = owner
         self._defaults = dict(defaults)
         self._ignore = ignore

@@ -23,19 +23,35 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
     spec = resolved.spec
     xmin, ymin, xmax, ymax = spec.bounds()
     w, h = xmax - xmin, ymax - ymin
-    fig, (ax, zoom) = plt.subplots(1, 2, figsize=(min(17.0, 5.5 + 1.1 * w), min(10.0, 2.4 + 1.0 * h)),
-                                   gridspec_kw={"width_ratios": [max(w, 4.0), 3.2]})
+    fig, (ax, zoom) = plt.subplots(
+        1,
+        2,
+        figsize=(min(17.0, 5.5 + 1.1 * w), min(10.0, 2.4 + 1.0 * h)),
+        gridspec_kw={"width_ratios": [max(w, 4.0), 3.2]},
+    )
     ax.set_facecolor("#f4f2ee")
     for room in spec.rooms:
-        ax.add_patch(patches.Rectangle(room.min, room.max[0] - room.min[0], room.max[1] - room.min[1], color="#ebe6dc",
-                               zorder=0))
-        ax.text((room.min[0] + room.max[0]) / 2.0, room.max[1] - 0.25, room.name, ha="center", va="top",
-                fontsize=10, color="#7a7060", style="italic", zorder=1)
+        ax.add_patch(
+            patches.Rectangle(room.min, room.max[0] - room.min[0], room.max[1] - room.min[1], color="#ebe6dc", zorder=0)
+        )
+        ax.text(
+            (room.min[0] + room.max[0]) / 2.0,
+            room.max[1] - 0.25,
+            room.name,
+            ha="center",
+            va="top",
+            fontsize=10,
+            color="#7a7060",
+            style="italic",
+            zorder=1,
+        )
     for centre, half, yaw, _wall in wall_boxes(spec):
         c, s = math.cos(yaw), math.sin(yaw)
         R = np.array([[c, -s], [s, c]])
-        corners = [centre + R @ np.array(v) for v in ((-half[0], -half[1]), (half[0], -half[1]), (half[0], half[1]),
-                                                      (-half[0], half[1]))]
+        corners = [
+            centre + R @ np.array(v)
+            for v in ((-half[0], -half[1]), (half[0], -half[1]), (half[0], half[1]), (-half[0], half[1]))
+        ]
         ax.add_patch(patches.Polygon(corners, closed=True, color="#3b3b3b", zorder=3))
     for wall in spec.walls:
         a, b = np.array(wall.start, float), np.array(wall.end, float)
@@ -44,15 +60,34 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
             p0, p1 = a + u * (d.center - d.width / 2.0), a + u * (d.center + d.width / 2.0)
             ax.plot([p0[0], p1[0]], [p0[1], p1[1]], color="#2a9d8f", lw=3, ls=(0, (2, 1.5)), zorder=3)
             mid = (p0 + p1) / 2.0
-            ax.text(mid[0], mid[1], f" doorway {d.width:g} m", fontsize=8, color="#1f7a6f", zorder=6,
-                    rotation=math.degrees(math.atan2(u[1], u[0])) % 180.0 - (90 if abs(u[1]) > 0.5 else 0),
-                    ha="left", va="bottom")
+            ax.text(
+                mid[0],
+                mid[1],
+                f" doorway {d.width:g} m",
+                fontsize=8,
+                color="#1f7a6f",
+                zorder=6,
+                rotation=math.degrees(math.atan2(u[1], u[0])) % 180.0 - (90 if abs(u[1]) > 0.5 else 0),
+                ha="left",
+                va="bottom",
+            )
     for t in spec.tables:
-        ax.add_patch(patches.Polygon(t.corners(), closed=True, facecolor=t.rgba[:3], alpha=0.55, edgecolor="#5a3d1e",
-                             lw=1.5, zorder=4))
+        ax.add_patch(
+            patches.Polygon(
+                t.corners(), closed=True, facecolor=t.rgba[:3], alpha=0.55, edgecolor="#5a3d1e", lw=1.5, zorder=4
+            )
+        )
         top = t.corners()[:, 1].max()
-        ax.text(t.center[0], top + 0.05, f"{t.name} (h {t.height:g} m)", ha="center", va="bottom", fontsize=8,
-                color="#5a3d1e", zorder=7)
+        ax.text(
+            t.center[0],
+            top + 0.05,
+            f"{t.name} (h {t.height:g} m)",
+            ha="center",
+            va="bottom",
+            fontsize=8,
+            color="#5a3d1e",
+            zorder=7,
+        )
     if spec.place_target is not None:
         pt = spec.place_target
         t = spec.table(pt.on)
@@ -67,15 +102,32 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
     for k, (x, y, _) in enumerate(spec.target.poses):
         wx, wy = target_table.to_world((x, y))
         chosen = k == resolved.pose_index
-        ax.add_patch(patches.Circle((wx, wy), 0.055, fill=False, edgecolor="#e9c46a" if not chosen else "#d62828",
-                            lw=1.2 if not chosen else 2.0, ls="-" if chosen else ":", zorder=8))
+        ax.add_patch(
+            patches.Circle(
+                (wx, wy),
+                0.055,
+                fill=False,
+                edgecolor="#e9c46a" if not chosen else "#d62828",
+                lw=1.2 if not chosen else 2.0,
+                ls="-" if chosen else ":",
+                zorder=8,
+            )
+        )
         ax.text(wx + 0.05, wy + 0.05, str(k), fontsize=8, fontweight="bold", color="#9c6644", zorder=9)
     for pl in resolved.placements:
         kind = pl.spec.kind
         r = max(kind.footprint_radius() * (0.75 if kind.shape in ("box", "composite") else 1.0), 0.02)
         edge = "#d62828" if pl.spec.role == "target" else ("#9d0208" if pl.spec.role == "decoy" else "#333333")
-        ax.add_patch(patches.Circle(pl.xyz[:2], r, facecolor=kind.rgba[:3], edgecolor=edge,
-                            lw=2.0 if pl.spec.role != "distractor" else 0.6, zorder=9))
+        ax.add_patch(
+            patches.Circle(
+                pl.xyz[:2],
+                r,
+                facecolor=kind.rgba[:3],
+                edgecolor=edge,
+                lw=2.0 if pl.spec.role != "distractor" else 0.6,
+                zorder=9,
+            )
+        )
     labelled: dict[str | None, list] = {}
     for pl in resolved.placements:
         labelled.setdefault(pl.spec.on, []).append(pl)
@@ -90,17 +142,43 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
         x0, y0 = corners[:, 0].max() + 0.12, corners[:, 1].max()
         for i, pl in enumerate(sorted(items, key=lambda q: -q.xyz[1])):
             role = {"target": " (target)", "decoy": " (decoy)"}.get(pl.spec.role, "")
-            ax.text(x0, y0 - 0.16 * i, f"{pl.spec.name}{role}", fontsize=7, va="top", zorder=9,
-                    color="#d62828" if pl.spec.role == "target" else "#222222",
-                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.7))
+            ax.text(
+                x0,
+                y0 - 0.16 * i,
+                f"{pl.spec.name}{role}",
+                fontsize=7,
+                va="top",
+                zorder=9,
+                color="#d62828" if pl.spec.role == "target" else "#222222",
+                bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.7),
+            )
             ax.plot([pl.xyz[0], x0 - 0.02], [pl.xyz[1], y0 - 0.16 * i - 0.04], color="#999999", lw=0.4, zorder=8)
     # the robot: footprint, navigation radius, heading
     sx, sy, st = resolved.start
-    ax.add_patch(patches.Circle((sx, sy), hm.NAV_ROBOT_RADIUS + hm.NAV_INFLATION, facecolor="#95d5b2", alpha=0.35,
-                        edgecolor="none", zorder=5))
+    ax.add_patch(
+        patches.Circle(
+            (sx, sy),
+            hm.NAV_ROBOT_RADIUS + hm.NAV_INFLATION,
+            facecolor="#95d5b2",
+            alpha=0.35,
+            edgecolor="none",
+            zorder=5,
+        )
+    )
     ax.add_patch(patches.Circle((sx, sy), hm.BASE_RADIUS, facecolor="white", edgecolor="#2d6a4f", lw=2.0, zorder=10))
-    ax.add_patch(patches.FancyArrow(sx, sy, 0.45 * math.cos(st), 0.45 * math.sin(st), width=0.04, head_width=0.14,
-                            head_length=0.12, color="#2d6a4f", zorder=11))
+    ax.add_patch(
+        patches.FancyArrow(
+            sx,
+            sy,
+            0.45 * math.cos(st),
+            0.45 * math.sin(st),
+            width=0.04,
+            head_width=0.14,
+            head_length=0.12,
+            color="#2d6a4f",
+            zorder=11,
+        )
+    )
     ax.text(sx, sy - 0.55, "robot start", ha="center", va="top", fontsize=9, color="#2d6a4f", zorder=11)
     # scale bar (1 m)
     bx, by = xmin + 0.3, ymin - 0.45
@@ -109,8 +187,16 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
     title = f"{spec.name}: target '{resolved.target.spec.kind.label}' at pose {resolved.pose_index}"
     title += f", seed {resolved.seed}" if resolved.seed is not None else " (nominal layout)"
     ax.set_title(title, fontsize=11)
-    ax.text(xmax, ymin - 0.45, "dotted circles: target poses (--pose K); green: start, footprint and 0.4 m "
-            "navigation radius; dashed purple: place region", ha="right", va="top", fontsize=7, color="#555555")
+    ax.text(
+        xmax,
+        ymin - 0.45,
+        "dotted circles: target poses (--pose K); green: start, footprint and 0.4 m "
+        "navigation radius; dashed purple: place region",
+        ha="right",
+        va="top",
+        fontsize=7,
+        color="#555555",
+    )
     ax.set_xlim(xmin - 0.5, xmax + 1.6)
     ax.set_ylim(ymin - 0.8, ymax + 0.4)
     ax.set_aspect("equal")
@@ -130,14 +216,34 @@ def _draw_target_table(ax, resolved: ResolvedWorld) -> None:
     """The target's table, zoomed: its objects to scale and the 5 target poses, numbered."""
     spec = resolved.spec
     t = spec.table(spec.target.on)
-    ax.add_patch(patches.Polygon(t.corners(), closed=True, facecolor=t.rgba[:3], alpha=0.45, edgecolor="#5a3d1e", lw=1.5))
+    ax.add_patch(
+        patches.Polygon(t.corners(), closed=True, facecolor=t.rgba[:3], alpha=0.45, edgecolor="#5a3d1e", lw=1.5)
+    )
     for k, (x, y, _) in enumerate(spec.target.poses):
         wx, wy = t.to_world((x, y))
         chosen = k == resolved.pose_index
-        ax.add_patch(patches.Circle((wx, wy), 0.045, fill=False, edgecolor="#d62828" if chosen else "#b08900",
-                            lw=2.0 if chosen else 1.2, ls="-" if chosen else "--", zorder=8))
-        ax.text(wx, wy + 0.05, str(k), fontsize=11, fontweight="bold", ha="center", va="bottom",
-                color="#d62828" if chosen else "#8a6d00", zorder=9)
+        ax.add_patch(
+            patches.Circle(
+                (wx, wy),
+                0.045,
+                fill=False,
+                edgecolor="#d62828" if chosen else "#b08900",
+                lw=2.0 if chosen else 1.2,
+                ls="-" if chosen else "--",
+                zorder=8,
+            )
+        )
+        ax.text(
+            wx,
+            wy + 0.05,
+            str(k),
+            fontsize=11,
+            fontweight="bold",
+            ha="center",
+            va="bottom",
+            color="#d62828" if chosen else "#8a6d00",
+            zorder=9,
+        )
     for pl in resolved.placements:
         if pl.spec.on != t.name:
             continue
@@ -149,14 +255,26 @@ def _draw_target_table(ax, resolved: ResolvedWorld) -> None:
             colour = (prim.rgba or kind.rgba)[:3]
             if prim.shape == "box":
                 hx, hy = prim.dims[0] / 2.0, prim.dims[1] / 2.0
-                pts = [(cx + c * dx - s * dy, cy + s * dx + c * dy) for dx, dy in ((-hx, -hy), (hx, -hy), (hx, hy),
-                                                                                  (-hx, hy))]
+                pts = [
+                    (cx + c * dx - s * dy, cy + s * dx + c * dy)
+                    for dx, dy in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))
+                ]
                 ax.add_patch(patches.Polygon(pts, closed=True, facecolor=colour, edgecolor="#333333", lw=0.6, zorder=6))
             else:
-                ax.add_patch(patches.Circle((cx, cy), prim.dims[0], facecolor=colour, edgecolor="#333333", lw=0.6, zorder=6))
-        ax.text(pl.xyz[0], pl.xyz[1] - 0.03, pl.spec.name, fontsize=7, ha="center", va="top", zorder=10,
-                color="#d62828" if pl.spec.role == "target" else "#222222",
-                bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.6))
+                ax.add_patch(
+                    patches.Circle((cx, cy), prim.dims[0], facecolor=colour, edgecolor="#333333", lw=0.6, zorder=6)
+                )
+        ax.text(
+            pl.xyz[0],
+            pl.xyz[1] - 0.03,
+            pl.spec.name,
+            fontsize=7,
+            ha="center",
+            va="top",
+            zorder=10,
+            color="#d62828" if pl.spec.role == "target" else "#222222",
+            bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.6),
+        )
     corners = t.corners()
     ax.set_xlim(corners[:, 0].min() - 0.08, corners[:, 0].max() + 0.08)
     ax.set_ylim(corners[:, 1].min() - 0.08, corners[:, 1].max() + 0.12)

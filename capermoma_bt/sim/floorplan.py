@@ -112,8 +112,12 @@ class Wall:
 
 def floor_plan(rng: np.random.Generator, n_rooms: int, themes: Sequence[str]) -> tuple[list[Room], list[Wall]]:
     """Rooms (named by ``themes``) by binary splits of a rectangle, outer walls, split walls with one doorway each."""
-    dims = {1: ((4.0, 6.5), (3.5, 5.5)), 2: ((7.0, 10.0), (4.0, 6.0)), 3: ((9.0, 12.0), (5.0, 7.0)),
-            4: ((9.0, 12.0), (7.0, 9.0))}[n_rooms]
+    dims = {
+        1: ((4.0, 6.5), (3.5, 5.5)),
+        2: ((7.0, 10.0), (4.0, 6.0)),
+        3: ((9.0, 12.0), (5.0, 7.0)),
+        4: ((9.0, 12.0), (7.0, 9.0)),
+    }[n_rooms]
     W = rounded(rng.uniform(*dims[0]), 1)
     H = rounded(rng.uniform(*dims[1]), 1)
     rects = [(0.0, 0.0, W, H)]
@@ -153,8 +157,11 @@ def floor_plan(rng: np.random.Generator, n_rooms: int, themes: Sequence[str]) ->
                     junctions.append(along)
         width = rounded(rng.uniform(MIN_DOORWAY_WIDTH, 1.2), 2)
         margin = width / 2.0 + 0.35
-        free = [(s0 + margin, s1 - margin) for s0, s1 in zip(sorted(junctions)[:-1], sorted(junctions)[1:], strict=True)
-                if s1 - s0 > 2.0 * margin]
+        free = [
+            (s0 + margin, s1 - margin)
+            for s0, s1 in zip(sorted(junctions)[:-1], sorted(junctions)[1:], strict=True)
+            if s1 - s0 > 2.0 * margin
+        ]
         if not free:
             raise Retry("no room for a doorway")
         lengths = np.array([s1 - s0 + 1e-6 for s0, s1 in free])

@@ -41,23 +41,26 @@ class Furniture:
 
 
 FURNITURE: dict[str, Furniture] = {
-    "coffee_table": Furniture(((0.8, 1.2), (0.45, 0.65)), (0.35, 0.45), True, ("free", "free_turned", "wall"),
-                              (0.45, 0.32, 0.22, 1.0)),
-    "side_table": Furniture(((0.4, 0.6), (0.4, 0.55)), (0.45, 0.62), True,
-                            ("corner", "corner_turned", "wall", "free_turned")),
+    "coffee_table": Furniture(
+        ((0.8, 1.2), (0.45, 0.65)), (0.35, 0.45), True, ("free", "free_turned", "wall"), (0.45, 0.32, 0.22, 1.0)
+    ),
+    "side_table": Furniture(
+        ((0.4, 0.6), (0.4, 0.55)), (0.45, 0.62), True, ("corner", "corner_turned", "wall", "free_turned")
+    ),
     "nightstand": Furniture(((0.4, 0.5), (0.35, 0.45)), (0.5, 0.62), True, ("wall", "corner")),
     "dining_table": Furniture(((1.1, 1.6), (0.75, 0.9)), (0.72, 0.76), True, ("free", "free_turned", "wall")),
     "desk": Furniture(((1.0, 1.4), (0.55, 0.7)), (0.72, 0.76), True, ("wall", "corner")),
-    "counter": Furniture(((1.0, 1.8), (0.55, 0.62)), (0.86, 0.92), True, ("wall", "corner"),
-                         (0.78, 0.76, 0.72, 1.0)),
+    "counter": Furniture(((1.0, 1.8), (0.55, 0.62)), (0.86, 0.92), True, ("wall", "corner"), (0.78, 0.76, 0.72, 1.0)),
     "low_shelf": Furniture(((0.8, 1.2), (0.3, 0.4)), (0.75, 0.85), True, ("wall", "corner"), (0.60, 0.48, 0.35, 1.0)),
     "cabinet": Furniture(((0.5, 1.0), (0.4, 0.5)), (1.0, 1.4), False, ("wall", "corner"), (0.50, 0.40, 0.30, 1.0)),
     "sofa": Furniture(((1.6, 2.0), (0.8, 0.9)), (0.8, 0.85), False, ("wall",), (0.35, 0.38, 0.50, 1.0)),
-    "chair": Furniture(((0.42, 0.48), (0.42, 0.48)), (0.85, 0.95), False, ("free", "free_turned"),
-                       (0.40, 0.30, 0.20, 1.0)),
+    "chair": Furniture(
+        ((0.42, 0.48), (0.42, 0.48)), (0.85, 0.95), False, ("free", "free_turned"), (0.40, 0.30, 0.20, 1.0)
+    ),
     "plant": Furniture(((0.35, 0.45), (0.35, 0.45)), (0.8, 1.2), False, ("corner", "free"), (0.25, 0.45, 0.20, 1.0)),
-    "moving_box": Furniture(((0.4, 0.6), (0.3, 0.45)), (0.3, 0.5), False, ("free", "free_turned", "wall"),
-                            (0.70, 0.55, 0.35, 1.0)),
+    "moving_box": Furniture(
+        ((0.4, 0.6), (0.3, 0.45)), (0.3, 0.5), False, ("free", "free_turned", "wall"), (0.70, 0.55, 0.35, 1.0)
+    ),
 }
 
 #: Room themes: a name and the furniture they draw from (supports first: every room has one).
@@ -68,7 +71,6 @@ THEMES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "bedroom": (("nightstand", "desk", "side_table"), ("cabinet", "plant", "moving_box")),
     "hall": (("side_table", "low_shelf", "coffee_table"), ("plant", "moving_box", "chair")),
 }
-
 
 
 @dataclass
@@ -109,8 +111,9 @@ class Piece:
         return out
 
 
-def _pose_for(rng: np.random.Generator, room: Room, size: tuple[float, float], mode: str
-              ) -> tuple[tuple[float, float], float]:
+def _pose_for(
+    rng: np.random.Generator, room: Room, size: tuple[float, float], mode: str
+) -> tuple[tuple[float, float], float]:
     """A centre and yaw for a piece of ``size`` in ``room`` standing as ``mode`` says."""
     x0, y0, x1, y1 = room.interior()
     gap = rounded(rng.uniform(0.01, 0.04))
@@ -154,8 +157,12 @@ def _pose_for(rng: np.random.Generator, room: Room, size: tuple[float, float], m
 
 def _fits(piece_corners: np.ndarray, room: Room, placed: list[Piece], zones: list[np.ndarray]) -> bool:
     x0, y0, x1, y1 = room.interior()
-    if piece_corners[:, 0].min() < x0 + 0.005 or piece_corners[:, 0].max() > x1 - 0.005 or \
-            piece_corners[:, 1].min() < y0 + 0.005 or piece_corners[:, 1].max() > y1 - 0.005:
+    if (
+        piece_corners[:, 0].min() < x0 + 0.005
+        or piece_corners[:, 0].max() > x1 - 0.005
+        or piece_corners[:, 1].min() < y0 + 0.005
+        or piece_corners[:, 1].max() > y1 - 0.005
+    ):
         return False
     if any(poly_distance(piece_corners, p.corners()) < FURNITURE_GAP for p in placed):
         return False
@@ -182,8 +189,17 @@ def furnish(rng: np.random.Generator, rooms: list[Room], walls: list[Wall], clut
             if not _fits(corners, room, placed, zones):
                 continue
             counts[kind] = counts.get(kind, 0) + 1
-            piece = Piece(f"{kind}_{counts[kind]}", kind, centre, size, rounded(rng.uniform(*f.height), 2), yaw, mode,
-                          room_index, f.rgba)
+            piece = Piece(
+                f"{kind}_{counts[kind]}",
+                kind,
+                centre,
+                size,
+                rounded(rng.uniform(*f.height), 2),
+                yaw,
+                mode,
+                room_index,
+                f.rgba,
+            )
             placed.append(piece)
             return piece
         return None
@@ -198,7 +214,6 @@ def furnish(rng: np.random.Generator, rooms: list[Room], walls: list[Wall], clut
         for _ in range(n_obst):
             add(obstacles[int(rng.integers(len(obstacles)))], i)
     return placed
-
 
 
 class ReachGrid:

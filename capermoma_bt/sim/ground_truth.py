@@ -19,8 +19,14 @@ class GroundTruth:
     (sim time, body id) episodes.
     """
 
-    def __init__(self, p, built: BuiltWorld, robot_body: int, finger_links: tuple[Sequence[int], Sequence[int]],
-                 base_contact_events: Callable[[], Sequence[tuple[float, int]]]) -> None:
+    def __init__(
+        self,
+        p,
+        built: BuiltWorld,
+        robot_body: int,
+        finger_links: tuple[Sequence[int], Sequence[int]],
+        base_contact_events: Callable[[], Sequence[tuple[float, int]]],
+    ) -> None:
         self._p = p
         self._built = built
         self._robot = robot_body
@@ -105,8 +111,9 @@ class GroundTruth:
 
     def fell_to_floor(self, name: str) -> bool:
         body = self._built.objects[name]
-        return bool(self._p.getContactPoints(body, self._built.floor, physicsClientId=self._built.client)) and \
-            bool(self.start_poses[name][0][2] > 0.2)
+        return bool(self._p.getContactPoints(body, self._built.floor, physicsClientId=self._built.client)) and bool(
+            self.start_poses[name][0][2] > 0.2
+        )
 
     def summary(self) -> dict[str, Any]:
         """A dict for logs: lifted, contacts, and per object displacement / knocked over / fell."""
@@ -114,6 +121,12 @@ class GroundTruth:
             "target": self.target_name,
             "lifted": self.lifted(),
             "base_table_contacts": self.base_table_contacts(),
-            "objects": {n: {"moved_m": round(self.displacement(n), 4), "knocked_over": self.knocked_over(n),
-                            "fell_to_floor": self.fell_to_floor(n)} for n in self._built.objects},
+            "objects": {
+                n: {
+                    "moved_m": round(self.displacement(n), 4),
+                    "knocked_over": self.knocked_over(n),
+                    "fell_to_floor": self.fell_to_floor(n),
+                }
+                for n in self._built.objects
+            },
         }

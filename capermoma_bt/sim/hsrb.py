@@ -75,15 +75,19 @@ def _box_inertia(mass: float, size: tuple[float, float, float]) -> str:
     ixx = mass * (y * y + z * z) / 12.0
     iyy = mass * (x * x + z * z) / 12.0
     izz = mass * (x * x + y * y) / 12.0
-    return (f'<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="{mass:.6g}"/>'
-            f'<inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{iyy:.6g}" iyz="0" izz="{izz:.6g}"/></inertial>')
+    return (
+        f'<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="{mass:.6g}"/>'
+        f'<inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{iyy:.6g}" iyz="0" izz="{izz:.6g}"/></inertial>'
+    )
 
 
 def _box(name: str, size, xyz, rgba, collide: bool) -> str:
     geom = f'<geometry><box size="{size[0]:.6g} {size[1]:.6g} {size[2]:.6g}"/></geometry>'
     origin = f'<origin xyz="{xyz[0]:.6g} {xyz[1]:.6g} {xyz[2]:.6g}" rpy="0 0 0"/>'
-    out = (f'<visual name="{name}_v">{origin}{geom}<material name="m_{name}"><color rgba="'
-           f'{" ".join(f"{c:.6g}" for c in rgba)}"/></material></visual>')
+    out = (
+        f'<visual name="{name}_v">{origin}{geom}<material name="m_{name}"><color rgba="'
+        f'{" ".join(f"{c:.6g}" for c in rgba)}"/></material></visual>'
+    )
     if collide:
         out += f'<collision name="{name}_c">{origin}{geom}</collision>'
     return out
@@ -93,28 +97,36 @@ def _hand_xml() -> tuple[str, str]:
     """(links, joints) URDF text of the hand."""
     lp, ld = FINGER_PROXIMAL_LENGTH, FINGER_DISTAL_LENGTH
     pad_w, pad_t, pad_l = PAD_SIZE
-    links = ['  <link name="hand_motor_dummy_link">'
-             + _box_inertia(0.01, (0.01, 0.01, 0.01)) + "</link>\n"]
-    joints = [f'  <joint name="{HAND_MOTOR_JOINT}" type="revolute"><parent link="hand_palm_link"/>'
-              f'<child link="hand_motor_dummy_link"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>'
-              f'<limit lower="{hm.HAND_MOTOR_LIMITS[0]}" upper="{hm.HAND_MOTOR_LIMITS[1]}" '
-              f'velocity="{HAND_MOTOR_VELOCITY}" effort="100"/></joint>\n']
+    links = ['  <link name="hand_motor_dummy_link">' + _box_inertia(0.01, (0.01, 0.01, 0.01)) + "</link>\n"]
+    joints = [
+        f'  <joint name="{HAND_MOTOR_JOINT}" type="revolute"><parent link="hand_palm_link"/>'
+        f'<child link="hand_motor_dummy_link"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>'
+        f'<limit lower="{hm.HAND_MOTOR_LIMITS[0]}" upper="{hm.HAND_MOTOR_LIMITS[1]}" '
+        f'velocity="{HAND_MOTOR_VELOCITY}" effort="100"/></joint>\n'
+    ]
     for side, sign in (("l", -1.0), ("r", 1.0)):
         # ``sign`` is the side of the palm's y axis the finger sits on; ``inward`` points to the centre.
         inward = -sign
         bar = (0.02, 0.008, lp)
-        links.append(f'  <link name="hand_{side}_proximal_link">' + _box_inertia(FINGER_LINK_MASS, bar)
-                     + _box(f"hand_{side}_proximal", bar, (0.0, sign * 0.004, lp / 2.0), hm.DARK, True)
-                     + "</link>\n")
+        links.append(
+            f'  <link name="hand_{side}_proximal_link">'
+            + _box_inertia(FINGER_LINK_MASS, bar)
+            + _box(f"hand_{side}_proximal", bar, (0.0, sign * 0.004, lp / 2.0), hm.DARK, True)
+            + "</link>\n"
+        )
         pad_xyz = (0.0, inward * (FINGER_PIVOT_Y - pad_t / 2.0), ld)
         bridge = (0.02, FINGER_PIVOT_Y, 0.012)
         bridge_xyz = (0.0, inward * (FINGER_PIVOT_Y / 2.0 - 0.004), ld - pad_l / 2.0 + 0.006)
-        links.append(f'  <link name="hand_{side}_distal_link">' + _box_inertia(FINGER_LINK_MASS, PAD_SIZE)
-                     + _box(f"hand_{side}_pad", PAD_SIZE, pad_xyz, (0.25, 0.25, 0.28, 1.0), True)
-                     + _box(f"hand_{side}_bridge", bridge, bridge_xyz, hm.DARK, True)
-                     + "</link>\n")
-        links.append(f'  <link name="hand_{side}_finger_tip_frame">'
-                     + _box_inertia(0.001, (0.005, 0.005, 0.005)) + "</link>\n")
+        links.append(
+            f'  <link name="hand_{side}_distal_link">'
+            + _box_inertia(FINGER_LINK_MASS, PAD_SIZE)
+            + _box(f"hand_{side}_pad", PAD_SIZE, pad_xyz, (0.25, 0.25, 0.28, 1.0), True)
+            + _box(f"hand_{side}_bridge", bridge, bridge_xyz, hm.DARK, True)
+            + "</link>\n"
+        )
+        links.append(
+            f'  <link name="hand_{side}_finger_tip_frame">' + _box_inertia(0.001, (0.005, 0.005, 0.005)) + "</link>\n"
+        )
         axis = "1 0 0" if side == "l" else "-1 0 0"
         joints.append(
             f'  <joint name="hand_{side}_proximal_joint" type="revolute"><parent link="hand_palm_link"/>'
@@ -122,22 +134,27 @@ def _hand_xml() -> tuple[str, str]:
             f'<origin xyz="{FINGER_PIVOT_X} {sign * FINGER_PIVOT_Y} {FINGER_PIVOT_Z}" rpy="0 0 0"/>'
             f'<axis xyz="{axis}"/><limit lower="{hm.HAND_MOTOR_LIMITS[0]}" upper="{hm.HAND_MOTOR_LIMITS[1]}" '
             f'velocity="{HAND_MOTOR_VELOCITY}" effort="100"/>'
-            f'<mimic joint="{HAND_MOTOR_JOINT}" multiplier="1" offset="0"/></joint>\n')
+            f'<mimic joint="{HAND_MOTOR_JOINT}" multiplier="1" offset="0"/></joint>\n'
+        )
         joints.append(
             f'  <joint name="hand_{side}_distal_joint" type="revolute"><parent link="hand_{side}_proximal_link"/>'
             f'<child link="hand_{side}_distal_link"/><origin xyz="0 0 {lp}" rpy="0 0 0"/>'
             f'<axis xyz="{axis}"/><limit lower="{-hm.HAND_MOTOR_LIMITS[1]}" upper="{-hm.HAND_MOTOR_LIMITS[0]}" '
             f'velocity="{HAND_MOTOR_VELOCITY}" effort="100"/>'
-            f'<mimic joint="{HAND_MOTOR_JOINT}" multiplier="-1" offset="0"/></joint>\n')
+            f'<mimic joint="{HAND_MOTOR_JOINT}" multiplier="-1" offset="0"/></joint>\n'
+        )
         joints.append(
             f'  <joint name="hand_{side}_finger_tip_joint" type="fixed"><parent link="hand_{side}_distal_link"/>'
             f'<child link="hand_{side}_finger_tip_frame"/>'
-            f'<origin xyz="0 {inward * FINGER_PIVOT_Y} {ld}" rpy="0 0 0"/></joint>\n')
+            f'<origin xyz="0 {inward * FINGER_PIVOT_Y} {ld}" rpy="0 0 0"/></joint>\n'
+        )
     # the base laser scanner's frame (no geometry: it sits inside the base's shell)
     links.append('  <link name="base_range_sensor_link">' + _box_inertia(0.001, (0.01, 0.01, 0.01)) + "</link>\n")
-    joints.append(f'  <joint name="base_range_sensor_joint" type="fixed"><parent link="base_link"/>'
-                  f'<child link="base_range_sensor_link"/>'
-                  f'<origin xyz="{LASER_XYZ[0]} {LASER_XYZ[1]} {LASER_XYZ[2]}" rpy="0 0 0"/></joint>\n')
+    joints.append(
+        f'  <joint name="base_range_sensor_joint" type="fixed"><parent link="base_link"/>'
+        f'<child link="base_range_sensor_link"/>'
+        f'<origin xyz="{LASER_XYZ[0]} {LASER_XYZ[1]} {LASER_XYZ[2]}" rpy="0 0 0"/></joint>\n'
+    )
     return "".join(links), "".join(joints)
 
 

@@ -28,8 +28,14 @@ def wall_boxes(spec: WorldSpec) -> list[tuple[np.ndarray, np.ndarray, float, Wal
     for w in spec.walls:
         for a, b in w.segments():
             d = b - a
-            out.append(((a + b) / 2.0, np.array([np.linalg.norm(d) / 2.0 + w.thickness / 2.0, w.thickness / 2.0]),
-                        math.atan2(d[1], d[0]), w))
+            out.append(
+                (
+                    (a + b) / 2.0,
+                    np.array([np.linalg.norm(d) / 2.0 + w.thickness / 2.0, w.thickness / 2.0]),
+                    math.atan2(d[1], d[0]),
+                    w,
+                )
+            )
     return out
 
 
@@ -53,15 +59,27 @@ class Placement:
     yaw: float
 
 
-def place_objects(spec: WorldSpec, pose_index: int, target_kind: ObjectKind | None = None,
-                  jitter: Mapping[str, tuple[float, float, float]] | None = None) -> list[Placement]:
+def place_objects(
+    spec: WorldSpec,
+    pose_index: int,
+    target_kind: ObjectKind | None = None,
+    jitter: Mapping[str, tuple[float, float, float]] | None = None,
+) -> list[Placement]:
     """World placements of all objects; the target (role ``target``) at ``pose_index``."""
     jitter = jitter or {}
     out = []
     tk = target_kind or spec.target.kind
     tx, ty, tyaw = spec.target.poses[pose_index]
-    tgt = ObjectSpec(tk.label, tk, "target", spec.target.on, (tx, ty), None, tyaw,
-                     spec.target.pose_marks[pose_index] if spec.target.pose_marks else spec.target.mark)
+    tgt = ObjectSpec(
+        tk.label,
+        tk,
+        "target",
+        spec.target.on,
+        (tx, ty),
+        None,
+        tyaw,
+        spec.target.pose_marks[pose_index] if spec.target.pose_marks else spec.target.mark,
+    )
     for o in (tgt,) + spec.objects:
         dx, dy, dyaw = jitter.get(o.name, (0.0, 0.0, 0.0))
         if o.on is not None:
@@ -77,8 +95,9 @@ def place_objects(spec: WorldSpec, pose_index: int, target_kind: ObjectKind | No
     return out
 
 
-def layout_problems(spec: WorldSpec, placements: Sequence[Placement],
-                    start: tuple[float, float, float]) -> list[tuple[str, str]]:
+def layout_problems(
+    spec: WorldSpec, placements: Sequence[Placement], start: tuple[float, float, float]
+) -> list[tuple[str, str]]:
     """(mark, message) of every overlap: objects vs walls/each other/table edges, robot vs walls/tables."""
     problems: list[tuple[str, str]] = []
     walls = wall_boxes(spec)
@@ -86,8 +105,13 @@ def layout_problems(spec: WorldSpec, placements: Sequence[Placement],
         o, rad = pl.spec, pl.spec.kind.footprint_radius()
         for centre, half, yaw, w in walls:
             if _circle_box_gap(pl.xyz[:2], rad, centre, half, yaw) < 0.0:
-                problems.append((o.mark, f"object '{o.name}' overlaps the wall of line {w.mark.rsplit(':', 2)[1]}; "
-                                         f"fix: move it away from the wall"))
+                problems.append(
+                    (
+                        o.mark,
+                        f"object '{o.name}' overlaps the wall of line {w.mark.rsplit(':', 2)[1]}; "
+                        f"fix: move it away from the wall",
+                    )
+                )
                 break
         if o.on is not None:
             t = spec.table(o.on)
@@ -95,30 +119,47 @@ def layout_problems(spec: WorldSpec, placements: Sequence[Placement],
             d = np.array(pl.xyz[:2]) - np.array(t.center)
             local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
             if np.any(np.abs(local) > np.array(t.size) / 2.0 - 0.5 * rad):
-                problems.append((o.mark, f"object '{o.name}' at {tuple(round(v, 3) for v in o.at)} is off the edge "
-                                         f"of table '{t.name}' ({t.size[0]:g} x {t.size[1]:g} m, origin at its "
-                                         f"centre); fix: move it onto the top"))
+                problems.append(
+                    (
+                        o.mark,
+                        f"object '{o.name}' at {tuple(round(v, 3) for v in o.at)} is off the edge "
+                        f"of table '{t.name}' ({t.size[0]:g} x {t.size[1]:g} m, origin at its "
+                        f"centre); fix: move it onto the top",
+                    )
+                )
         else:
             for t in spec.tables:
                 half = np.array(t.size) / 2.0
-                if _circle_box_gap(pl.xyz[:2], rad, np.array(t.center), half, t.yaw) < 0.0 and \
-                        pl.xyz[2] - o.kind.bottom_below_com() < t.height:
-                    problems.append((o.mark, f"object '{o.name}' overlaps table '{t.name}'; fix: use 'on: {t.name}' "
-                                             f"or move it"))
+                if (
+                    _circle_box_gap(pl.xyz[:2], rad, np.array(t.center), half, t.yaw) < 0.0
+                    and pl.xyz[2] - o.kind.bottom_below_com() < t.height
+                ):
+                    problems.append(
+                        (o.mark, f"object '{o.name}' overlaps table '{t.name}'; fix: use 'on: {t.name}' or move it")
+                    )
     for i, a in enumerate(placements):
-        for b in placements[i + 1:]:
+        for b in placements[i + 1 :]:
             if a.spec.on != b.spec.on:
                 continue
             gap = math.dist(a.xyz[:2], b.xyz[:2]) - a.spec.kind.footprint_radius() - b.spec.kind.footprint_radius()
             if gap < 0.0:
                 mark = a.spec.mark if a.spec.role == "target" else b.spec.mark
-                problems.append((mark, f"objects '{a.spec.name}' and '{b.spec.name}' overlap by {-gap * 100:.1f} cm; "
-                                       f"fix: move one of them"))
+                problems.append(
+                    (
+                        mark,
+                        f"objects '{a.spec.name}' and '{b.spec.name}' overlap by {-gap * 100:.1f} cm; "
+                        f"fix: move one of them",
+                    )
+                )
     base_r = hm.BASE_RADIUS
     for centre, half, yaw, w in walls:
         if _circle_box_gap(start[:2], base_r, centre, half, yaw) < 0.0:
-            problems.append((spec.start_mark, f"the robot's start pose overlaps the wall at line "
-                                              f"{w.mark.rsplit(':', 2)[1]}; fix: move the start"))
+            problems.append(
+                (
+                    spec.start_mark,
+                    f"the robot's start pose overlaps the wall at line {w.mark.rsplit(':', 2)[1]}; fix: move the start",
+                )
+            )
     for t in spec.tables:
         if _circle_box_gap(start[:2], base_r, np.array(t.center), np.array(t.size) / 2.0, t.yaw) < 0.0:
             problems.append((spec.start_mark, f"the robot's start pose overlaps table '{t.name}'; fix: move the start"))
@@ -146,25 +187,34 @@ def _static_layout_problems(spec: WorldSpec) -> list[str]:
     corners = {t.name: rect_corners(t.center, t.size, t.yaw) for t in spec.tables}
     for i, t in enumerate(spec.tables):
         if not all(inside(x, y) for x, y in corners[t.name]):
-            out.append(f"{t.mark}: table '{t.name}' is not inside the walls (x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g});"
-                       f" fix: move it into the room")
+            out.append(
+                f"{t.mark}: table '{t.name}' is not inside the walls (x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g});"
+                f" fix: move it into the room"
+            )
             continue
         for other in spec.tables[:i]:
             if _boxes_overlap(corners[t.name], corners[other.name]):
-                out.append(f"{t.mark}: table '{t.name}' overlaps table '{other.name}' ({other.mark}); "
-                           f"fix: move one of them")
+                out.append(
+                    f"{t.mark}: table '{t.name}' overlaps table '{other.name}' ({other.mark}); fix: move one of them"
+                )
         for piece, w in pieces:
             if _boxes_overlap(corners[t.name], piece):
-                out.append(f"{t.mark}: table '{t.name}' overlaps the wall of line {w.mark.rsplit(':', 2)[1]}; "
-                           f"fix: move it away from the wall")
+                out.append(
+                    f"{t.mark}: table '{t.name}' overlaps the wall of line {w.mark.rsplit(':', 2)[1]}; "
+                    f"fix: move it away from the wall"
+                )
                 break
     if not inside(spec.start[0], spec.start[1], hm.BASE_RADIUS):
-        out.append(f"{spec.start_mark}: the robot's start ({spec.start[0]:g}, {spec.start[1]:g}) is not inside the walls "
-                   f"(x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g}); fix: start the robot in a room")
+        out.append(
+            f"{spec.start_mark}: the robot's start ({spec.start[0]:g}, {spec.start[1]:g}) is not inside the walls "
+            f"(x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g}); fix: start the robot in a room"
+        )
     for o in spec.objects:
         if o.on is None and not inside(o.at[0], o.at[1]):
-            out.append(f"{o.mark}: object '{o.name}' at ({o.at[0]:g}, {o.at[1]:g}) is not inside the walls; "
-                       f"fix: move it into the room")
+            out.append(
+                f"{o.mark}: object '{o.name}' at ({o.at[0]:g}, {o.at[1]:g}) is not inside the walls; "
+                f"fix: move it into the room"
+            )
     return out
 
 
@@ -184,10 +234,11 @@ def check_layout(spec: WorldSpec) -> list[str]:
         t = spec.table(spec.place_target.on)
         half = np.array(spec.place_target.size) / 2.0
         if np.any(np.abs(np.array(spec.place_target.center)) + half > np.array(t.size) / 2.0 + 1e-9):
-            out.append(f"{spec.place_target.mark}: place_target does not fit on table '{t.name}'; "
-                       f"fix: its centre is in the table frame (origin at the top's centre)")
+            out.append(
+                f"{spec.place_target.mark}: place_target does not fit on table '{t.name}'; "
+                f"fix: its centre is in the table frame (origin at the top's centre)"
+            )
     return out
-
 
 
 @dataclass(frozen=True)
@@ -205,13 +256,18 @@ class ResolvedWorld:
         return self.placements[0]
 
 
-def resolve_world(spec: WorldSpec, pose: int = 0, seed: int | None = None, object_label: str | None = None
-                  ) -> ResolvedWorld:
+def resolve_world(
+    spec: WorldSpec, pose: int = 0, seed: int | None = None, object_label: str | None = None
+) -> ResolvedWorld:
     """Fix the target pose, the target object and (when ``seed`` is given) the randomised parts."""
     n = len(spec.target.poses)
     if not 0 <= pose < n:
-        raise ValidationError([f"{spec.target.mark}: pose {pose} is out of range; the file has {n} target poses "
-                               f"(0..{n - 1}); fix: pass --pose between 0 and {n - 1}"])
+        raise ValidationError(
+            [
+                f"{spec.target.mark}: pose {pose} is out of range; the file has {n} target poses "
+                f"(0..{n - 1}); fix: pass --pose between 0 and {n - 1}"
+            ]
+        )
     kind = spec.target.kind
     if object_label is not None:
         if object_label not in spec.catalog:
@@ -240,8 +296,7 @@ def resolve_world(spec: WorldSpec, pose: int = 0, seed: int | None = None, objec
             for i, k in zip(idx, perm, strict=True):
                 objects[i] = replace(objects[i], at=spots[k][0], yaw=spots[k][1])
         shuffled = replace(spec, objects=tuple(objects))
-        if not any(layout_problems(shuffled, place_objects(shuffled, k, kind), spec.start)
-                   for k in range(n)):
+        if not any(layout_problems(shuffled, place_objects(shuffled, k, kind), spec.start) for k in range(n)):
             spec = shuffled
     jitter: dict[str, tuple[float, float, float]] = {}
     base = place_objects(spec, pose, kind)

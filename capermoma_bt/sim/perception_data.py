@@ -51,8 +51,13 @@ SHARD_SIZE = 200
 
 _HEAD_PAN = (-3.84, 1.75)
 _HEAD_TILT = (-1.57, 0.52)
-_ARM_LIMITS = {"arm_lift_joint": (0.0, 0.69), "arm_flex_joint": (-2.62, 0.0), "arm_roll_joint": (-2.09, 3.84),
-               "wrist_flex_joint": (-1.92, 1.22), "wrist_roll_joint": (-1.92, 3.67)}
+_ARM_LIMITS = {
+    "arm_lift_joint": (0.0, 0.69),
+    "arm_flex_joint": (-2.62, 0.0),
+    "arm_roll_joint": (-2.09, 3.84),
+    "wrist_flex_joint": (-1.92, 1.22),
+    "wrist_roll_joint": (-1.92, 3.67),
+}
 
 
 def class_names(catalog: Mapping[str, ObjectKind] | None = None) -> tuple[str, ...]:
@@ -113,9 +118,21 @@ class DatasetSettings:
 #: clutter and decoys, more default-light views, a narrower look jitter, four views per scene.
 PRESETS: dict[str, DatasetSettings] = {
     "train": DatasetSettings(),
-    "val": DatasetSettings(views_per_scene=3, kinds=(2, 7), focus_prob=0.6, distractors=(3, 9), red_decoys=(1, 3),
-                           floor_objects=(1, 4), walls=(2, 4), distance=(0.5, 3.5), default_light=0.5,
-                           arm_random=0.15, jitter=0.5, pixel_noise=3.0, look_jitter=0.25),
+    "val": DatasetSettings(
+        views_per_scene=3,
+        kinds=(2, 7),
+        focus_prob=0.6,
+        distractors=(3, 9),
+        red_decoys=(1, 3),
+        floor_objects=(1, 4),
+        walls=(2, 4),
+        distance=(0.5, 3.5),
+        default_light=0.5,
+        arm_random=0.15,
+        jitter=0.5,
+        pixel_noise=3.0,
+        look_jitter=0.25,
+    ),
 }
 
 
@@ -135,8 +152,9 @@ class _Scene:
     looks: list[np.ndarray] = field(default_factory=list)  # points worth looking at
 
 
-def _rgba(rng: np.random.Generator, *, sat: tuple[float, float] = (0.0, 1.0),
-          val: tuple[float, float] = (0.15, 1.0)) -> tuple[float, float, float, float]:
+def _rgba(
+    rng: np.random.Generator, *, sat: tuple[float, float] = (0.0, 1.0), val: tuple[float, float] = (0.15, 1.0)
+) -> tuple[float, float, float, float]:
     h = rng.random()
     s, v = rng.uniform(*sat), rng.uniform(*val)
     r, g, b = colorsys.hsv_to_rgb(h, s, v)
@@ -171,8 +189,7 @@ def _looks_like_catalog(shape: str, dims: tuple[float, ...], rgba, catalog: Mapp
     return False
 
 
-def _random_kind(rng: np.random.Generator, catalog: Mapping[str, ObjectKind], *, red_decoy: bool = False
-                 ) -> ObjectKind:
+def _random_kind(rng: np.random.Generator, catalog: Mapping[str, ObjectKind], *, red_decoy: bool = False) -> ObjectKind:
     """A random distractor (``red_decoy``: red and not round: a box, cylinder or composite)."""
     for _ in range(50):
         shapes = ("box", "cylinder", "composite") if red_decoy else ("sphere", "box", "cylinder", "composite")
@@ -185,15 +202,21 @@ def _random_kind(rng: np.random.Generator, catalog: Mapping[str, ObjectKind], *,
         elif shape == "cylinder":
             dims = (float(rng.uniform(0.02, 0.08)), float(rng.uniform(0.03, 0.28)))
         else:
-            lo = PartSpec("box" if rng.random() < 0.5 else "cylinder",
-                          tuple(float(v) for v in rng.uniform(0.03, 0.16, 3)), (0.0, 0.0, 0.0))
+            lo = PartSpec(
+                "box" if rng.random() < 0.5 else "cylinder",
+                tuple(float(v) for v in rng.uniform(0.03, 0.16, 3)),
+                (0.0, 0.0, 0.0),
+            )
             if lo.shape == "cylinder":
                 lo = replace(lo, dims=(lo.dims[0] / 2.0, lo.dims[1]))
             top_h = _part_height(lo) / 2.0
             hi_dims = tuple(float(v) for v in rng.uniform(0.015, 0.08, 3))
-            hi = PartSpec("box" if rng.random() < 0.5 else "cylinder", hi_dims,
-                          (float(rng.uniform(-0.03, 0.03)), float(rng.uniform(-0.03, 0.03)), top_h + hi_dims[2] / 2.0),
-                          rgba if rng.random() < 0.7 else _rgba(rng))
+            hi = PartSpec(
+                "box" if rng.random() < 0.5 else "cylinder",
+                hi_dims,
+                (float(rng.uniform(-0.03, 0.03)), float(rng.uniform(-0.03, 0.03)), top_h + hi_dims[2] / 2.0),
+                rgba if rng.random() < 0.7 else _rgba(rng),
+            )
             if hi.shape == "cylinder":
                 hi = replace(hi, dims=(hi_dims[0] / 2.0, hi_dims[2]))
             lo = replace(lo, offset=(0.0, 0.0, 0.0))
@@ -230,18 +253,24 @@ class SceneRenderer:
         self.intr = sensors.xtion_intrinsics(settings.width, settings.height)
         self._proj = sensors.projection_matrix(self.intr)
         self.client = p.connect(p.DIRECT)
-        self.robot = p.loadURDF(str(hsrb.urdf_path()), useFixedBase=True,
-                                flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_USE_IMPLICIT_CYLINDER,
-                                physicsClientId=self.client)
+        self.robot = p.loadURDF(
+            str(hsrb.urdf_path()),
+            useFixedBase=True,
+            flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_USE_IMPLICIT_CYLINDER,
+            physicsClientId=self.client,
+        )
         self._joint: dict[str, int] = {}
         self._link: dict[str, int] = {}
         for j in range(p.getNumJoints(self.robot, physicsClientId=self.client)):
             info = p.getJointInfo(self.robot, j, physicsClientId=self.client)
             self._joint[info[1].decode()] = j
             self._link[info[12].decode()] = j
-        v, u = np.mgrid[0:self.intr.height, 0:self.intr.width].astype(np.float64)
-        self._rays = np.stack([(u - self.intr.cx) / self.intr.fx, (v - self.intr.cy) / self.intr.fy,
-                               np.ones_like(u)], axis=-1).reshape(-1, 3).astype(np.float32)
+        v, u = np.mgrid[0 : self.intr.height, 0 : self.intr.width].astype(np.float64)
+        self._rays = (
+            np.stack([(u - self.intr.cx) / self.intr.fx, (v - self.intr.cy) / self.intr.fy, np.ones_like(u)], axis=-1)
+            .reshape(-1, 3)
+            .astype(np.float32)
+        )
         self._scene = _Scene()
 
     def close(self) -> None:
@@ -277,8 +306,7 @@ class SceneRenderer:
             length, height = rng.uniform(1.0, 6.0), rng.uniform(1.0, 2.6)
             rgba = WALL_RGBA if rng.random() < 0.4 else _rgba(rng, sat=(0.0, 0.5), val=(0.4, 0.95))
             centre = (r * math.cos(ang), r * math.sin(ang), height / 2.0)
-            body = static_box(p, cid, centre, (length / 2.0, 0.05, height / 2.0), ang + math.pi / 2.0,
-                                        rgba)
+            body = static_box(p, cid, centre, (length / 2.0, 0.05, height / 2.0), ang + math.pi / 2.0, rgba)
             scene.bodies.append(body)
         self._scene = scene
 
@@ -303,8 +331,15 @@ class SceneRenderer:
             else:
                 return
         rgba = TABLE_RGBA if rng.random() < 0.35 else _rgba(rng, val=(0.2, 0.95))
-        spec = TableSpec(name=f"t{len(scene.tables)}", center=centre, size=size, height=height, yaw=yaw,
-                                  legs=bool(rng.random() < 0.5), rgba=tuple(rgba))
+        spec = TableSpec(
+            name=f"t{len(scene.tables)}",
+            center=centre,
+            size=size,
+            height=height,
+            yaw=yaw,
+            legs=bool(rng.random() < 0.5),
+            rgba=tuple(rgba),
+        )
         body = table_body(p, self.client, spec)
         scene.bodies.append(body)
         scene.tables.append((centre, size, yaw, height))
@@ -317,11 +352,15 @@ class SceneRenderer:
         if main:
             chosen += [f for f in s.focus if f in self.catalog and f not in chosen and rng.random() < s.focus_prob]
         kinds: list[tuple[ObjectKind, bool]] = [(self.catalog[n], False) for n in chosen]
-        kinds += [(_random_kind(rng, self.catalog), False)
-                  for _ in range(int(rng.integers(s.distractors[0], s.distractors[1] + 1)))]
+        kinds += [
+            (_random_kind(rng, self.catalog), False)
+            for _ in range(int(rng.integers(s.distractors[0], s.distractors[1] + 1)))
+        ]
         if main:
-            kinds += [(_random_kind(rng, self.catalog, red_decoy=True), True)
-                      for _ in range(int(rng.integers(s.red_decoys[0], s.red_decoys[1] + 1)))]
+            kinds += [
+                (_random_kind(rng, self.catalog, red_decoy=True), True)
+                for _ in range(int(rng.integers(s.red_decoys[0], s.red_decoys[1] + 1)))
+            ]
         order = rng.permutation(len(kinds))
         placed: list[tuple[float, float, float]] = []
         c, sn = math.cos(yaw), math.sin(yaw)
@@ -398,8 +437,9 @@ class SceneRenderer:
             p.resetJointState(self.robot, self._joint[name], q, physicsClientId=cid)
         for name in ("hand_l_distal_joint", "hand_r_distal_joint"):
             p.resetJointState(self.robot, self._joint[name], -q, physicsClientId=cid)
-        st = p.getLinkState(self.robot, self._link["head_rgbd_sensor_link"], computeForwardKinematics=True,
-                            physicsClientId=cid)
+        st = p.getLinkState(
+            self.robot, self._link["head_rgbd_sensor_link"], computeForwardKinematics=True, physicsClientId=cid
+        )
         return sensors.pose_matrix(st[4], st[5])
 
     def render(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
@@ -412,16 +452,19 @@ class SceneRenderer:
         if rng.random() >= s.default_light:
             direction = rng.normal(0.0, 1.0, 3)
             direction[2] = abs(direction[2]) + 0.3
-            light = {"lightDirection": (direction / np.linalg.norm(direction) * 10.0).tolist(),
-                     "lightColor": (1.0 - rng.uniform(0.0, 0.25, 3)).tolist(),
-                     "lightAmbientCoeff": float(rng.uniform(0.3, 0.8)),
-                     "lightDiffuseCoeff": float(rng.uniform(0.2, 0.8)),
-                     "lightSpecularCoeff": float(rng.uniform(0.0, 0.6)),
-                     "shadow": int(rng.random() < 0.3)}
+            light = {
+                "lightDirection": (direction / np.linalg.norm(direction) * 10.0).tolist(),
+                "lightColor": (1.0 - rng.uniform(0.0, 0.25, 3)).tolist(),
+                "lightAmbientCoeff": float(rng.uniform(0.3, 0.8)),
+                "lightDiffuseCoeff": float(rng.uniform(0.2, 0.8)),
+                "lightSpecularCoeff": float(rng.uniform(0.0, 0.6)),
+                "shadow": int(rng.random() < 0.3),
+            }
         else:
             light = {"shadow": 0}
-        _, _, rgba, zbuf, seg = p.getCameraImage(w, h, sensors.view_matrix(T), self._proj,
-                                                 renderer=p.ER_TINY_RENDERER, physicsClientId=cid, **light)
+        _, _, rgba, zbuf, seg = p.getCameraImage(
+            w, h, sensors.view_matrix(T), self._proj, renderer=p.ER_TINY_RENDERER, physicsClientId=cid, **light
+        )
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
         depth = sensors.linearize_depth(np.asarray(zbuf).reshape(h, w))
         seg = np.asarray(seg, dtype=np.int32).reshape(h, w)
@@ -444,11 +487,18 @@ class SceneRenderer:
             classes[m] = inst.cls
             inst_class[k] = inst.cls
             inst_decoy[k] = inst.decoy
-        return {"rgb": rgb, "depth": depth, "classes": classes, "instances": instances,
-                "inst_class": inst_class, "inst_decoy": inst_decoy}
+        return {
+            "rgb": rgb,
+            "depth": depth,
+            "classes": classes,
+            "instances": instances,
+            "inst_class": inst_class,
+            "inst_decoy": inst_decoy,
+        }
 
-    def _floor_pixels(self, T: np.ndarray, rgb: np.ndarray, depth: np.ndarray, seg: np.ndarray,
-                      colour: np.ndarray) -> None:
+    def _floor_pixels(
+        self, T: np.ndarray, rgb: np.ndarray, depth: np.ndarray, seg: np.ndarray, colour: np.ndarray
+    ) -> None:
         """Ray-cast the floor plane (z = 0) into the empty pixels, as the robot's camera does."""
         R, o = T[:3, :3].astype(np.float32), T[:3, 3]
         dz = self._rays @ R[2]
@@ -479,9 +529,16 @@ def depth_to_mm(depth: np.ndarray) -> np.ndarray:
     return np.clip(mm, 0, 65535).round().astype(np.uint16)
 
 
-def generate(out_dir: str | Path, *, images: int, seed: int, settings: DatasetSettings, preset: str = "custom",
-             progress: Callable[[int], None] | None = None, catalog: Mapping[str, ObjectKind] | None = None
-             ) -> dict[str, Any]:
+def generate(
+    out_dir: str | Path,
+    *,
+    images: int,
+    seed: int,
+    settings: DatasetSettings,
+    preset: str = "custom",
+    progress: Callable[[int], None] | None = None,
+    catalog: Mapping[str, ObjectKind] | None = None,
+) -> dict[str, Any]:
     """Render ``images`` labelled images into ``out_dir`` (shards plus ``manifest.json``).
 
     Scene ``k`` is built from ``SeedSequence([seed, k])``, so a seed fixes every image.
@@ -504,8 +561,9 @@ def generate(out_dir: str | Path, *, images: int, seed: int, settings: DatasetSe
     out.mkdir(parents=True, exist_ok=True)
     renderer = SceneRenderer(settings, catalog)
     shards: list[str] = []
-    buf: dict[str, list[np.ndarray]] = {k: [] for k in ("rgb", "depth", "classes", "instances", "inst_class",
-                                                         "inst_decoy")}
+    buf: dict[str, list[np.ndarray]] = {
+        k: [] for k in ("rgb", "depth", "classes", "instances", "inst_class", "inst_decoy")
+    }
 
     def flush() -> None:
         if not buf["rgb"]:
@@ -537,8 +595,15 @@ def generate(out_dir: str | Path, *, images: int, seed: int, settings: DatasetSe
         flush()
     finally:
         renderer.close()
-    manifest = {"images": images, "seed": seed, "preset": preset, "settings": asdict(settings),
-                "classes": list(renderer.classes), "catalog_hash": catalog_hash(renderer.catalog),
-                "shards": shards, "intrinsics": asdict(renderer.intr)}
+    manifest = {
+        "images": images,
+        "seed": seed,
+        "preset": preset,
+        "settings": asdict(settings),
+        "classes": list(renderer.classes),
+        "catalog_hash": catalog_hash(renderer.catalog),
+        "shards": shards,
+        "intrinsics": asdict(renderer.intr),
+    }
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
     return manifest

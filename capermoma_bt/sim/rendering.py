@@ -31,8 +31,17 @@ class HeadCamera:
         rng: the generator of the depth noise.
     """
 
-    def __init__(self, client: int, *, floor: int, static_bodies: Sequence[int], labels: Mapping[int, str],
-                 camera_size: tuple[int, int], depth_noise: bool, rng: np.random.Generator) -> None:
+    def __init__(
+        self,
+        client: int,
+        *,
+        floor: int,
+        static_bodies: Sequence[int],
+        labels: Mapping[int, str],
+        camera_size: tuple[int, int],
+        depth_noise: bool,
+        rng: np.random.Generator,
+    ) -> None:
         self._client = client
         self._floor = floor
         self._labels = labels
@@ -40,9 +49,14 @@ class HeadCamera:
         self._rng = rng
         self._intr = sensors.xtion_intrinsics(*camera_size)
         self._proj = sensors.projection_matrix(self._intr)
-        v, u = np.mgrid[0:self._intr.height, 0:self._intr.width].astype(np.float64)
-        self._pixel_rays = np.stack([(u - self._intr.cx) / self._intr.fx, (v - self._intr.cy) / self._intr.fy,
-                                     np.ones_like(u)], axis=-1).reshape(-1, 3).astype(np.float32)
+        v, u = np.mgrid[0 : self._intr.height, 0 : self._intr.width].astype(np.float64)
+        self._pixel_rays = (
+            np.stack(
+                [(u - self._intr.cx) / self._intr.fx, (v - self._intr.cy) / self._intr.fy, np.ones_like(u)], axis=-1
+            )
+            .reshape(-1, 3)
+            .astype(np.float32)
+        )
         self._cullable: list[tuple[int, tuple[float, ...]]] = []
         for body in [floor, *static_bodies]:
             shapes = p.getVisualShapeData(body, physicsClientId=client)
@@ -66,8 +80,15 @@ class HeadCamera:
         w, h = self._intr.width, self._intr.height
         hidden = self._cull_for_camera(T)
         try:
-            _, _, rgba, zbuf, seg = p.getCameraImage(w, h, sensors.view_matrix(T), self._proj, shadow=0,
-                                                     renderer=p.ER_TINY_RENDERER, physicsClientId=self._client)
+            _, _, rgba, zbuf, seg = p.getCameraImage(
+                w,
+                h,
+                sensors.view_matrix(T),
+                self._proj,
+                shadow=0,
+                renderer=p.ER_TINY_RENDERER,
+                physicsClientId=self._client,
+            )
         finally:
             for body, rgba_before in hidden:
                 p.changeVisualShape(body, -1, rgbaColor=rgba_before, physicsClientId=self._client)
@@ -97,13 +118,22 @@ class HeadCamera:
         for body, rgba in self._cullable:
             if body != self._floor:
                 lo, hi = p.getAABB(body, physicsClientId=self._client)
-                corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+                corners = np.array(
+                    [[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+                )
                 c = (T_cam_map @ corners.T)[:3]
                 z = c[2]
-                visible = not (np.all(z < sensors.RENDER_NEAR) or np.all(c[0] > tx * np.abs(z) + 1e-9) and np.all(z > 0)
-                               or np.all(c[0] < -tx * np.abs(z)) and np.all(z > 0)
-                               or np.all(c[1] > ty * np.abs(z)) and np.all(z > 0)
-                               or np.all(c[1] < -ty * np.abs(z)) and np.all(z > 0))
+                visible = not (
+                    np.all(z < sensors.RENDER_NEAR)
+                    or np.all(c[0] > tx * np.abs(z) + 1e-9)
+                    and np.all(z > 0)
+                    or np.all(c[0] < -tx * np.abs(z))
+                    and np.all(z > 0)
+                    or np.all(c[1] > ty * np.abs(z))
+                    and np.all(z > 0)
+                    or np.all(c[1] < -ty * np.abs(z))
+                    and np.all(z > 0)
+                )
                 if visible:
                     continue
             p.changeVisualShape(body, -1, rgbaColor=[rgba[0], rgba[1], rgba[2], 0.0], physicsClientId=self._client)
@@ -122,8 +152,16 @@ class HeadCamera:
         hx = o[0] + (rays @ R[0]) * t
         hy = o[1] + (rays @ R[1]) * t
         (x0, y0), (x1, y1) = self._floor_extent
-        ok = (seg.reshape(-1) < 0) & (dz < -1e-6) & (t > sensors.RENDER_NEAR) & (t < sensors.RENDER_FAR) & \
-            (hx >= x0) & (hx <= x1) & (hy >= y0) & (hy <= y1)
+        ok = (
+            (seg.reshape(-1) < 0)
+            & (dz < -1e-6)
+            & (t > sensors.RENDER_NEAR)
+            & (t < sensors.RENDER_FAR)
+            & (hx >= x0)
+            & (hx <= x1)
+            & (hy >= y0)
+            & (hy <= y1)
+        )
         rgb.reshape(-1, 3)[ok] = self._floor_rgb
         depth.reshape(-1)[ok] = t[ok]
         seg.reshape(-1)[ok] = self._floor
@@ -140,7 +178,9 @@ class BaseLaser:
     def scan(self, stamp: float, T: np.ndarray) -> LaserScan:
         """The scan from laser pose ``T`` (map frame) at sim time ``stamp``."""
         rmax = hsrb.LASER_RANGE_MAX
-        dirs_local = np.stack([np.cos(self._laser_angles), np.sin(self._laser_angles), np.zeros_like(self._laser_angles)])
+        dirs_local = np.stack(
+            [np.cos(self._laser_angles), np.sin(self._laser_angles), np.zeros_like(self._laser_angles)]
+        )
         dirs = (T[:3, :3] @ dirs_local).T
         starts = T[:3, 3] + dirs * self._laser_start[:, None]
         ends = T[:3, 3] + dirs * rmax

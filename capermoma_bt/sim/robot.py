@@ -42,8 +42,13 @@ log = logging.getLogger(__name__)
 
 #: The robot's neutral pose at start (arm folded, hand forward and down; the HSR's "go" pose).
 NEUTRAL_JOINTS: dict[str, float] = {
-    "arm_lift_joint": 0.0, "arm_flex_joint": 0.0, "arm_roll_joint": -math.pi / 2, "wrist_flex_joint": -math.pi / 2,
-    "wrist_roll_joint": 0.0, "head_pan_joint": 0.0, "head_tilt_joint": 0.0,
+    "arm_lift_joint": 0.0,
+    "arm_flex_joint": 0.0,
+    "arm_roll_joint": -math.pi / 2,
+    "wrist_flex_joint": -math.pi / 2,
+    "wrist_roll_joint": 0.0,
+    "head_pan_joint": 0.0,
+    "head_tilt_joint": 0.0,
 }
 
 #: Joints a skill commands (the torso follows arm_lift; the hand has its own commands).
@@ -87,11 +92,23 @@ class SimRobot:
         laser_rays: number of laser rays over 270 degrees.
     """
 
-    def __init__(self, client: int, clock: Callable[[], float], start: Pose2D, *, static_bodies: Sequence[int],
-                 floor: int, labels: Mapping[int, str], camera_size: tuple[int, int] = (320, 240),
-                 depth_noise: bool = True, rng: np.random.Generator | None = None, physics_dt: float = 1.0 / 240.0,
-                 start_joints: Mapping[str, float] | None = None, laser_rays: int = 541,
-                 world_builder: Callable[[int], Mapping[int, int]] | None = None) -> None:
+    def __init__(
+        self,
+        client: int,
+        clock: Callable[[], float],
+        start: Pose2D,
+        *,
+        static_bodies: Sequence[int],
+        floor: int,
+        labels: Mapping[int, str],
+        camera_size: tuple[int, int] = (320, 240),
+        depth_noise: bool = True,
+        rng: np.random.Generator | None = None,
+        physics_dt: float = 1.0 / 240.0,
+        start_joints: Mapping[str, float] | None = None,
+        laser_rays: int = 541,
+        world_builder: Callable[[int], Mapping[int, int]] | None = None,
+    ) -> None:
         self._client = client
         self._clock = clock
         self._dt = physics_dt
@@ -102,8 +119,12 @@ class SimRobot:
         self._world_builder = world_builder
         self.events: list[RobotEvent] = []
 
-        self.body = p.loadURDF(str(hsrb.urdf_path()), useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_USE_IMPLICIT_CYLINDER,
-                               physicsClientId=client)
+        self.body = p.loadURDF(
+            str(hsrb.urdf_path()),
+            useFixedBase=True,
+            flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_USE_IMPLICIT_CYLINDER,
+            physicsClientId=client,
+        )
         self._labels[self.body] = "robot"
         self._joint: dict[str, int] = {}
         self._link: dict[str, int] = {"odom": -1}
@@ -117,23 +138,38 @@ class SimRobot:
             # no default velocity motors: every moving joint gets our own controller below
             p.setJointMotorControl2(self.body, j, p.VELOCITY_CONTROL, force=0.0, physicsClientId=client)
         self._base_link = self._link["base_link"]
-        self._finger_links = ((self._link["hand_l_proximal_link"], self._link["hand_l_distal_link"]),
-                              (self._link["hand_r_proximal_link"], self._link["hand_r_distal_link"]))
+        self._finger_links = (
+            (self._link["hand_l_proximal_link"], self._link["hand_l_distal_link"]),
+            (self._link["hand_r_proximal_link"], self._link["hand_r_distal_link"]),
+        )
         for link in (self._link["hand_l_distal_link"], self._link["hand_r_distal_link"]):
-            p.changeDynamics(self.body, link, lateralFriction=hsrb.PAD_LATERAL_FRICTION,
-                             spinningFriction=hsrb.PAD_SPINNING_FRICTION, rollingFriction=hsrb.PAD_ROLLING_FRICTION,
-                             physicsClientId=client)
+            p.changeDynamics(
+                self.body,
+                link,
+                lateralFriction=hsrb.PAD_LATERAL_FRICTION,
+                spinningFriction=hsrb.PAD_SPINNING_FRICTION,
+                rollingFriction=hsrb.PAD_ROLLING_FRICTION,
+                physicsClientId=client,
+            )
         # The real hand drives both fingers from one motor through a linkage: they stay symmetric about
         # the palm. Two independently torque-limited fingers would not; an object between them would
         # drift sideways to wherever the two equal squeezes happen to balance, off the palm's centre
         # line, and work its way out while the base drives. A gear constraint couples the proximal
         # joints (ratio -1: the same angle on both; the axes are mirrored in the URDF).
         self._finger_gear = p.createConstraint(
-            self.body, self._link["hand_l_proximal_link"], self.body, self._link["hand_r_proximal_link"],
-            jointType=p.JOINT_GEAR, jointAxis=[1, 0, 0], parentFramePosition=[0, 0, 0],
-            childFramePosition=[0, 0, 0], physicsClientId=client)
-        p.changeConstraint(self._finger_gear, gearRatio=-1.0, maxForce=_FINGER_GEAR_TORQUE, erp=0.2,
-                           physicsClientId=client)
+            self.body,
+            self._link["hand_l_proximal_link"],
+            self.body,
+            self._link["hand_r_proximal_link"],
+            jointType=p.JOINT_GEAR,
+            jointAxis=[1, 0, 0],
+            parentFramePosition=[0, 0, 0],
+            childFramePosition=[0, 0, 0],
+            physicsClientId=client,
+        )
+        p.changeConstraint(
+            self._finger_gear, gearRatio=-1.0, maxForce=_FINGER_GEAR_TORQUE, erp=0.2, physicsClientId=client
+        )
 
         # ---- state of the controllers
         self._base = BaseController(start)
@@ -156,13 +192,24 @@ class SimRobot:
             p.resetJointState(self.body, self._joint[name], value, physicsClientId=client)
         for name, value in self._setpoint.items():
             p.resetJointState(self.body, self._joint[name], value, physicsClientId=client)
-        p.resetJointState(self.body, self._joint["torso_lift_joint"], hm.TORSO_RATIO * self._setpoint["arm_lift_joint"],
-                          physicsClientId=client)
+        p.resetJointState(
+            self.body,
+            self._joint["torso_lift_joint"],
+            hm.TORSO_RATIO * self._setpoint["arm_lift_joint"],
+            physicsClientId=client,
+        )
         self._apply_motors()
 
         # ---- sensors
-        self._camera = HeadCamera(client, floor=floor, static_bodies=static_bodies, labels=self._labels,
-                                  camera_size=camera_size, depth_noise=depth_noise, rng=self._rng)
+        self._camera = HeadCamera(
+            client,
+            floor=floor,
+            static_bodies=static_bodies,
+            labels=self._labels,
+            camera_size=camera_size,
+            depth_noise=depth_noise,
+            rng=self._rng,
+        )
         self._frame_cache: CameraFrame | None = None
         self._laser = BaseLaser(client, laser_rays)
         self._scan_cache: LaserScan | None = None
@@ -189,8 +236,11 @@ class SimRobot:
         cmd = np.array([vx, vy, wz], float)
         clipped = self._base.command(cmd)
         if not np.allclose(cmd, clipped):
-            self._event("clipped", f"base velocity ({vx:.3g}, {vy:.3g}, {wz:.3g}) clipped to "
-                                   f"({clipped[0]:.3g}, {clipped[1]:.3g}, {clipped[2]:.3g}) (HSR limits)")
+            self._event(
+                "clipped",
+                f"base velocity ({vx:.3g}, {vy:.3g}, {wz:.3g}) clipped to "
+                f"({clipped[0]:.3g}, {clipped[1]:.3g}, {clipped[2]:.3g}) (HSR limits)",
+            )
 
     def stop_base(self) -> None:
         self._base.stop()
@@ -215,10 +265,17 @@ class SimRobot:
     def _base_step(self, dt: float) -> None:
         vel = self._base.step(dt)
         for k, name in enumerate(hm.BASE_JOINTS):
-            p.setJointMotorControl2(self.body, self._joint[name], p.POSITION_CONTROL,
-                                    targetPosition=float(self._base.pose[k]), targetVelocity=float(vel[k]),
-                                    positionGain=_BASE_POSITION_GAIN, velocityGain=_VELOCITY_GAIN,
-                                    force=_BASE_TORQUE if k == 2 else _BASE_FORCE, physicsClientId=self._client)
+            p.setJointMotorControl2(
+                self.body,
+                self._joint[name],
+                p.POSITION_CONTROL,
+                targetPosition=float(self._base.pose[k]),
+                targetVelocity=float(vel[k]),
+                positionGain=_BASE_POSITION_GAIN,
+                velocityGain=_VELOCITY_GAIN,
+                force=_BASE_TORQUE if k == 2 else _BASE_FORCE,
+                physicsClientId=self._client,
+            )
 
     def _after_step(self) -> None:
         """Read the base's contacts after a physics step."""
@@ -241,15 +298,20 @@ class SimRobot:
             self._contact_flag = True
         if normals and not self._base.contact_normals:
             # stop pushing: hold where the base is now
-            self._base.pose[:2] = [p.getJointState(self.body, self._joint[n], physicsClientId=self._client)[0]
-                                   for n in hm.BASE_JOINTS[:2]]
+            self._base.pose[:2] = [
+                p.getJointState(self.body, self._joint[n], physicsClientId=self._client)[0] for n in hm.BASE_JOINTS[:2]
+            ]
         self._base.contact_normals = normals
         self._contact_bodies = bodies
 
     # ------------------------------------------------------------------ joints
     def joint_positions(self) -> dict[str, float]:
-        names = list(hm.BASE_JOINTS) + ["torso_lift_joint", *COMMANDABLE, "hand_l_proximal_joint",
-                                        "hand_r_proximal_joint"]
+        names = list(hm.BASE_JOINTS) + [
+            "torso_lift_joint",
+            *COMMANDABLE,
+            "hand_l_proximal_joint",
+            "hand_r_proximal_joint",
+        ]
         states = p.getJointStates(self.body, [self._joint[n] for n in names], physicsClientId=self._client)
         out = {n: float(s[0]) for n, s in zip(names, states, strict=True)}
         out["hand_motor_joint"] = 0.5 * (out["hand_l_proximal_joint"] + out["hand_r_proximal_joint"])
@@ -266,13 +328,16 @@ class SimRobot:
             if name == "torso_lift_joint":
                 raise ValueError("torso_lift_joint follows arm_lift_joint (x 0.5); command arm_lift_joint instead")
             if name not in COMMANDABLE:
-                raise ValueError(f"joint {name!r} cannot be commanded here; use one of {', '.join(COMMANDABLE)} "
-                                 f"(the base: set_base_velocity; the hand: open_gripper/close_gripper)")
+                raise ValueError(
+                    f"joint {name!r} cannot be commanded here; use one of {', '.join(COMMANDABLE)} "
+                    f"(the base: set_base_velocity; the hand: open_gripper/close_gripper)"
+                )
             lo, hi = hm.joint_limits(name)
             clipped = min(max(float(value), lo), hi)
             if clipped != float(value):
-                self._event("clipped", f"{name} target {float(value):.4g} outside [{lo:g}, {hi:g}]; "
-                                       f"clipped to {clipped:.4g}")
+                self._event(
+                    "clipped", f"{name} target {float(value):.4g} outside [{lo:g}, {hi:g}]; clipped to {clipped:.4g}"
+                )
             out[name] = clipped
         return out
 
@@ -328,7 +393,9 @@ class SimRobot:
     def open_gripper(self, width: float = hm.GRIPPER_MAX_OPENING) -> None:
         w = min(max(float(width), 0.0), hm.GRIPPER_MAX_OPENING)
         if w != float(width):
-            self._event("clipped", f"gripper width {width:.4g} outside [0, {hm.GRIPPER_MAX_OPENING}]; clipped to {w:.4g}")
+            self._event(
+                "clipped", f"gripper width {width:.4g} outside [0, {hm.GRIPPER_MAX_OPENING}]; clipped to {w:.4g}"
+            )
         self._grip_target = hsrb.hand_motor_for_width(w)
         self._grip_torque = _OPEN_TORQUE
 
@@ -341,14 +408,20 @@ class SimRobot:
         self._grip_torque = f * hsrb.FINGER_PROXIMAL_LENGTH
 
     def gripper_state(self) -> GripperState:
-        ql, qr = (p.getJointState(self.body, self._joint[n], physicsClientId=self._client)
-                  for n in ("hand_l_proximal_joint", "hand_r_proximal_joint"))
+        ql, qr = (
+            p.getJointState(self.body, self._joint[n], physicsClientId=self._client)
+            for n in ("hand_l_proximal_joint", "hand_r_proximal_joint")
+        )
         width = max(0.0, hsrb.FINGER_PROXIMAL_LENGTH * (math.sin(ql[0]) + math.sin(qr[0])))
         moving = abs(self._grip_setpoint - self._grip_target) > 1e-3 or max(abs(ql[1]), abs(qr[1])) > 0.02
         touched = [self._finger_contacts(links) for links in self._finger_links]
         both = bool(touched[0] & touched[1])
-        return GripperState(width=width, moving=moving, contact_bodies=tuple(sorted(touched[0] | touched[1])),
-                            both_fingers_in_contact=both)
+        return GripperState(
+            width=width,
+            moving=moving,
+            contact_bodies=tuple(sorted(touched[0] | touched[1])),
+            both_fingers_in_contact=both,
+        )
 
     def _finger_contacts(self, links: Sequence[int]) -> set[int]:
         out: set[int] = set()
@@ -380,20 +453,36 @@ class SimRobot:
         cid = self._client
         names = list(COMMANDABLE) + ["torso_lift_joint"]
         targets = [self._setpoint[n] for n in COMMANDABLE] + [hm.TORSO_RATIO * self._setpoint["arm_lift_joint"]]
-        p.setJointMotorControlArray(self.body, [self._joint[n] for n in names], p.POSITION_CONTROL,
-                                    targetPositions=targets, forces=[self._limits[n][3] for n in names],
-                                    positionGains=[_POSITION_GAIN] * len(names),
-                                    velocityGains=[_VELOCITY_GAIN] * len(names), physicsClientId=cid)
+        p.setJointMotorControlArray(
+            self.body,
+            [self._joint[n] for n in names],
+            p.POSITION_CONTROL,
+            targetPositions=targets,
+            forces=[self._limits[n][3] for n in names],
+            positionGains=[_POSITION_GAIN] * len(names),
+            velocityGains=[_VELOCITY_GAIN] * len(names),
+            physicsClientId=cid,
+        )
         lj, rj = self._joint["hand_l_proximal_joint"], self._joint["hand_r_proximal_joint"]
-        p.setJointMotorControlArray(self.body, [lj, rj], p.POSITION_CONTROL,
-                                    targetPositions=[self._grip_setpoint] * 2, forces=[self._grip_torque] * 2,
-                                    positionGains=[_POSITION_GAIN] * 2, velocityGains=[_VELOCITY_GAIN] * 2,
-                                    physicsClientId=cid)
+        p.setJointMotorControlArray(
+            self.body,
+            [lj, rj],
+            p.POSITION_CONTROL,
+            targetPositions=[self._grip_setpoint] * 2,
+            forces=[self._grip_torque] * 2,
+            positionGains=[_POSITION_GAIN] * 2,
+            velocityGains=[_VELOCITY_GAIN] * 2,
+            physicsClientId=cid,
+        )
         ql, qr = (s[0] for s in p.getJointStates(self.body, [lj, rj], physicsClientId=cid))
-        p.setJointMotorControlArray(self.body, [self._joint["hand_l_distal_joint"], self._joint["hand_r_distal_joint"],
-                                                self._joint["hand_motor_joint"]], p.POSITION_CONTROL,
-                                    targetPositions=[-ql, -qr, 0.5 * (ql + qr)],
-                                    forces=[_DISTAL_TORQUE, _DISTAL_TORQUE, 1.0], physicsClientId=cid)
+        p.setJointMotorControlArray(
+            self.body,
+            [self._joint["hand_l_distal_joint"], self._joint["hand_r_distal_joint"], self._joint["hand_motor_joint"]],
+            p.POSITION_CONTROL,
+            targetPositions=[-ql, -qr, 0.5 * (ql + qr)],
+            forces=[_DISTAL_TORQUE, _DISTAL_TORQUE, 1.0],
+            physicsClientId=cid,
+        )
 
     # ------------------------------------------------------------------ sensors
     def camera_intrinsics(self) -> CameraIntrinsics:

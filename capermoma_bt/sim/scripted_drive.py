@@ -12,8 +12,9 @@ from typing import Any
 from capermoma_bt.robot.interface import Pose2D
 
 
-def run_scripted_drive(sim, *, forward: float = 0.6, turn: float = math.pi / 2, timeout: float = 20.0
-                       ) -> list[dict[str, Any]]:
+def run_scripted_drive(
+    sim, *, forward: float = 0.6, turn: float = math.pi / 2, timeout: float = 20.0
+) -> list[dict[str, Any]]:
     """Drive ``sim`` (a SimSession) through the script; one record per step (name, sim s, result)."""
     robot = sim.robot
     log: list[dict[str, Any]] = []
@@ -30,8 +31,13 @@ def run_scripted_drive(sim, *, forward: float = 0.6, turn: float = math.pi / 2, 
     b = robot.base_pose()
     robot.move_base_to(Pose2D(b.x, b.y, b.theta + turn))
     wait("base turn", lambda: not robot.base_moving(), turn=turn)
-    robot.command_trajectory([{"head_pan_joint": 0.8, "head_tilt_joint": -0.4},
-                              {"head_pan_joint": -0.8}, {"head_pan_joint": 0.0, "head_tilt_joint": 0.0}])
+    robot.command_trajectory(
+        [
+            {"head_pan_joint": 0.8, "head_tilt_joint": -0.4},
+            {"head_pan_joint": -0.8},
+            {"head_pan_joint": 0.0, "head_tilt_joint": 0.0},
+        ]
+    )
     wait("head pan/tilt", lambda: not robot.joints_moving())
     robot.command_joints({"arm_lift_joint": 0.3, "arm_flex_joint": -1.2, "wrist_flex_joint": -0.4})
     wait("arm to pose", lambda: not robot.joints_moving())

@@ -27,12 +27,14 @@ def projection_matrix(intr: CameraIntrinsics, near: float = RENDER_NEAR, far: fl
     [-0.5, W - 0.5]. The image's row 0 is its top.
     """
     w, h = intr.width, intr.height
-    m = np.array([
-        [2.0 * intr.fx / w, 0.0, 1.0 - 2.0 * (intr.cx + 0.5) / w, 0.0],
-        [0.0, 2.0 * intr.fy / h, 2.0 * (intr.cy + 0.5) / h - 1.0, 0.0],
-        [0.0, 0.0, -(far + near) / (far - near), -2.0 * far * near / (far - near)],
-        [0.0, 0.0, -1.0, 0.0],
-    ])
+    m = np.array(
+        [
+            [2.0 * intr.fx / w, 0.0, 1.0 - 2.0 * (intr.cx + 0.5) / w, 0.0],
+            [0.0, 2.0 * intr.fy / h, 2.0 * (intr.cy + 0.5) / h - 1.0, 0.0],
+            [0.0, 0.0, -(far + near) / (far - near), -2.0 * far * near / (far - near)],
+            [0.0, 0.0, -1.0, 0.0],
+        ]
+    )
     return m.T.reshape(-1).tolist()
 
 
@@ -80,7 +82,7 @@ def laser_ray_starts(angles: np.ndarray, laser_x: float, base_radius: float) -> 
     that they do not hit the robot's own base (the real scanner looks out of a window).
     """
     s = laser_x * np.sin(angles)
-    return -laser_x * np.cos(angles) + np.sqrt(np.maximum(base_radius ** 2 - s * s, 0.0))
+    return -laser_x * np.cos(angles) + np.sqrt(np.maximum(base_radius**2 - s * s, 0.0))
 
 
 def pose_matrix(position, quaternion) -> np.ndarray:

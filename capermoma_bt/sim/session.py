@@ -67,8 +67,17 @@ class SimWorld:
 
     def table_info(self) -> list[dict[str, Any]]:
         """Every table: name, centre, size, yaw, height, body id (ground truth, for metrics and tests)."""
-        return [{"name": t.name, "center": t.center, "size": t.size, "yaw": t.yaw, "height": t.height,
-                 "body": self.built.tables[t.name]} for t in self.spec.tables]
+        return [
+            {
+                "name": t.name,
+                "center": t.center,
+                "size": t.size,
+                "yaw": t.yaw,
+                "height": t.height,
+                "body": self.built.tables[t.name],
+            }
+            for t in self.spec.tables
+        ]
 
 
 class SimSession:
@@ -121,9 +130,18 @@ class SimSession:
         self.close()
 
 
-def open_session(world_path: str | Path, *, pose: int = 0, seed: int | None = 0, gui: bool = False,
-                 object_label: str | None = None, camera_size: tuple[int, int] = (320, 240),
-                 depth_noise: bool = True, physics_dt: float = PHYSICS_DT, laser_rays: int = 541) -> SimSession:
+def open_session(
+    world_path: str | Path,
+    *,
+    pose: int = 0,
+    seed: int | None = 0,
+    gui: bool = False,
+    object_label: str | None = None,
+    camera_size: tuple[int, int] = (320, 240),
+    depth_noise: bool = True,
+    physics_dt: float = PHYSICS_DT,
+    laser_rays: int = 541,
+) -> SimSession:
     """Load a world (path or shipped name), build it and the robot, and return the session.
 
     Args:
@@ -157,10 +175,21 @@ def open_session(world_path: str | Path, *, pose: int = 0, seed: int | None = 0,
 
         session_box: dict[str, SimSession] = {}
         start = Pose2D(*resolved.start)
-        robot = SimRobot(client, lambda: session_box["s"].now(), start, static_bodies=[*built.walls,
-                         *built.tables.values()], floor=built.floor, labels=built.labels, camera_size=camera_size,
-                         depth_noise=depth_noise, rng=rng, physics_dt=physics_dt, start_joints=spec.start_joints,
-                         laser_rays=laser_rays, world_builder=copy_scene)
+        robot = SimRobot(
+            client,
+            lambda: session_box["s"].now(),
+            start,
+            static_bodies=[*built.walls, *built.tables.values()],
+            floor=built.floor,
+            labels=built.labels,
+            camera_size=camera_size,
+            depth_noise=depth_noise,
+            rng=rng,
+            physics_dt=physics_dt,
+            start_joints=spec.start_joints,
+            laser_rays=laser_rays,
+            world_builder=copy_scene,
+        )
         gt = GroundTruth(p, built, robot.body, robot.finger_links, lambda: robot.base_contact_events)
         session = SimSession(client, SimWorld(spec, resolved, built, gt), robot, physics_dt, gui)
         session_box["s"] = session

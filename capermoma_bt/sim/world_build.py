@@ -59,8 +59,9 @@ def shape_args(p, shape: str, dims: Sequence[float]) -> dict[str, Any]:
 def static_box(p, client: int, centre, half, yaw: float, rgba, friction: float = 0.8) -> int:
     col = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(half), physicsClientId=client)
     vis = p.createVisualShape(p.GEOM_BOX, halfExtents=list(half), rgbaColor=list(rgba), physicsClientId=client)
-    body = p.createMultiBody(0.0, col, vis, basePosition=list(centre), baseOrientation=quat_yaw(yaw),
-                             physicsClientId=client)
+    body = p.createMultiBody(
+        0.0, col, vis, basePosition=list(centre), baseOrientation=quat_yaw(yaw), physicsClientId=client
+    )
     p.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=client)
     return body
 
@@ -68,21 +69,36 @@ def static_box(p, client: int, centre, half, yaw: float, rgba, friction: float =
 def table_body(p, client: int, t: TableSpec) -> int:
     hx, hy = t.size[0] / 2.0, t.size[1] / 2.0
     if not t.legs:
-        return static_box(p, client, (t.center[0], t.center[1], t.height / 2.0), (hx, hy, t.height / 2.0),
-                           t.yaw, t.rgba, t.friction)
+        return static_box(
+            p, client, (t.center[0], t.center[1], t.height / 2.0), (hx, hy, t.height / 2.0), t.yaw, t.rgba, t.friction
+        )
     leg, lh = 0.025, (t.height - t.top_thickness) / 2.0
     shapes = [((hx, hy, t.top_thickness / 2.0), (0.0, 0.0, t.height / 2.0 - t.top_thickness / 2.0))]
     for sx in (-1, 1):
         for sy in (-1, 1):
             shapes.append(((leg, leg, lh), (sx * (hx - leg - 0.02), sy * (hy - leg - 0.02), -t.top_thickness / 2.0)))
-    kw = dict(shapeTypes=[p.GEOM_BOX] * len(shapes), halfExtents=[list(h) for h, _ in shapes],
-              collisionFramePositions=[list(o) for _, o in shapes], physicsClientId=client)
+    kw = dict(
+        shapeTypes=[p.GEOM_BOX] * len(shapes),
+        halfExtents=[list(h) for h, _ in shapes],
+        collisionFramePositions=[list(o) for _, o in shapes],
+        physicsClientId=client,
+    )
     col = p.createCollisionShapeArray(**kw)
-    vis = p.createVisualShapeArray(shapeTypes=kw["shapeTypes"], halfExtents=kw["halfExtents"],
-                                   visualFramePositions=kw["collisionFramePositions"],
-                                   rgbaColors=[list(t.rgba)] * len(shapes), physicsClientId=client)
-    body = p.createMultiBody(0.0, col, vis, basePosition=[t.center[0], t.center[1], t.height / 2.0],
-                             baseOrientation=quat_yaw(t.yaw), physicsClientId=client)
+    vis = p.createVisualShapeArray(
+        shapeTypes=kw["shapeTypes"],
+        halfExtents=kw["halfExtents"],
+        visualFramePositions=kw["collisionFramePositions"],
+        rgbaColors=[list(t.rgba)] * len(shapes),
+        physicsClientId=client,
+    )
+    body = p.createMultiBody(
+        0.0,
+        col,
+        vis,
+        basePosition=[t.center[0], t.center[1], t.height / 2.0],
+        baseOrientation=quat_yaw(t.yaw),
+        physicsClientId=client,
+    )
     p.changeDynamics(body, -1, lateralFriction=t.friction, physicsClientId=client)
     return body
 
@@ -107,14 +123,39 @@ def object_body(p, client: int, kind: ObjectKind, xyz, yaw: float, static: bool 
             lengths.append(a.get("length", 0.0))
             offsets.append(list(part.offset))
             colours.append(list(part.rgba or kind.rgba))
-        col = p.createCollisionShapeArray(shapeTypes=types, radii=radii, halfExtents=halves, lengths=lengths,
-                                          collisionFramePositions=offsets, physicsClientId=client)
-        vis = p.createVisualShapeArray(shapeTypes=types, radii=radii, halfExtents=halves, lengths=lengths,
-                                       visualFramePositions=offsets, rgbaColors=colours, physicsClientId=client)
-    body = p.createMultiBody(0.0 if static else kind.mass, col, vis, basePosition=list(xyz),
-                             baseOrientation=quat_yaw(yaw), physicsClientId=client)
-    p.changeDynamics(body, -1, lateralFriction=kind.friction, rollingFriction=kind.rolling_friction,
-                     spinningFriction=kind.spinning_friction, physicsClientId=client)
+        col = p.createCollisionShapeArray(
+            shapeTypes=types,
+            radii=radii,
+            halfExtents=halves,
+            lengths=lengths,
+            collisionFramePositions=offsets,
+            physicsClientId=client,
+        )
+        vis = p.createVisualShapeArray(
+            shapeTypes=types,
+            radii=radii,
+            halfExtents=halves,
+            lengths=lengths,
+            visualFramePositions=offsets,
+            rgbaColors=colours,
+            physicsClientId=client,
+        )
+    body = p.createMultiBody(
+        0.0 if static else kind.mass,
+        col,
+        vis,
+        basePosition=list(xyz),
+        baseOrientation=quat_yaw(yaw),
+        physicsClientId=client,
+    )
+    p.changeDynamics(
+        body,
+        -1,
+        lateralFriction=kind.friction,
+        rollingFriction=kind.rolling_friction,
+        spinningFriction=kind.spinning_friction,
+        physicsClientId=client,
+    )
     return body
 
 
@@ -139,8 +180,14 @@ def build_world(p, client: int, resolved: ResolvedWorld, *, objects_static: bool
                 e0 = s0 - (w.thickness / 2.0 if k == 0 else 0.0)
                 e1 = s1 + (w.thickness / 2.0 if k == n - 1 else 0.0)
                 centre = a + u * (e0 + e1) / 2.0
-                body = static_box(p, client, (centre[0], centre[1], w.height / 2.0),
-                                   ((e1 - e0) / 2.0, w.thickness / 2.0, w.height / 2.0), yaw, WALL_RGBA)
+                body = static_box(
+                    p,
+                    client,
+                    (centre[0], centre[1], w.height / 2.0),
+                    ((e1 - e0) / 2.0, w.thickness / 2.0, w.height / 2.0),
+                    yaw,
+                    WALL_RGBA,
+                )
                 built.walls.append(body)
                 built.labels[body] = "wall"
     for t in spec.tables:

@@ -75,12 +75,24 @@ class WorldReader(YamlReader):
 
 _SHAPES = ("sphere", "box", "cylinder", "composite")
 _DIM_KEYS = {"sphere": ("radius",), "box": ("size",), "cylinder": ("radius", "height")}
-_KIND_KEYS = ("label", "shape", "radius", "size", "height", "parts", "mass", "friction", "rolling_friction",
-              "spinning_friction", "color")
+_KIND_KEYS = (
+    "label",
+    "shape",
+    "radius",
+    "size",
+    "height",
+    "parts",
+    "mass",
+    "friction",
+    "rolling_friction",
+    "spinning_friction",
+    "color",
+)
 
 
-def _read_dims(r: WorldReader, m: dict[str, yaml.Node], shape: str, what: str, node: yaml.Node
-               ) -> tuple[float, ...] | None:
+def _read_dims(
+    r: WorldReader, m: dict[str, yaml.Node], shape: str, what: str, node: yaml.Node
+) -> tuple[float, ...] | None:
     if shape == "sphere":
         if "radius" not in m:
             r.report(node, f"{what}: a sphere needs 'radius'", "add 'radius: 0.0375'")
@@ -100,8 +112,9 @@ def _read_dims(r: WorldReader, m: dict[str, yaml.Node], shape: str, what: str, n
     return None if rad is None or h is None else (rad, h)
 
 
-def _read_kind(r: WorldReader, node: yaml.Node, what: str, catalog: Mapping[str, ObjectKind],
-               extra_keys: Sequence[str] = ()) -> tuple[ObjectKind | None, dict[str, yaml.Node]]:
+def _read_kind(
+    r: WorldReader, node: yaml.Node, what: str, catalog: Mapping[str, ObjectKind], extra_keys: Sequence[str] = ()
+) -> tuple[ObjectKind | None, dict[str, yaml.Node]]:
     """An object kind: ``kind: NAME`` from the catalog (with overrides) or a full description."""
     m = r.fields(node, what, (), ("kind",) + _KIND_KEYS + tuple(extra_keys))
     if m is None:
@@ -191,8 +204,19 @@ def _read_parts(r: WorldReader, node: yaml.Node | None, what: str, parent: yaml.
     return tuple(parts)
 
 
-_TOP_KEYS = ("name", "description", "rooms", "walls", "tables", "objects", "target", "robot", "place_target",
-             "randomize", "catalog")
+_TOP_KEYS = (
+    "name",
+    "description",
+    "rooms",
+    "walls",
+    "tables",
+    "objects",
+    "target",
+    "robot",
+    "place_target",
+    "randomize",
+    "catalog",
+)
 
 
 def world_path(name_or_path: str | Path) -> Path:
@@ -200,8 +224,9 @@ def world_path(name_or_path: str | Path) -> Path:
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml") or p.exists():
         if not p.exists():
-            raise UserError(f"world file {str(p)!r} does not exist; fix the path or use one of: "
-                            f"{', '.join(shipped_worlds())}")
+            raise UserError(
+                f"world file {str(p)!r} does not exist; fix the path or use one of: {', '.join(shipped_worlds())}"
+            )
         return p
     shipped = WORLDS_DIR / f"{name_or_path}.yaml"
     if shipped.exists():
@@ -227,19 +252,33 @@ def load_world(name_or_path: str | Path) -> WorldSpec:
     path = world_path(name_or_path)
     shown = _display_path(path)
     if path.suffix.lower() == ".xml":
-        raise ValidationError([f"{shown}: a world file is YAML, and this is XML (a tree file?); fix: name a world "
-                               f"file (sim_worlds/*.yaml), or check a tree with 'capermoma tree validate'"])
+        raise ValidationError(
+            [
+                f"{shown}: a world file is YAML, and this is XML (a tree file?); fix: name a world "
+                f"file (sim_worlds/*.yaml), or check a tree with 'capermoma tree validate'"
+            ]
+        )
     try:
         with gc_paused():
-            root = compose_yaml(read_text(path, shown, "world file", yaml_text=True), shown,
-                                max_depth=MAX_WORLD_NESTING, what="world file")
+            root = compose_yaml(
+                read_text(path, shown, "world file", yaml_text=True),
+                shown,
+                max_depth=MAX_WORLD_NESTING,
+                what="world file",
+            )
     except InputError as err:
         raise ValidationError([str(err)]) from None
     if root is None:
         raise ValidationError([f"{shown}:1:1: the file is empty; fix: describe a world (see docs/simulator.md)"])
-    if isinstance(root, yaml.MappingNode) and {"trees", "main_tree"} & {k.value for k, _ in root.value if isinstance(k, yaml.ScalarNode)}:
-        raise ValidationError([f"{shown}:1:1: this is a tree file, not a world file; fix: name a world file "
-                               f"(sim_worlds/*.yaml), or check the tree with 'capermoma tree validate {shown}'"])
+    if isinstance(root, yaml.MappingNode) and {"trees", "main_tree"} & {
+        k.value for k, _ in root.value if isinstance(k, yaml.ScalarNode)
+    }:
+        raise ValidationError(
+            [
+                f"{shown}:1:1: this is a tree file, not a world file; fix: name a world file "
+                f"(sim_worlds/*.yaml), or check the tree with 'capermoma tree validate {shown}'"
+            ]
+        )
     r = WorldReader(shown)
     spec = _read_world(r, root, path)
     if r.problems or spec is None:
@@ -275,11 +314,17 @@ def _read_world(r: WorldReader, root: yaml.Node, path: Path) -> WorldSpec | None
     for i, node in enumerate(r.sequence(top["rooms"], "rooms") or [] if "rooms" in top else []):
         m = r.fields(node, f"rooms[{i}]", ("name", "min", "max"), ())
         if m and all(k in m for k in ("name", "min", "max")):
-            n, lo, hi = (r.string(m["name"], "room name"), r.vector(m["min"], f"rooms[{i}].min", 2),
-                         r.vector(m["max"], f"rooms[{i}].max", 2))
+            n, lo, hi = (
+                r.string(m["name"], "room name"),
+                r.vector(m["min"], f"rooms[{i}].min", 2),
+                r.vector(m["max"], f"rooms[{i}].max", 2),
+            )
             if lo and hi and not (lo[0] < hi[0] and lo[1] < hi[1]):
-                r.report(m["max"], f"rooms[{i}] has max {list(hi)} not above min {list(lo)} in x and y",
-                         "min is the lower-left corner, max the upper-right")
+                r.report(
+                    m["max"],
+                    f"rooms[{i}] has max {list(hi)} not above min {list(lo)} in x and y",
+                    "min is the lower-left corner, max the upper-right",
+                )
             elif n and lo and hi:
                 rooms.append(RoomSpec(n, lo, hi))  # type: ignore[arg-type]
 
@@ -343,15 +388,31 @@ def _read_world(r: WorldReader, root: yaml.Node, path: Path) -> WorldSpec | None
         pm = r.fields(top["place_target"], "place_target", ("on", "center", "size"), ())
         if pm and all(k in pm for k in ("on", "center", "size")):
             on = table_ref(pm["on"], "place_target.on")
-            c, s = r.vector(pm["center"], "place_target.center", 2), r.vector(pm["size"], "place_target.size", 2,
-                                                                               positive=True)
+            c, s = (
+                r.vector(pm["center"], "place_target.center", 2),
+                r.vector(pm["size"], "place_target.size", 2, positive=True),
+            )
             if on and c and s:
                 place = PlaceTarget(on, c, s, r.where(top["place_target"]))  # type: ignore[arg-type]
     rand = _read_randomize(r, top["randomize"]) if "randomize" in top else Randomize()
     if r.problems or target is None or start is None or name is None:
         return None
-    return WorldSpec(name, str(path), description or "", tuple(rooms), tuple(walls), tuple(tables), tuple(objects),
-                     target, start, start_mark, start_joints, place, rand or Randomize(), catalog)
+    return WorldSpec(
+        name,
+        str(path),
+        description or "",
+        tuple(rooms),
+        tuple(walls),
+        tuple(tables),
+        tuple(objects),
+        target,
+        start,
+        start_mark,
+        start_joints,
+        place,
+        rand or Randomize(),
+        catalog,
+    )
 
 
 def _read_wall(r: WorldReader, node: yaml.Node, what: str) -> WallSpec | None:
@@ -377,15 +438,24 @@ def _read_wall(r: WorldReader, node: yaml.Node, what: str) -> WallSpec | None:
         if at is None or wd is None:
             continue
         if wd < MIN_DOORWAY_WIDTH:
-            r.report(dm["width"], f"doorway {wd:g} m wide is too narrow for the robot (0.30 m radius + 0.10 m "
-                                  f"inflation)", f"make it at least {MIN_DOORWAY_WIDTH:g} m")
+            r.report(
+                dm["width"],
+                f"doorway {wd:g} m wide is too narrow for the robot (0.30 m radius + 0.10 m inflation)",
+                f"make it at least {MIN_DOORWAY_WIDTH:g} m",
+            )
         if at - wd / 2.0 < 0.0 or at + wd / 2.0 > length + 1e-9:
-            r.report(dm["at"], f"doorway at {at:g} m (width {wd:g}) does not fit in the wall ({length:g} m long)",
-                     "'at' is the doorway's centre, measured from the wall's 'from' end")
+            r.report(
+                dm["at"],
+                f"doorway at {at:g} m (width {wd:g}) does not fit in the wall ({length:g} m long)",
+                "'at' is the doorway's centre, measured from the wall's 'from' end",
+            )
         for other in doors:
             if abs(other.center - at) < (other.width + wd) / 2.0:
-                r.report(dm["at"], f"doorway at {at:g} m overlaps the doorway at {other.center:g} m ({other.mark})",
-                         "merge them into one wider doorway or move one")
+                r.report(
+                    dm["at"],
+                    f"doorway at {at:g} m overlaps the doorway at {other.center:g} m ({other.mark})",
+                    "merge them into one wider doorway or move one",
+                )
                 break
         else:
             doors.append(Doorway(at, wd, r.where(dn)))
@@ -393,8 +463,9 @@ def _read_wall(r: WorldReader, node: yaml.Node, what: str) -> WallSpec | None:
 
 
 def _read_table(r: WorldReader, node: yaml.Node, what: str) -> TableSpec | None:
-    m = r.fields(node, what, ("name", "center", "size", "height"),
-                  ("yaw", "top_thickness", "legs", "friction", "color"))
+    m = r.fields(
+        node, what, ("name", "center", "size", "height"), ("yaw", "top_thickness", "legs", "friction", "color")
+    )
     if m is None or not all(k in m for k in ("name", "center", "size", "height")):
         return None
     name = r.string(m["name"], f"{what}.name")
@@ -416,8 +487,9 @@ def _read_target(r: WorldReader, node: yaml.Node, catalog, table_ref) -> TargetS
     if kind is None:
         return None
     if "on" not in m or "poses" not in m:
-        r.report(node, "target needs 'on: TABLE' and 'poses: [[x, y], ...]' (the 5 poses in the table frame)",
-                 "add them")
+        r.report(
+            node, "target needs 'on: TABLE' and 'poses: [[x, y], ...]' (the 5 poses in the table frame)", "add them"
+        )
         return None
     on = table_ref(m["on"], "target.on")
     items = r.sequence(m["poses"], "target.poses")
@@ -459,8 +531,11 @@ def _read_randomize(r: WorldReader, node: yaml.Node) -> Randomize | None:
         return None
     vals: dict[str, Any] = {}
     for k, v in m.items():
-        vals[k] = r.boolean(v, f"randomize.{k}") if k == "shuffle_distractors" else \
-            r.number(v, f"randomize.{k}", lo=0.0, hi=10.0)
+        vals[k] = (
+            r.boolean(v, f"randomize.{k}")
+            if k == "shuffle_distractors"
+            else r.number(v, f"randomize.{k}", lo=0.0, hi=10.0)
+        )
     if any(v is None for v in vals.values()):
         return None
     return Randomize(**vals)

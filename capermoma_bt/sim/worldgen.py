@@ -108,8 +108,15 @@ class Item:
     role: str  # target | distractor | decoy
 
 
-def _spot_on(rng: np.random.Generator, piece: Piece, kind: ObjectKind, taken: list[tuple[np.ndarray, float]],
-             gap: float, accept=None, tries: int = 40) -> tuple[float, float] | None:
+def _spot_on(
+    rng: np.random.Generator,
+    piece: Piece,
+    kind: ObjectKind,
+    taken: list[tuple[np.ndarray, float]],
+    gap: float,
+    accept=None,
+    tries: int = 40,
+) -> tuple[float, float] | None:
     rad = kind.footprint_radius()
     hx, hy = piece.size[0] / 2.0 - rad - 0.015, piece.size[1] / 2.0 - rad - 0.015
     if hx <= 0.0 or hy <= 0.0:
@@ -144,8 +151,9 @@ def generate(options: GenOptions) -> GeneratedWorld:
     """
     reasons: dict[str, int] = {}
     for attempt in range(MAX_ATTEMPTS):
-        rng = np.random.default_rng(np.random.SeedSequence([int(options.seed) & 0xFFFFFFFF, GENERATOR_VERSION,
-                                                            attempt]))
+        rng = np.random.default_rng(
+            np.random.SeedSequence([int(options.seed) & 0xFFFFFFFF, GENERATOR_VERSION, attempt])
+        )
         try:
             text, features = _draw(rng, options)
         except Retry as why:
@@ -153,9 +161,11 @@ def generate(options: GenOptions) -> GeneratedWorld:
             continue
         features["attempts"] = attempt + 1
         return GeneratedWorld(text, features, attempt + 1)
-    raise UserError(f"world generate: no valid layout for seed {options.seed} in {MAX_ATTEMPTS} draws "
-                    f"({', '.join(f'{k}: {v}' for k, v in sorted(reasons.items()))}); fix: try another seed or "
-                    f"fewer rooms / other --objects")
+    raise UserError(
+        f"world generate: no valid layout for seed {options.seed} in {MAX_ATTEMPTS} draws "
+        f"({', '.join(f'{k}: {v}' for k, v in sorted(reasons.items()))}); fix: try another seed or "
+        f"fewer rooms / other --objects"
+    )
 
 
 def _draw(rng: np.random.Generator, options: GenOptions) -> tuple[str, dict[str, Any]]:
@@ -201,8 +211,9 @@ def _draw(rng: np.random.Generator, options: GenOptions) -> tuple[str, dict[str,
         raise Retry("target table unreachable")
     tk = CATALOG[target_kind]
     taken: list[tuple[np.ndarray, float]] = []
-    t_at = _spot_on(rng, target_table, tk, taken, 0.0,
-                    accept=lambda w: min(np.linalg.norm(w - s) for s in spots) <= REACH)
+    t_at = _spot_on(
+        rng, target_table, tk, taken, 0.0, accept=lambda w: min(np.linalg.norm(w - s) for s in spots) <= REACH
+    )
     if t_at is None:
         raise Retry("no reachable spot for the target")
     t_yaw = rounded(rng.uniform(-math.pi, math.pi)) if tk.shape != "sphere" else 0.0
@@ -261,8 +272,9 @@ def _draw(rng: np.random.Generator, options: GenOptions) -> tuple[str, dict[str,
             taken_on[host.name].append((host.to_world(at), CATALOG[k].footprint_radius()))
             items.append(Item(k, host.name, at, rounded(rng.uniform(-math.pi, math.pi)), "distractor"))
 
-    region_off = math.hypot(region[0] / max(place_table.size[0] / 2.0, 1e-6),
-                            region[1] / max(place_table.size[1] / 2.0, 1e-6)) / math.sqrt(2.0)
+    region_off = math.hypot(
+        region[0] / max(place_table.size[0] / 2.0, 1e-6), region[1] / max(place_table.size[1] / 2.0, 1e-6)
+    ) / math.sqrt(2.0)
     start_room_index = next(i for i, r in enumerate(rooms) if r.contains(start_xy))
     features = {
         "generator_version": GENERATOR_VERSION,
@@ -286,8 +298,16 @@ def _draw(rng: np.random.Generator, options: GenOptions) -> tuple[str, dict[str,
         "n_objects": len(items),
         "min_doorway": min((w for wall in walls for _, w in wall.doorways), default=None),
     }
-    text = _yaml(options, rooms, walls, pieces, items, (start_xy[0], start_xy[1], start_yaw),
-                 (place_table.name, region, side), features)
+    text = _yaml(
+        options,
+        rooms,
+        walls,
+        pieces,
+        items,
+        (start_xy[0], start_xy[1], start_yaw),
+        (place_table.name, region, side),
+        features,
+    )
     return text, features
 
 
@@ -315,9 +335,16 @@ def command_line(options: GenOptions) -> str:
     return " ".join(parts)
 
 
-def _yaml(options: GenOptions, rooms: list[Room], walls: list[Wall], pieces: list[Piece], items: list[Item],
-          start: tuple[float, float, float], place: tuple[str, tuple[float, float], float],
-          features: dict[str, Any]) -> str:
+def _yaml(
+    options: GenOptions,
+    rooms: list[Room],
+    walls: list[Wall],
+    pieces: list[Piece],
+    items: list[Item],
+    start: tuple[float, float, float],
+    place: tuple[str, tuple[float, float], float],
+    features: dict[str, Any],
+) -> str:
     name = f"gen-s{options.seed}"
     feats = ", ".join(f"{k}={v}" for k, v in features.items() if k not in ("generator_version", "seed"))
     lines = [
@@ -339,19 +366,29 @@ def _yaml(options: GenOptions, rooms: list[Room], walls: list[Wall], pieces: lis
             lines += [f"  - from: {_v(w.a)}", f"    to: {_v(w.b)}", f"    doorways: [{doors}]"]
     lines.append("tables:")
     for p in pieces:
-        lines.append(f"  - {{name: {p.name}, center: {_v(p.center)}, size: {_v(p.size)}, height: {_n(p.height)}, "
-                     f"yaw: {_n(p.yaw)}, color: {_v(p.rgba)}}}  # {p.mode}, room {p.room + 1}"
-                     + ("" if p.support else ", obstacle"))
+        lines.append(
+            f"  - {{name: {p.name}, center: {_v(p.center)}, size: {_v(p.size)}, height: {_n(p.height)}, "
+            f"yaw: {_n(p.yaw)}, color: {_v(p.rgba)}}}  # {p.mode}, room {p.room + 1}"
+            + ("" if p.support else ", obstacle")
+        )
     target = items[0]
-    lines += ["target:", f"  kind: {target.kind}", f"  on: {target.on}", "  poses:",
-              f"    - {_v((*target.at, target.yaw))}"]
+    lines += [
+        "target:",
+        f"  kind: {target.kind}",
+        f"  on: {target.on}",
+        "  poses:",
+        f"    - {_v((*target.at, target.yaw))}",
+    ]
     if len(items) > 1:
         lines.append("objects:")
         for it in items[1:]:
             role = ", role: decoy" if it.role == "decoy" else ""
             lines.append(f"  - {{kind: {it.kind}{role}, on: {it.on}, at: {_v(it.at)}, yaw: {_n(it.yaw)}}}")
-    lines += ["robot:", f"  start: {_v(start)}  # x, y, yaw of base_footprint",
-              f"place_target: {{on: {place[0]}, center: {_v(place[1])}, size: {_v((place[2], place[2]))}}}"]
+    lines += [
+        "robot:",
+        f"  start: {_v(start)}  # x, y, yaw of base_footprint",
+        f"place_target: {{on: {place[0]}, center: {_v(place[1])}, size: {_v((place[2], place[2]))}}}",
+    ]
     return "\n".join(lines) + "\n"
 
 

@@ -30,8 +30,13 @@ def look_at(skill: Any, xyz: Sequence[float]) -> None:
     """Turn the head so that the camera looks at the map point ``xyz``."""
     robot = skill.robot
     q = robot.joint_positions()
-    pan, tilt = solve_head(np.asarray(xyz, float), robot.base_pose(), q["arm_lift_joint"],
-                           current=(q["head_pan_joint"], q["head_tilt_joint"]), kin=kinematics(skill))
+    pan, tilt = solve_head(
+        np.asarray(xyz, float),
+        robot.base_pose(),
+        q["arm_lift_joint"],
+        current=(q["head_pan_joint"], q["head_tilt_joint"]),
+        kin=kinematics(skill),
+    )
     robot.command_joints({"head_pan_joint": pan, "head_tilt_joint": tilt})
 
 
@@ -43,11 +48,13 @@ def base_path_field(model: Any, robot_xy: Sequence[float]) -> np.ndarray:
     a disc may be free while no path leads there (``inf`` in the field).
     """
     passable = ~model.grid.plan_blocked(hsrb_model.BASE_RADIUS + TIGHT_CLEARANCE, 0.0, False)
-    return distance_field(passable, model.grid.world_to_cell(np.asarray(robot_xy, float)[:2]), model.resolution,
-                          start_search_m=0.8)
+    return distance_field(
+        passable, model.grid.world_to_cell(np.asarray(robot_xy, float)[:2]), model.resolution, start_search_m=0.8
+    )
 
 
 def drive(skill: Any, driver: BaseDriver, model: Any) -> NavStep:
     """One tick of ``driver`` on the world model's planning grids (the navigation one and the hard one)."""
-    return driver.tick(skill.now(), model.blocked(), model.resolution, model.origin,
-                       blocked_hard=model.blocked(hard=True))
+    return driver.tick(
+        skill.now(), model.blocked(), model.resolution, model.origin, blocked_hard=model.blocked(hard=True)
+    )

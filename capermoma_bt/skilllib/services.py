@@ -64,6 +64,7 @@ def kinematics(skill: Any):
     kin = skill.services.get(KINEMATICS)
     if kin is None:
         from capermoma_bt.planning.kinematics import HsrKinematics  # noqa: PLC0415 - pinocchio loads on first use
+
         kin = HsrKinematics(skill.robot.urdf_path() if hasattr(skill.robot, "urdf_path") else None)
         skill.services[KINEMATICS] = kin
     return kin
@@ -74,6 +75,7 @@ def reachability_map(skill: Any):
     rmap = skill.services.get(REACHABILITY_MAP)
     if rmap is None:
         from capermoma_bt.reachability import default_map  # noqa: PLC0415 - a large file, loaded on first use
+
         rmap = default_map()
         skill.services[REACHABILITY_MAP] = rmap
     return rmap

@@ -27,8 +27,15 @@ from capermoma_bt.experiments.results import TickRecord, TrialResult, TrialSpec,
 
 FAKE_WORLDS = ("scenario1", "scenario2", "scenario3", "scenario4")
 FAKE_OBJECTS = ("apple", "mustard_bottle", "coffee_cup")
-STAGE_OF_SKILL = {"Explore": "exploration", "Gaze": "mapping", "Approach": "mapping", "MapObject": "mapping",
-                  "PlanBase": "placement", "Navigate": "navigation", "Grasp": "grasp"}
+STAGE_OF_SKILL = {
+    "Explore": "exploration",
+    "Gaze": "mapping",
+    "Approach": "mapping",
+    "MapObject": "mapping",
+    "PlanBase": "placement",
+    "Navigate": "navigation",
+    "Grasp": "grasp",
+}
 
 
 def validate_spec(spec: TrialSpec) -> None:
@@ -86,10 +93,18 @@ def run_trial_spec(spec: TrialSpec, artefact_dir: Path) -> TrialResult:
     reason = "" if success else ("base hit the table" if spec.variant == "no_reachability" else "grasp slipped")
     total = sum(t.total_s for t in stages.values())
     (artefact_dir / "tick_log.jsonl").write_text("{}\n")
-    result = TrialResult(spec=spec, outcome="success" if success else "failure", failure_reason=reason,
-                         stages=stages, metrics={"oracle_lower_bound_s": round(total * rng.uniform(0.6, 0.8), 3),
-                                                 "base_contacts": int(not success), "nonce": nonce},
-                         artefacts={"tick_log": f"artefacts/{spec.trial_id}/tick_log.jsonl"})
+    result = TrialResult(
+        spec=spec,
+        outcome="success" if success else "failure",
+        failure_reason=reason,
+        stages=stages,
+        metrics={
+            "oracle_lower_bound_s": round(total * rng.uniform(0.6, 0.8), 3),
+            "base_contacts": int(not success),
+            "nonce": nonce,
+        },
+        artefacts={"tick_log": f"artefacts/{spec.trial_id}/tick_log.jsonl"},
+    )
     if marker_dir:
         Path(marker_dir, f"done-{nonce}").touch()
     return result

@@ -40,17 +40,23 @@ def test_exp2_ablations_share_exp1s_seeds_and_add_the_reference_only_when_asked(
     specs = cmp.build_campaign("exp2", resolve_tree=fake_tree)
     assert len(specs) == 15
     assert {(s.variant, Path(s.tree).name) for s in specs} == {
-        ("no_gaze", "capermoma_no_gaze.xml"), ("no_reachability", "capermoma_no_reachability.xml"),
-        ("full", "capermoma.xml")}
+        ("no_gaze", "capermoma_no_gaze.xml"),
+        ("no_reachability", "capermoma_no_reachability.xml"),
+        ("full", "capermoma.xml"),
+    }
     assert all(s.world == "scenario2" and s.seed == exp1_s2[s.pose] for s in specs)
-    assert {s.variant for s in cmp.build_campaign("exp2", include_reference=False, resolve_tree=fake_tree)} == \
-        {"no_gaze", "no_reachability"}
+    assert {s.variant for s in cmp.build_campaign("exp2", include_reference=False, resolve_tree=fake_tree)} == {
+        "no_gaze",
+        "no_reachability",
+    }
 
 
 def test_exp3_is_scenario2_pose_index_2_with_two_objects():
     specs = cmp.build_campaign("exp3", resolve_tree=fake_tree)
     assert [(s.world, s.pose, s.object_label) for s in specs] == [
-        ("scenario2", 2, "mustard_bottle"), ("scenario2", 2, "coffee_cup")]
+        ("scenario2", 2, "mustard_bottle"),
+        ("scenario2", 2, "coffee_cup"),
+    ]
 
 
 def test_random_layouts_are_seeded_and_a_longer_campaign_extends_a_shorter_one():
@@ -67,8 +73,16 @@ def test_random_layouts_are_seeded_and_a_longer_campaign_extends_a_shorter_one()
 
 
 def spec(i: int, **options) -> TrialSpec:
-    return TrialSpec(campaign="t", trial_id=f"t{i}", tree="trees/capermoma.xml", world=f"scenario{1 + i % 4}",
-                     pose=i % 5, object_label="apple", seed=10 + i, options=options)
+    return TrialSpec(
+        campaign="t",
+        trial_id=f"t{i}",
+        tree="trees/capermoma.xml",
+        world=f"scenario{1 + i % 4}",
+        pose=i % 5,
+        object_label="apple",
+        seed=10 + i,
+        options=options,
+    )
 
 
 def test_campaign_runs_trials_in_processes_and_writes_each_result_and_a_csv(tmp_path, fake_trial_fn):
@@ -98,8 +112,13 @@ def test_same_seeds_give_the_same_results(tmp_path, fake_trial_fn):
 def test_crashes_dead_workers_and_timeouts_are_recorded_and_the_campaign_goes_on(tmp_path, fake_trial_fn):
     markers = tmp_path / "markers"
     markers.mkdir()
-    specs = [spec(0, behaviour="raise", marker_dir=str(markers)), spec(1, behaviour="die", marker_dir=str(markers)),
-             spec(2, behaviour="exit"), spec(3, behaviour="hang"), spec(4)]
+    specs = [
+        spec(0, behaviour="raise", marker_dir=str(markers)),
+        spec(1, behaviour="die", marker_dir=str(markers)),
+        spec(2, behaviour="exit"),
+        spec(3, behaviour="hang"),
+        spec(4),
+    ]
     summary = cmp.run_campaign(specs, fake_trial_fn, tmp_path / "c", workers=2, progress=False, wall_budget_s=8.0)
     reasons = {r.spec.trial_id: (r.outcome, r.failure_reason) for r in summary.results}
     assert reasons == {
@@ -111,7 +130,8 @@ def test_crashes_dead_workers_and_timeouts_are_recorded_and_the_campaign_goes_on
     }
     assert "ValueError" in summary.results[0].traceback
     assert load_result(tmp_path / "c" / "trials" / "t1.json").failure_reason.startswith(
-        "crash: worker process died (SIGKILL)")
+        "crash: worker process died (SIGKILL)"
+    )
     assert summary.results[3].wall_s >= 8.0
     # a worker that dies is started again in a fresh process; a trial that raises is not
     assert _count(markers, "start") == {"t0": 1, "t1": cmp.MAX_ATTEMPTS}
@@ -131,18 +151,48 @@ def test_resume_runs_error_trials_again_unless_told_to_keep_them(tmp_path, fake_
     assert load_result(out / "trials" / "t1.json").outcome == "success"
     assert ",error," not in again.csv_path.read_text()
     # the CLI: --resume retries errors, --no-retry-errors keeps them
-    assert main(["bench", "exp3", "--trial-fn", fake_trial_fn, "--out", str(tmp_path / "cli"), "--no-progress",
-                 "--no-report"]) == 0
-    assert main(["bench", "exp3", "--trial-fn", fake_trial_fn, "--out", str(tmp_path / "cli"), "--no-progress",
-                 "--no-report", "--resume", "--no-retry-errors"]) == 0
+    assert (
+        main(
+            [
+                "bench",
+                "exp3",
+                "--trial-fn",
+                fake_trial_fn,
+                "--out",
+                str(tmp_path / "cli"),
+                "--no-progress",
+                "--no-report",
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(
+            [
+                "bench",
+                "exp3",
+                "--trial-fn",
+                fake_trial_fn,
+                "--out",
+                str(tmp_path / "cli"),
+                "--no-progress",
+                "--no-report",
+                "--resume",
+                "--no-retry-errors",
+            ]
+        )
+        == 0
+    )
 
 
 def test_bad_specs_are_refused_before_any_trial_starts(tmp_path, fake_trial_fn):
     markers = tmp_path / "markers"
     markers.mkdir()
-    specs = [spec(0, marker_dir=str(markers)),
-             TrialSpec(campaign="t", trial_id="bad", tree="x.xml", world="kitchen", pose=0, seed=0),
-             TrialSpec(campaign="t", trial_id="bad2", tree="x.xml", world="scenario1", pose=7, seed=0)]
+    specs = [
+        spec(0, marker_dir=str(markers)),
+        TrialSpec(campaign="t", trial_id="bad", tree="x.xml", world="kitchen", pose=0, seed=0),
+        TrialSpec(campaign="t", trial_id="bad2", tree="x.xml", world="scenario1", pose=7, seed=0),
+    ]
     with pytest.raises(UserError, match=r"^trial bad: unknown world 'kitchen' \(and 1 more\)$"):
         cmp.run_campaign(specs, fake_trial_fn, tmp_path / "v", progress=False)
     assert list(markers.iterdir()) == [] and not (tmp_path / "v").exists()
@@ -193,8 +243,12 @@ def test_ray_backend_without_ray_says_how_to_install_it(tmp_path, fake_trial_fn,
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError, even where it is installed
     with pytest.raises(UserError, match=r"pip install 'capermoma-bt\[ray\]'"):
         cmp.run_campaign([spec(0)], fake_trial_fn, tmp_path / "ray", backend="ray", progress=False)
-    assert main(["bench", "exp3", "--backend", "ray", "--trial-fn", fake_trial_fn, "--out", str(tmp_path),
-                 "--no-progress"]) == 2
+    assert (
+        main(
+            ["bench", "exp3", "--backend", "ray", "--trial-fn", fake_trial_fn, "--out", str(tmp_path), "--no-progress"]
+        )
+        == 2
+    )
 
 
 def _kill_first_worker(markers: Path, trial: str, stop: list) -> None:
@@ -216,8 +270,9 @@ def test_ray_backend_retries_a_killed_worker_and_gives_the_local_results(tmp_pat
 
     markers = tmp_path / "markers"
     markers.mkdir()
-    specs = [spec(i, marker_dir=str(markers), sleep_s=1.5 if i == 1 else 0.0) for i in range(4)] + \
-        [spec(4, behaviour="raise")]
+    specs = [spec(i, marker_dir=str(markers), sleep_s=1.5 if i == 1 else 0.0) for i in range(4)] + [
+        spec(4, behaviour="raise")
+    ]
     stop: list = []
     killer = threading.Thread(target=_kill_first_worker, args=(markers, "t1", stop), daemon=True)
     killer.start()
@@ -233,8 +288,9 @@ def test_ray_backend_retries_a_killed_worker_and_gives_the_local_results(tmp_pat
     assert summary.ran == 5 and [r.outcome for r in summary.results] == ["success"] * 4 + ["error"]
     local = cmp.run_campaign(specs, fake_trial_fn, tmp_path / "local", workers=2, progress=False)
     assert [r.stages for r in summary.results] == [r.stages for r in local.results]
-    assert [(r.outcome, r.failure_reason) for r in summary.results] == \
-        [(r.outcome, r.failure_reason) for r in local.results]
+    assert [(r.outcome, r.failure_reason) for r in summary.results] == [
+        (r.outcome, r.failure_reason) for r in local.results
+    ]
     assert summary.results[4].failure_reason == "crash: ValueError: bad grasp pose in t4"
     # every result is on disk, written by the driver
     assert {p.stem for p in (tmp_path / "ray" / "trials").glob("t*.json")} == {f"t{i}" for i in range(5)}
@@ -303,8 +359,16 @@ def test_a_campaign_killed_with_sigkill_and_resumed_loses_no_trial_and_repeats_n
 def test_campaigns_are_a_registry_with_help_texts():
     from capermoma_bt.experiments import campaigns
 
-    assert campaigns.campaign_names() == ("exp1", "exp2", "exp3", "random", "perceive", "perceive_gaze", "utility",
-                                          "generated")
+    assert campaigns.campaign_names() == (
+        "exp1",
+        "exp2",
+        "exp3",
+        "random",
+        "perceive",
+        "perceive_gaze",
+        "utility",
+        "generated",
+    )
     assert cmp.CAMPAIGNS == campaigns.campaign_names()
     help_text = campaigns.campaign_help()
     for name, campaign in campaigns.REGISTRY.items():

@@ -10,8 +10,14 @@ from capermoma_bt.sim.world_file import load_world
 
 
 def test_generated_campaign_writes_valid_worlds_with_their_features(tmp_path):
-    specs = cmp.build_campaign("generated", trials=3, seed=40, resolve_tree=lambda n: f"trees/{n}",
-                               worlds_dir=tmp_path / "worlds", options={"sim_budget_s": 300.0})
+    specs = cmp.build_campaign(
+        "generated",
+        trials=3,
+        seed=40,
+        resolve_tree=lambda n: f"trees/{n}",
+        worlds_dir=tmp_path / "worlds",
+        options={"sim_budget_s": 300.0},
+    )
     assert [s.options["world_seed"] for s in specs] == [40, 41, 42]
     for s in specs:
         assert s.campaign == "generated" and s.variant == "full" and s.tree == "trees/capermoma.xml"
@@ -21,25 +27,36 @@ def test_generated_campaign_writes_valid_worlds_with_their_features(tmp_path):
         assert f["seed_range"] == "development" and f["rooms"] == len(spec.rooms)
         assert spec.target.kind.label in s.trial_id
     # the same seeds give the same worlds and specs; a resumed campaign finds them unchanged
-    again = cmp.build_campaign("generated", trials=3, seed=40, resolve_tree=lambda n: f"trees/{n}",
-                               worlds_dir=tmp_path / "worlds", options={"sim_budget_s": 300.0})
+    again = cmp.build_campaign(
+        "generated",
+        trials=3,
+        seed=40,
+        resolve_tree=lambda n: f"trees/{n}",
+        worlds_dir=tmp_path / "worlds",
+        options={"sim_budget_s": 300.0},
+    )
     assert [a.to_dict() for a in again] == [s.to_dict() for s in specs]
     assert seed_range(REPORT_SEED) == "reporting" and seed_range(REPORT_SEED - 1) == "development"
 
 
 def test_report_breaks_generated_results_down_by_world_feature(tmp_path):
     root = tmp_path / "generated"
-    specs = cmp.build_campaign("generated", trials=4, seed=REPORT_SEED, resolve_tree=lambda n: f"trees/{n}",
-                               worlds_dir=root / "worlds")
-    outcomes = [("success", "", True, ""), ("success", "", False, "place_unreachable: no base pose reaches it"),
-                ("failure", "unreachable: none of the 10 approach goals is reachable", False, ""),
-                ("success", "", True, "")]
+    specs = cmp.build_campaign(
+        "generated", trials=4, seed=REPORT_SEED, resolve_tree=lambda n: f"trees/{n}", worlds_dir=root / "worlds"
+    )
+    outcomes = [
+        ("success", "", True, ""),
+        ("success", "", False, "place_unreachable: no base pose reaches it"),
+        ("failure", "unreachable: none of the 10 approach goals is reachable", False, ""),
+        ("success", "", True, ""),
+    ]
     for spec, (outcome, reason, placed, place_failure) in zip(specs, outcomes, strict=True):
         metrics = {"grasped": outcome == "success", "placed": placed}
         if place_failure:
             metrics["place_failure"] = place_failure
-        save_result(TrialResult(spec=spec, outcome=outcome, failure_reason=reason, metrics=metrics),
-                    cmp.result_path(root, spec))
+        save_result(
+            TrialResult(spec=spec, outcome=outcome, failure_reason=reason, metrics=metrics), cmp.result_path(root, spec)
+        )
     text = report.write_report(root).read_text()
     assert "Generated worlds" in text and "### By world feature" in text
     assert f"world seeds {REPORT_SEED}..{REPORT_SEED + 3} (reporting range); lifted 3/4, placed 2/4" in text
@@ -50,7 +67,9 @@ def test_report_breaks_generated_results_down_by_world_feature(tmp_path):
     assert all(f"| {n} |" in section for n in rooms)
     # the failed world's row names the class of its failure, the unplaced one's its place failure
     kinds = text.split("#### object kind")[1].split("####")[0]
-    row = next(line for line in kinds.splitlines() if line.startswith(f"| {specs[2].options['world_features']['object']} |"))
+    row = next(
+        line for line in kinds.splitlines() if line.startswith(f"| {specs[2].options['world_features']['object']} |")
+    )
     assert "unreachable" in row
     assert "place: place_unreachable" in kinds
     assert report.failure_class("timeout: sim-time budget spent") == "timeout"

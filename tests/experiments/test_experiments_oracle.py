@@ -37,10 +37,20 @@ def test_base_time_adds_the_turn_at_1_5_rad_s():
 
 
 def test_arm_time_is_the_slowest_joint_at_its_velocity_limit():
-    stow = {"arm_lift_joint": 0.0, "arm_flex_joint": 0.0, "arm_roll_joint": -1.57, "wrist_flex_joint": -1.57,
-            "wrist_roll_joint": 0.0}
-    grasp = {"arm_lift_joint": 0.3, "arm_flex_joint": -math.pi / 2, "arm_roll_joint": 0.0,
-             "wrist_flex_joint": -1.57, "wrist_roll_joint": 0.0}
+    stow = {
+        "arm_lift_joint": 0.0,
+        "arm_flex_joint": 0.0,
+        "arm_roll_joint": -1.57,
+        "wrist_flex_joint": -1.57,
+        "wrist_roll_joint": 0.0,
+    }
+    grasp = {
+        "arm_lift_joint": 0.3,
+        "arm_flex_joint": -math.pi / 2,
+        "arm_roll_joint": 0.0,
+        "wrist_flex_joint": -1.57,
+        "wrist_roll_joint": 0.0,
+    }
     # lift 0.3 m at 0.2 m/s = 1.5 s; flex pi/2 at 1.2 rad/s = 1.309 s; roll 1.57 at 2.0 = 0.785 s
     assert arm_motion_time(stow, grasp) == pytest.approx(1.5)
     grasp_low = {**grasp, "arm_lift_joint": 0.05}
@@ -71,8 +81,15 @@ def test_oracle_takes_the_fastest_reachable_candidate_and_calls_the_planner_with
     near = OracleCandidate((2.0, 1.0, math.pi / 2), {"arm_lift_joint": 0.3, "arm_flex_joint": -1.2})
     far = OracleCandidate((4.0, 0.0, 0.0), {"arm_lift_joint": 0.0, "arm_flex_joint": 0.0})
     blocked_goal = OracleCandidate((9.0, 9.0, 0.0), {})
-    bound = oracle_lower_bound(blocked=grid, resolution=0.05, origin_xy=(-1.0, -1.0), start_pose=(0.0, 0.0, 0.0),
-                               candidates=[far, near, blocked_goal], stow_q=stow, plan_path=plan_path)
+    bound = oracle_lower_bound(
+        blocked=grid,
+        resolution=0.05,
+        origin_xy=(-1.0, -1.0),
+        start_pose=(0.0, 0.0, 0.0),
+        candidates=[far, near, blocked_goal],
+        stow_q=stow,
+        plan_path=plan_path,
+    )
     assert calls[0] == (True, 0.05, (-1.0, -1.0), (0.0, 0.0), (4.0, 0.0))
     assert len(calls) == 3
     # near: 3 m path (10.1 s) + quarter turn + arm 1.5 s (lift 0.3 m) + lift 5 cm 0.25 s = 12.9972 s
@@ -81,5 +98,15 @@ def test_oracle_takes_the_fastest_reachable_candidate_and_calls_the_planner_with
     assert bound.path_length_m == 3.0
     assert bound.total_s == pytest.approx(10.1 + (math.pi / 2) / 1.5 + 0.1 + 1.5 + 0.25)
     assert bound.to_metrics()["oracle_lower_bound_s"] == bound.total_s
-    assert oracle_lower_bound(blocked=grid, resolution=0.05, origin_xy=(0, 0), start_pose=(0, 0, 0),
-                              candidates=[blocked_goal], stow_q=stow, plan_path=plan_path) is None
+    assert (
+        oracle_lower_bound(
+            blocked=grid,
+            resolution=0.05,
+            origin_xy=(0, 0),
+            start_pose=(0, 0, 0),
+            candidates=[blocked_goal],
+            stow_q=stow,
+            plan_path=plan_path,
+        )
+        is None
+    )

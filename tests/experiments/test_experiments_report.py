@@ -30,8 +30,10 @@ def write_campaign(root: Path, name: str, **build) -> list[TrialResult]:
 def test_sample_std_matches_the_thesis_tables():
     exploration = [t.times["exploration"] for t in thesis.EXP1["scenario1"].trials]
     mean, std = report.mean_std(exploration)
-    assert (round(mean, 2), round(std, 2)) == (thesis.EXP1["scenario1"].mean["exploration"],
-                                               thesis.EXP1["scenario1"].std["exploration"])
+    assert (round(mean, 2), round(std, 2)) == (
+        thesis.EXP1["scenario1"].mean["exploration"],
+        thesis.EXP1["scenario1"].std["exploration"],
+    )
     assert math.isnan(report.mean_std([3.0])[1])
 
 
@@ -52,9 +54,12 @@ def test_report_tables_and_figures_from_fake_campaigns(tmp_path):
     write_campaign(root, "exp2", include_reference=False)
     write_campaign(root, "exp3")
     # one crashed trial: counted in the outcomes, left out of the times
-    crashed = TrialResult(spec=exp1[0].spec.__class__(**{**exp1[0].spec.to_dict(), "trial_id": "crashed"}),
-                          outcome="error", failure_reason="crash: ValueError: boom",
-                          stages={"exploration": StageTime(999.0, 0.0)})
+    crashed = TrialResult(
+        spec=exp1[0].spec.__class__(**{**exp1[0].spec.to_dict(), "trial_id": "crashed"}),
+        outcome="error",
+        failure_reason="crash: ValueError: boom",
+        stages={"exploration": StageTime(999.0, 0.0)},
+    )
     save_result(crashed, root / "exp1" / "trials" / "crashed.json")
 
     out = report.write_report(root)
@@ -64,13 +69,19 @@ def test_report_tables_and_figures_from_fake_campaigns(tmp_path):
     mean, std = report.mean_std([r.total.total_s for r in s1])
     assert "| Scenario 1 [oracle]: ours | 5 |" in text
     assert re.search(rf"\| Scenario 1 \[oracle\]: ours \| 5 \|.*\| {mean:.2f} ± {std:.2f} \|", text)
-    assert "| Scenario 1 [oracle]: thesis | 5 | 1.03 ± 0.04 | 16.79 ± 6.32 | 5.81 ± 3.07 | 23.53 ± 11.98 | 50.25 ± 13.78 | " \
-           "97.42 ± 21.89 |" in text
+    assert (
+        "| Scenario 1 [oracle]: thesis | 5 | 1.03 ± 0.04 | 16.79 ± 6.32 | 5.81 ± 3.07 | 23.53 ± 11.98 | 50.25 ± 13.78 | "
+        "97.42 ± 21.89 |" in text
+    )
     assert "| Scenario 1 [oracle] | 5/6 | crash: ValueError: boom | – | 5/5 | none |" in text
-    assert "| Scenario 4 [oracle] | 5/5 | none | – | 2/5 | Instance ID problem and mapping fail (×2); Wrong pose and grasp " \
-           "planning failed |" in text
-    assert "| Scenario 2, no reachability [oracle] | 1/5 | base hit the table (×4) | – | 1/5 | Target object unreachable (×2); " \
-           "Base hitting the table (×2) |" in text
+    assert (
+        "| Scenario 4 [oracle] | 5/5 | none | – | 2/5 | Instance ID problem and mapping fail (×2); Wrong pose and grasp "
+        "planning failed |" in text
+    )
+    assert (
+        "| Scenario 2, no reachability [oracle] | 1/5 | base hit the table (×4) | – | 1/5 | Target object unreachable (×2); "
+        "Base hitting the table (×2) |" in text
+    )
     assert "| Scenario 2, mustard bottle [oracle] | 1/1 |" in text
     ratio = report.mean_std([r.total.total_s / r.metrics["oracle_lower_bound_s"] for r in s1])
     assert f"{ratio[0]:.2f} ± {ratio[1]:.2f} |" in text
@@ -81,8 +92,15 @@ def test_report_tables_and_figures_from_fake_campaigns(tmp_path):
     assert "| thesis | 3/5 | 1/5 |" in text
     assert "![exp1: stage times" in text and "(figures/gaze_ablation.png)" in text
     figures = sorted(p.name for p in (root / "figures").iterdir())
-    assert figures == ["gaze_ablation.png", "stage_bars_exp1.png", "stage_bars_exp2.png", "stage_bars_exp3.png",
-                       "success_exp1.png", "success_exp2.png", "success_exp3.png"]
+    assert figures == [
+        "gaze_ablation.png",
+        "stage_bars_exp1.png",
+        "stage_bars_exp2.png",
+        "stage_bars_exp3.png",
+        "success_exp1.png",
+        "success_exp2.png",
+        "success_exp3.png",
+    ]
     for name in figures:
         data = (root / "figures" / name).read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 10_000
@@ -132,6 +150,7 @@ def test_the_shipped_results_template_can_be_regenerated(tmp_path, monkeypatch):
     md.write_text(template.read_text())
     monkeypatch.setattr(report, "git_commit", lambda cwd=None: "feedbeef")
     from capermoma_bt.cli import main
+
     assert main(["report", str(root), "--out", str(tmp_path / "R.md"), "--results-md", str(md)]) == 0
     text = md.read_text()
     assert "No results yet" not in text and "commit `feedbeef`" in text
@@ -145,8 +164,11 @@ def test_groups_are_labelled_by_detector_with_the_learned_one_first(tmp_path):
     oracle = write_campaign(root, "exp3")
     learned_dir = root / "exp3" / "trials"
     for r in oracle:
-        learned = replace(r, spec=r.spec.__class__(**{**r.spec.to_dict(), "trial_id": r.spec.trial_id + "-learned"}),
-                          metrics={**r.metrics, "detector": "learned", "detector_weights_sha256": "ab" * 32})
+        learned = replace(
+            r,
+            spec=r.spec.__class__(**{**r.spec.to_dict(), "trial_id": r.spec.trial_id + "-learned"}),
+            metrics={**r.metrics, "detector": "learned", "detector_weights_sha256": "ab" * 32},
+        )
         save_result(learned, learned_dir / f"{learned.spec.trial_id}.json")
     text = report.write_report(root).read_text()
     assert "learned (our network, trained on our renders; the headline), weights sha256 abababababab" in text

@@ -24,13 +24,29 @@ from capermoma_bt.experiments.results import (
     write_atomic,
 )
 
-STAGE_OF = {"Explore": "exploration", "Gaze": "mapping", "Approach": "mapping", "MapObject": "mapping",
-            "PlanBase": "placement", "Navigate": "navigation", "Grasp": "grasp", "Place": "place"}
+STAGE_OF = {
+    "Explore": "exploration",
+    "Gaze": "mapping",
+    "Approach": "mapping",
+    "MapObject": "mapping",
+    "PlanBase": "placement",
+    "Navigate": "navigation",
+    "Grasp": "grasp",
+    "Place": "place",
+}
 
 
 def spec(**kw) -> TrialSpec:
-    base = dict(campaign="exp1", trial_id="scenario2-pose0-apple-full-r0", tree="trees/capermoma.xml",
-                world="scenario2", pose=0, object_label="apple", seed=7, variant="full")
+    base = dict(
+        campaign="exp1",
+        trial_id="scenario2-pose0-apple-full-r0",
+        tree="trees/capermoma.xml",
+        world="scenario2",
+        pose=0,
+        object_label="apple",
+        seed=7,
+        variant="full",
+    )
     base.update(kw)
     return TrialSpec(**base)
 
@@ -44,8 +60,9 @@ def test_sim_time_goes_to_the_most_advanced_running_stage_and_compute_to_each_sk
     ticks = [
         TickRecord(0.5, ("Explore",), {"Explore": 0.01}),
         # gaze beside approach + map while exploration still runs: the tick's sim time is mapping's
-        TickRecord(0.25, ("Explore", "Gaze", "Approach", "MapObject"),
-                   {"Explore": 0.02, "Gaze": 0.003, "MapObject": 0.04}),
+        TickRecord(
+            0.25, ("Explore", "Gaze", "Approach", "MapObject"), {"Explore": 0.02, "Gaze": 0.003, "MapObject": 0.04}
+        ),
         # mapping beside the navigation to the grasp pose: navigation's
         TickRecord(1.0, ("MapObject", "Navigate"), {"MapObject": 0.05, "Navigate": 0.001}),
         # PlanBase finished in this tick (not running any more) but computed: compute only
@@ -98,11 +115,15 @@ def test_spec_is_frozen_hashable_and_keeps_its_own_options():
 
 
 def full_result() -> TrialResult:
-    return TrialResult(spec=spec(options={"sim_budget_s": 600.0}), outcome="failure",
-                       failure_reason="timeout: sim budget of 600 s exceeded",
-                       stages={"exploration": StageTime(10.0, 0.5), "grasp": StageTime(3.0, 0.25)},
-                       wall_s=12.5, metrics={"oracle_lower_bound_s": 6.875, "base_contacts": 2},
-                       artefacts={"tick_log": "artefacts/x/tick_log.jsonl"})
+    return TrialResult(
+        spec=spec(options={"sim_budget_s": 600.0}),
+        outcome="failure",
+        failure_reason="timeout: sim budget of 600 s exceeded",
+        stages={"exploration": StageTime(10.0, 0.5), "grasp": StageTime(3.0, 0.25)},
+        wall_s=12.5,
+        metrics={"oracle_lower_bound_s": 6.875, "base_contacts": 2},
+        artefacts={"tick_log": "artefacts/x/tick_log.jsonl"},
+    )
 
 
 def test_result_json_round_trip_with_schema_version(tmp_path):
@@ -137,16 +158,36 @@ def test_csv_has_the_thesis_columns_first_then_ours():
     text = results_to_csv([full_result(), TrialResult(spec=spec(trial_id="b"), outcome="success")])
     rows = list(csv.DictReader(text.splitlines()))
     assert tuple(text.splitlines()[0].split(",")[: len(THESIS_CSV_COLUMNS)]) == THESIS_CSV_COLUMNS
-    assert THESIS_CSV_COLUMNS == ("run_number", "exploration_time", "mapping_time", "placement_time",
-                                  "navigation_time", "grasp_time", "total_time")
+    assert THESIS_CSV_COLUMNS == (
+        "run_number",
+        "exploration_time",
+        "mapping_time",
+        "placement_time",
+        "navigation_time",
+        "grasp_time",
+        "total_time",
+    )
     first = rows[0]
-    assert (first["run_number"], first["exploration_time"], first["grasp_time"], first["total_time"]) == \
-        ("1", "10.500", "3.250", "13.750")
+    assert (first["run_number"], first["exploration_time"], first["grasp_time"], first["total_time"]) == (
+        "1",
+        "10.500",
+        "3.250",
+        "13.750",
+    )
     assert (first["total_sim_s"], first["total_compute_s"], first["exploration_sim_s"]) == ("13.000", "0.750", "10.000")
-    assert (first["scenario"], first["pose"], first["object"], first["variant"], first["seed"]) == \
-        ("scenario2", "0", "apple", "full", "7")
+    assert (first["scenario"], first["pose"], first["object"], first["variant"], first["seed"]) == (
+        "scenario2",
+        "0",
+        "apple",
+        "full",
+        "7",
+    )
     assert (first["outcome"], first["failure_reason"]) == ("failure", "timeout: sim budget of 600 s exceeded")
-    assert (first["oracle_lower_bound_s"], first["total_over_oracle"], first["base_contacts"]) == ("6.875", "2.000", "2")
+    assert (first["oracle_lower_bound_s"], first["total_over_oracle"], first["base_contacts"]) == (
+        "6.875",
+        "2.000",
+        "2",
+    )
     assert rows[1]["run_number"] == "2" and rows[1]["oracle_lower_bound_s"] == ""
 
 

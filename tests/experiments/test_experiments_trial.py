@@ -26,31 +26,50 @@ TREE = str(ROOT / "trees" / "capermoma.xml")
 
 
 def exp_spec(**options) -> TrialSpec:
-    return TrialSpec(campaign="exp1", trial_id="scenario4-pose3-apple-full-r0", tree=TREE, world="scenario4", pose=3,
-                     object_label="apple", seed=682261379, options=options)
+    return TrialSpec(
+        campaign="exp1",
+        trial_id="scenario4-pose3-apple-full-r0",
+        tree=TREE,
+        world="scenario4",
+        pose=3,
+        object_label="apple",
+        seed=682261379,
+        options=options,
+    )
 
 
 # ------------------------------------------------------------------------------------------------
 # one place for the settings, and the run line
 # ------------------------------------------------------------------------------------------------
 
+
 def test_run_and_bench_share_the_defaults():
     defaults = trialmod.TrialSettings.from_options({})
     assert defaults == trialmod.TrialSettings()
     assert (defaults.detector, defaults.max_sim_time, defaults.tick_rate_hz, defaults.camera_size) == (
-        trialmod.DEFAULT_DETECTOR, trialmod.DEFAULT_MAX_SIM_TIME, trialmod.DEFAULT_TICK_RATE_HZ,
-        trialmod.DEFAULT_CAMERA_SIZE)
+        trialmod.DEFAULT_DETECTOR,
+        trialmod.DEFAULT_MAX_SIM_TIME,
+        trialmod.DEFAULT_TICK_RATE_HZ,
+        trialmod.DEFAULT_CAMERA_SIZE,
+    )
     # `capermoma run --world` with no setting flags asks for no option: it gets the same defaults
     args = build_parser().parse_args(["run", TREE, "--world", "scenario4", "--pose", "3"])
     assert trial_options(args) == {}
 
 
-@pytest.mark.parametrize("options", [
-    {},
-    {"detector": "color", "sim_budget_s": 120.0},
-    {"detector": "oracle", "detector_params": {"miss_rate": 0.2, "false_positive_rate": 0.1},
-     "tick_rate_hz": 5.0, "camera_size": [80, 60]},
-])
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"detector": "color", "sim_budget_s": 120.0},
+        {
+            "detector": "oracle",
+            "detector_params": {"miss_rate": 0.2, "false_positive_rate": 0.1},
+            "tick_rate_hz": 5.0,
+            "camera_size": [80, 60],
+        },
+    ],
+)
 def test_the_run_line_gives_the_campaigns_settings_back(options, monkeypatch, tmp_path):
     spec = exp_spec(**options)
     line = trialmod.run_command(spec)
@@ -70,14 +89,18 @@ def test_the_run_line_gives_the_campaigns_settings_back(options, monkeypatch, tm
 # a bad configuration fails before the first trial, exit 2, one line
 # ------------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("options, message", [
-    ({"detector": "nonexistent"}, "detector 'nonexistent' is not installed; installed: "),
-    ({"camra_size": [80, 60]}, "unknown trial option(s) 'camra_size'"),
-    ({"sim_budget_s": float("nan")}, None),  # not JSON: refused by the spec itself
-    ({"sim_budget_s": -5}, "option sim_budget_s must be a positive finite number"),
-    ({"camera_size": [80]}, "option camera_size must be [width, height]"),
-    ({"detector_params": [1, 2]}, "option detector_params must be a JSON object"),
-])
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"detector": "nonexistent"}, "detector 'nonexistent' is not installed; installed: "),
+        ({"camra_size": [80, 60]}, "unknown trial option(s) 'camra_size'"),
+        ({"sim_budget_s": float("nan")}, None),  # not JSON: refused by the spec itself
+        ({"sim_budget_s": -5}, "option sim_budget_s must be a positive finite number"),
+        ({"camera_size": [80]}, "option camera_size must be [width, height]"),
+        ({"detector_params": [1, 2]}, "option detector_params must be a JSON object"),
+    ],
+)
 def test_bad_trial_options_are_refused(options, message):
     if message is None:
         with pytest.raises(UserError, match="plain JSON values"):
@@ -115,11 +138,19 @@ def test_a_bad_campaign_configuration_fails_before_its_first_trial(tmp_path, cap
         _bench(tmp_path, capsys, "--sim-budget", "-3")
     assert exit_info.value.code == 2 and "--sim-budget: must be a number > 0" in capsys.readouterr().err
     with pytest.raises(UserError, match="no world file or shipped world named 'kitchen'"):
-        cmp.run_campaign([TrialSpec(campaign="t", trial_id="k", tree=TREE, world="kitchen")], cmp.DEFAULT_TRIAL_FN,
-                         tmp_path / "k", progress=False)
+        cmp.run_campaign(
+            [TrialSpec(campaign="t", trial_id="k", tree=TREE, world="kitchen")],
+            cmp.DEFAULT_TRIAL_FN,
+            tmp_path / "k",
+            progress=False,
+        )
     with pytest.raises(UserError, match="tree 'nope' not found"):
-        cmp.run_campaign([TrialSpec(campaign="t", trial_id="n", tree="nope", world="scenario1")], cmp.DEFAULT_TRIAL_FN,
-                         tmp_path / "n", progress=False)
+        cmp.run_campaign(
+            [TrialSpec(campaign="t", trial_id="n", tree="nope", world="scenario1")],
+            cmp.DEFAULT_TRIAL_FN,
+            tmp_path / "n",
+            progress=False,
+        )
     assert not (tmp_path / "exp1").exists() and not (tmp_path / "k").exists() and not (tmp_path / "n").exists()
 
 
@@ -151,8 +182,16 @@ def campaign_and_rerun(tmp_path_factory):
     """A campaign trial (a spawned worker, PYTHONHASHSEED=1), then its recorded run line in a fresh process
     with PYTHONHASHSEED=2 and one OpenMP/BLAS thread, while two busy loops load both cores."""
     tmp = tmp_path_factory.mktemp("determinism")
-    spec = TrialSpec(campaign="determinism", trial_id="scenario1-pose0-apple-full-r0", tree=TREE, world="scenario1",
-                     pose=0, object_label="apple", seed=5, options=dict(DETERMINISM_OPTIONS))
+    spec = TrialSpec(
+        campaign="determinism",
+        trial_id="scenario1-pose0-apple-full-r0",
+        tree=TREE,
+        world="scenario1",
+        pose=0,
+        object_label="apple",
+        seed=5,
+        options=dict(DETERMINISM_OPTIONS),
+    )
     old = os.environ.get("PYTHONHASHSEED")
     os.environ["PYTHONHASHSEED"] = "1"  # the spawned worker inherits it
     try:
@@ -190,7 +229,11 @@ def test_a_trial_moves_the_same_tick_for_tick_in_fresh_processes_on_a_loaded_mac
     first = _tick_records(tmp / "campaign" / "artefacts" / ran.spec.trial_id / f"{ran.spec.trial_id}.ticklog.jsonl")
     second = _tick_records(Path(again.artefacts["tick_log"]))
     assert len(first) > 100  # a long enough trial: it explored, mapped and went on to the grasp
-    stages = {stage for stage in ("mapping", "placement", "grasp") if ran.stages[stage].sim_s + ran.stages[stage].compute_s > 0}
+    stages = {
+        stage
+        for stage in ("mapping", "placement", "grasp")
+        if ran.stages[stage].sim_s + ran.stages[stage].compute_s > 0
+    }
     assert stages == {"mapping", "placement", "grasp"}, ran.stages
     assert all("state" in record for record in first)
     for a, b in zip(first, second, strict=False):  # the lengths are compared below, with a message

@@ -12,11 +12,16 @@ from capermoma_bt.testing import standin_context
 def test_stages_come_from_the_skills_declarations_in_the_catalogue():
     plugins = load_plugins()
     catalog = plugins.catalog()
-    assert (catalog["MoveBase"].stage, catalog["OpenGripper"].stage, catalog["Wait"].stage) == \
-        ("navigation", "grasp", None)
-    doc = load_xml('<root BTCPP_format="4"><BehaviorTree ID="M"><Sequence>'
-                   '<MoveBase x="0.1" y="0"/><OpenGripper/><Wait seconds="0.1"/><AlwaysSuccess/>'
-                   '</Sequence></BehaviorTree></root>')
+    assert (catalog["MoveBase"].stage, catalog["OpenGripper"].stage, catalog["Wait"].stage) == (
+        "navigation",
+        "grasp",
+        None,
+    )
+    doc = load_xml(
+        '<root BTCPP_format="4"><BehaviorTree ID="M"><Sequence>'
+        '<MoveBase x="0.1" y="0"/><OpenGripper/><Wait seconds="0.1"/><AlwaysSuccess/>'
+        "</Sequence></BehaviorTree></root>"
+    )
     context, _ = standin_context(seed=0)
     built = build_tree(doc, catalog, plugins.skill_classes(), context)
     assert stage_of_skills(built) == {"MoveBase": "navigation", "OpenGripper": "grasp"}

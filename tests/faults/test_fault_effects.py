@@ -10,7 +10,7 @@ from capermoma_bt.faults.base import fault_rng
 from capermoma_bt.faults.camera import CameraChannel, DepthNoise, FrameDelay, FrameDrop, depth_sigma
 from capermoma_bt.faults.detector import DetectorFalsePositive, DetectorMiss, FaultyDetector
 from capermoma_bt.faults.inject import SERVICE, FaultInjector, FaultyRobot
-from capermoma_bt.faults.program import PlannerFail, WheelSlip
+from capermoma_bt.faults.program import PlannerFail
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.perception.detection import Detection, Detector
 from capermoma_bt.robot.interface import CameraFrame, CameraIntrinsics
@@ -19,8 +19,14 @@ INTR = CameraIntrinsics(64, 48, 50.0, 50.0, 31.5, 23.5, 0.2, 5.0)
 
 
 def frame(stamp: float, z: float = 2.0) -> CameraFrame:
-    return CameraFrame(stamp=stamp, rgb=np.zeros((48, 64, 3), np.uint8), depth=np.full((48, 64), z, np.float32),
-                       segmentation=np.full((48, 64), -1, np.int32), intrinsics=INTR, T_map_camera=np.eye(4))
+    return CameraFrame(
+        stamp=stamp,
+        rgb=np.zeros((48, 64, 3), np.uint8),
+        depth=np.full((48, 64), z, np.float32),
+        segmentation=np.full((48, 64), -1, np.int32),
+        intrinsics=INTR,
+        T_map_camera=np.eye(4),
+    )
 
 
 def make(cls, text: str, seed: int = 1, log: list | None = None):
@@ -36,8 +42,10 @@ def test_depth_noise_scales_the_sensor_model_and_drops_pixels():
     # the frame had no noise of its own here: what is added is sqrt(3^2 - 1) = 2.83 model sigmas
     assert np.std(out.depth[valid] - 2.0) == pytest.approx(np.sqrt(8.0) * depth_sigma(2.0), rel=0.1)
     assert 1.0 - valid.mean() == pytest.approx(0.1, abs=0.04)
-    assert make(DepthNoise, "depth_noise:scale=1:dropout=0").process(frame(0.0), 0.0).depth.tolist() \
-        == frame(0.0).depth.tolist()  # scale 1 and no drop-outs: the sensor model itself
+    assert (
+        make(DepthNoise, "depth_noise:scale=1:dropout=0").process(frame(0.0), 0.0).depth.tolist()
+        == frame(0.0).depth.tolist()
+    )  # scale 1 and no drop-outs: the sensor model itself
 
 
 def test_depth_noise_keeps_the_sensor_range():
@@ -199,8 +207,9 @@ def test_a_seed_fixes_what_every_fault_draws_and_faults_draw_apart():
             f = frame(k * 0.1)
             out.append([(d.box, d.score) for d in det.detect(f)])
             robot.set_base_velocity(0.2, 0.0, 0.1)
-        noisy = injector.faults["depth_noise"].process(frame(0.0), 0.0).depth if "depth_noise" in injector.faults \
-            else None
+        noisy = (
+            injector.faults["depth_noise"].process(frame(0.0), 0.0).depth if "depth_noise" in injector.faults else None
+        )
         return out, base.sent, noisy
 
     text = "detector_miss,detector_false_positive,wheel_slip,depth_noise"

@@ -9,12 +9,23 @@ from capermoma_bt.faults.report import fault_label, fault_lines
 
 def result(world: str, fault: str, outcome: str, placed: bool = True, reason: str = "") -> TrialResult:
     options = {"faults": fault} if fault else {}
-    spec = TrialSpec(campaign="faults", trial_id=f"{world}-pose0-apple-{fault.split(':')[0] or 'none'}-r0",
-                     tree="trees/capermoma.xml", world=world, seed=11, options=options)
+    spec = TrialSpec(
+        campaign="faults",
+        trial_id=f"{world}-pose0-apple-{fault.split(':')[0] or 'none'}-r0",
+        tree="trees/capermoma.xml",
+        world=world,
+        seed=11,
+        options=options,
+    )
     metrics = {"placed": placed, "detector": "color"}
     if fault:
-        metrics.update({"faults": fault, "fault_counts": {fault.split(":")[0]: 3},
-                        "fault_events": ["1.00 s wheel_slip: something"]})
+        metrics.update(
+            {
+                "faults": fault,
+                "fault_counts": {fault.split(":")[0]: 3},
+                "fault_events": ["1.00 s wheel_slip: something"],
+            }
+        )
     return TrialResult(spec=spec, outcome=outcome, failure_reason=reason, metrics=metrics)
 
 
@@ -23,10 +34,12 @@ def test_no_section_without_faults():
 
 
 def test_the_section_shows_each_fault_beside_the_reference():
-    results = [result("scenario1", "", "success"), result("scenario2", "", "success"),
-               result("scenario1", "wheel_slip:loss=0.3", "success", placed=False),
-               result("scenario2", "wheel_slip:loss=0.3", "failure", placed=False,
-                      reason="target_lost: not seen for 10 s")]
+    results = [
+        result("scenario1", "", "success"),
+        result("scenario2", "", "success"),
+        result("scenario1", "wheel_slip:loss=0.3", "success", placed=False),
+        result("scenario2", "wheel_slip:loss=0.3", "failure", placed=False, reason="target_lost: not seen for 10 s"),
+    ]
     text = "\n".join(fault_lines(results))
     assert "## Faults" in text
     assert "| none (reference) | 2 | 2/2 (100 %) | 2/2 | – |" in text

@@ -7,7 +7,7 @@ import pytest
 from capermoma_bt.cli import main
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments.campaign import build_campaign
-from capermoma_bt.experiments.results import TrialSpec, csv_row, TrialResult
+from capermoma_bt.experiments.results import TrialResult, TrialSpec, csv_row
 from capermoma_bt.experiments.trial import TrialSettings, run_command
 from capermoma_bt.faults import FAULTS, canonical, parse_faults
 from capermoma_bt.faults.campaign import REFERENCE
@@ -44,21 +44,24 @@ def test_every_fault_has_a_description_a_boundary_and_documented_parameters():
         parse_faults(fault.name)  # the defaults make a valid fault
 
 
-@pytest.mark.parametrize("text, expected", [
-    ("detector_mis", "unknown fault 'detector_mis'; did you mean 'detector_miss'?"),
-    ("depth_noise:scal=3", "fault 'depth_noise' has no parameter 'scal'; did you mean 'scale'?"),
-    ("frame_drop:p=abc", "parameter 'p' of fault 'frame_drop' must be a number, not 'abc'"),
-    ("frame_drop:p=2", "must be in [0, 0.95], not 2"),
-    ("frame_drop:p=nan", "must be a finite number"),
-    ("planner_fail:calls=1.5", "must be an integer"),
-    ("frame_drop:p", "'p' is no KEY=VALUE parameter"),
-    ("wheel_slip,wheel_slip", "fault 'wheel_slip' is given twice"),
-    ("frame_drop:p=0.1:p=0.2", "parameter 'p' of fault 'frame_drop' is given twice"),
-    ("none,frame_drop", "'none' cannot be combined"),
-    ("frame_drop,,wheel_slip", "an empty fault name"),
-    ("target_nudge:near=2:far=1", "needs far >= near"),
-    ("skill_raise:node=a;b", "must be a name"),
-])
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("detector_mis", "unknown fault 'detector_mis'; did you mean 'detector_miss'?"),
+        ("depth_noise:scal=3", "fault 'depth_noise' has no parameter 'scal'; did you mean 'scale'?"),
+        ("frame_drop:p=abc", "parameter 'p' of fault 'frame_drop' must be a number, not 'abc'"),
+        ("frame_drop:p=2", "must be in [0, 0.95], not 2"),
+        ("frame_drop:p=nan", "must be a finite number"),
+        ("planner_fail:calls=1.5", "must be an integer"),
+        ("frame_drop:p", "'p' is no KEY=VALUE parameter"),
+        ("wheel_slip,wheel_slip", "fault 'wheel_slip' is given twice"),
+        ("frame_drop:p=0.1:p=0.2", "parameter 'p' of fault 'frame_drop' is given twice"),
+        ("none,frame_drop", "'none' cannot be combined"),
+        ("frame_drop,,wheel_slip", "an empty fault name"),
+        ("target_nudge:near=2:far=1", "needs far >= near"),
+        ("skill_raise:node=a;b", "must be a name"),
+    ],
+)
 def test_bad_specs_say_what_and_where(text, expected):
     with pytest.raises(UserError) as err:
         parse_faults(text, where="--faults")
@@ -72,8 +75,9 @@ def test_column_points_at_the_bad_part():
 
 
 def test_cli_refuses_a_bad_spec_with_exit_2_and_one_line(capsys, tmp_path):
-    code = main(["run", "trees/capermoma.xml", "--world", "scenario1", "--out", str(tmp_path),
-                 "--faults", "detector_mis"])
+    code = main(
+        ["run", "trees/capermoma.xml", "--world", "scenario1", "--out", str(tmp_path), "--faults", "detector_mis"]
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "did you mean 'detector_miss'?" in err[0]
     assert not any(tmp_path.iterdir())  # nothing written before the input is known good
@@ -91,15 +95,22 @@ def test_bench_refuses_a_bad_spec_before_any_trial(capsys, tmp_path):
 
 
 def test_settings_carry_faults_into_options_and_the_run_command():
-    spec = TrialSpec(campaign="c", trial_id="t", tree="trees/capermoma.xml", world="scenario1", seed=3,
-                     options={"faults": "wheel_slip"})
+    spec = TrialSpec(
+        campaign="c",
+        trial_id="t",
+        tree="trees/capermoma.xml",
+        world="scenario1",
+        seed=3,
+        options={"faults": "wheel_slip"},
+    )
     settings = TrialSettings.from_options(spec.options)
     assert settings.faults == "wheel_slip:loss=0.3"
     assert settings.to_options()["faults"] == "wheel_slip:loss=0.3"
     assert run_command(spec).endswith("--faults wheel_slip:loss=0.3")
     assert "faults" not in TrialSettings.from_options({}).to_options()
-    assert "--faults" not in run_command(TrialSpec(campaign="c", trial_id="t", tree="trees/capermoma.xml",
-                                                   world="scenario1"))
+    assert "--faults" not in run_command(
+        TrialSpec(campaign="c", trial_id="t", tree="trees/capermoma.xml", world="scenario1")
+    )
     with pytest.raises(UserError, match="trial t: option faults: unknown fault"):
         TrialSettings.from_options({"faults": "nope"}, where="trial t")
 
@@ -123,11 +134,13 @@ def test_the_faults_campaign_runs_each_fault_alone_on_the_reference_seeds():
         reference = [s for s in mine if s.trial_id.endswith(f"-{REFERENCE}-r0")]
         assert len(reference) == 1 and "faults" not in reference[0].options
         assert {s.seed for s in mine} == {reference[0].seed}  # the same trial, the fault the only change
-        assert sorted(parse_faults(s.options["faults"])[0].name for s in mine if s is not reference[0]) \
-            == sorted(FAULTS)
+        assert sorted(parse_faults(s.options["faults"])[0].name for s in mine if s is not reference[0]) == sorted(
+            FAULTS
+        )
     # --faults picks the faults (with their parameters); other options reach every trial
-    picked = build_campaign("faults", resolve_tree=lambda name: name,
-                            options={"faults": "frame_drop:p=0.5,wheel_slip", "detector": "color"})
+    picked = build_campaign(
+        "faults", resolve_tree=lambda name: name, options={"faults": "frame_drop:p=0.5,wheel_slip", "detector": "color"}
+    )
     assert len(picked) == 4 * 3
     assert {s.options.get("faults") for s in picked} == {None, "frame_drop:p=0.5", "wheel_slip:loss=0.3"}
     assert {s.options["detector"] for s in picked} == {"color"}
@@ -157,6 +170,7 @@ def test_help_names_the_flag():
     parser = build_parser("run")
     run = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices["run"]
     assert any("--faults" in a.option_strings for a in run._actions)
-    bench = next(a for a in build_parser("bench")._actions
-                 if isinstance(a, argparse._SubParsersAction)).choices["bench"]
+    bench = next(a for a in build_parser("bench")._actions if isinstance(a, argparse._SubParsersAction)).choices[
+        "bench"
+    ]
     assert "faults" in next(a for a in bench._actions if a.dest == "campaign").choices

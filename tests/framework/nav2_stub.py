@@ -23,7 +23,7 @@ from capermoma_bt.framework.skill import InputPort, OutputPort, Skill
 
 #: Nav2's error codes the recovery conditions test for (nav2_msgs action results); 0 is "none".
 FOLLOW_PATH_FAILED = 106  # FollowPath: FAILED_TO_MAKE_PROGRESS
-NO_VALID_PATH = 204       # ComputePathToPose: NO_VALID_PATH
+NO_VALID_PATH = 204  # ComputePathToPose: NO_VALID_PATH
 
 
 class PipelineSequence(Control):
@@ -88,11 +88,21 @@ class _NamedSelector(_Selector):
 
 
 def _selector(choice: str, default: str) -> type[Skill]:
-    ports = _Selector.ports + (InputPort(f"default_{choice}", str, default=default, description="the default"),
-                               OutputPort(f"selected_{choice}", str, description=f"the {choice} to use"))
+    ports = _Selector.ports + (
+        InputPort(f"default_{choice}", str, default=default, description="the default"),
+        OutputPort(f"selected_{choice}", str, description=f"the {choice} to use"),
+    )
     name = "".join(part.title() for part in choice.split("_")) + "Selector"
-    return type(name, (_NamedSelector,), {"__doc__": f"Write the {choice} to use (here: always the default).",
-                                          "choice": choice, "ports": ports, "__module__": __name__})
+    return type(
+        name,
+        (_NamedSelector,),
+        {
+            "__doc__": f"Write the {choice} to use (here: always the default).",
+            "choice": choice,
+            "ports": ports,
+            "__module__": __name__,
+        },
+    )
 
 
 ProgressCheckerSelector = _selector("progress_checker", "progress_checker")
@@ -104,9 +114,11 @@ class IsGoalNearby(Skill):
     """SUCCESS when the base is within proximity_threshold metres of the end of path."""
 
     kind = "Condition"
-    ports = (InputPort("path", object, description="the current path"),
-             InputPort("proximity_threshold", float, default=3.0, description="metres"),
-             InputPort("max_robot_pose_search_dist", float, default=-1.0, description="unused here"))
+    ports = (
+        InputPort("path", object, description="the current path"),
+        InputPort("proximity_threshold", float, default=3.0, description="metres"),
+        InputPort("max_robot_pose_search_dist", float, default=-1.0, description="unused here"),
+    )
 
     def step(self) -> Status:
         x, y, _ = self.read("path")[-1]
@@ -118,10 +130,12 @@ class IsGoalNearby(Skill):
 class TruncatePathLocal(Skill):
     """The part of input_path still ahead (here: all of it)."""
 
-    ports = (InputPort("input_path", object, description="a path"),
-             OutputPort("output_path", object, description="the part kept"),
-             InputPort("distance_forward", float, default=8.0, description="metres"),
-             InputPort("distance_backward", float, default=4.0, description="metres"))
+    ports = (
+        InputPort("input_path", object, description="a path"),
+        OutputPort("output_path", object, description="the part kept"),
+        InputPort("distance_forward", float, default=8.0, description="metres"),
+        InputPort("distance_backward", float, default=4.0, description="metres"),
+    )
 
     def step(self) -> Status:
         self.write("output_path", list(self.read("input_path")))
@@ -142,29 +156,37 @@ class ControllerSelector(_Selector):
     """Write the controller to use (here: always the default)."""
 
     choice = "controller"
-    ports = _Selector.ports + (InputPort("default_controller", str, default="FollowPath", description="the default"),
-                               OutputPort("selected_controller", str, description="the controller to use"))
+    ports = _Selector.ports + (
+        InputPort("default_controller", str, default="FollowPath", description="the default"),
+        OutputPort("selected_controller", str, description="the controller to use"),
+    )
 
 
 class PlannerSelector(_Selector):
     """Write the planner to use (here: always the default)."""
 
     choice = "planner"
-    ports = _Selector.ports + (InputPort("default_planner", str, default="GridBased", description="the default"),
-                               OutputPort("selected_planner", str, description="the planner to use"))
+    ports = _Selector.ports + (
+        InputPort("default_planner", str, default="GridBased", description="the default"),
+        OutputPort("selected_planner", str, description="the planner to use"),
+    )
 
 
-_ERROR_PORTS = (OutputPort("error_code_id", int, description="0, or Nav2's error code of the failure"),
-                OutputPort("error_msg", str, description="why it failed"))
+_ERROR_PORTS = (
+    OutputPort("error_code_id", int, description="0, or Nav2's error code of the failure"),
+    OutputPort("error_msg", str, description="why it failed"),
+)
 
 
 class ComputePathToPose(Skill):
     """A straight-line path from the base to goal (x;y;theta)."""
 
-    ports = (InputPort("goal", list[float], description="x;y;theta in the map frame"),
-             InputPort("start", list[float], required=False, description="x;y;theta (default: the base)"),
-             InputPort("planner_id", str, default="", description="which planner"),
-             OutputPort("path", object, description="the path, a list of (x, y, theta)")) + _ERROR_PORTS
+    ports = (
+        InputPort("goal", list[float], description="x;y;theta in the map frame"),
+        InputPort("start", list[float], required=False, description="x;y;theta (default: the base)"),
+        InputPort("planner_id", str, default="", description="which planner"),
+        OutputPort("path", object, description="the path, a list of (x, y, theta)"),
+    ) + _ERROR_PORTS
 
     def step(self) -> Status:
         goal = [float(v) for v in self.read("goal")]
@@ -181,12 +203,14 @@ class ComputePathToPose(Skill):
 class FollowPath(Skill):
     """Drive the base to the end of path; fails its first fail_times runs (to exercise recoveries)."""
 
-    ports = (InputPort("path", object, description="from ComputePathToPose"),
-             InputPort("controller_id", str, default="", description="which controller"),
-             InputPort("goal_checker_id", str, default="", description="which goal checker"),
-             InputPort("progress_checker_id", str, default="", description="which progress checker"),
-             InputPort("fail_times", int, default=0, description="stub only: runs that fail first"),
-             OutputPort("tracking_feedback", object, description="progress along the path")) + _ERROR_PORTS
+    ports = (
+        InputPort("path", object, description="from ComputePathToPose"),
+        InputPort("controller_id", str, default="", description="which controller"),
+        InputPort("goal_checker_id", str, default="", description="which goal checker"),
+        InputPort("progress_checker_id", str, default="", description="which progress checker"),
+        InputPort("fail_times", int, default=0, description="stub only: runs that fail first"),
+        OutputPort("tracking_feedback", object, description="progress along the path"),
+    ) + _ERROR_PORTS
 
     def setup(self, context: Any) -> None:
         self.runs = 0
@@ -237,8 +261,10 @@ class WouldAPlannerRecoveryHelp(_RecoveryHelps):
 class ClearEntireCostmap(Skill):
     """Clear a costmap (here: nothing to clear)."""
 
-    ports = (InputPort("service_name", str, default="", description="the costmap's clearing service"),
-             InputPort("server_timeout", float, default=1.0, description="seconds"))
+    ports = (
+        InputPort("service_name", str, default="", description="the costmap's clearing service"),
+        InputPort("server_timeout", float, default=1.0, description="seconds"),
+    )
 
     def step(self) -> Status:
         return Status.SUCCESS
@@ -271,9 +297,11 @@ class _Timed(Skill):
 class Spin(_Timed):
     """Turn the base in place by spin_dist radians."""
 
-    ports = (InputPort("spin_dist", float, default=1.57, description="radians"),
-             InputPort("time_allowance", float, default=10.0, description="seconds"),
-             InputPort("is_recovery", bool, default=True, description="counted as a recovery")) + _ERROR_PORTS
+    ports = (
+        InputPort("spin_dist", float, default=1.57, description="radians"),
+        InputPort("time_allowance", float, default=10.0, description="seconds"),
+        InputPort("is_recovery", bool, default=True, description="counted as a recovery"),
+    ) + _ERROR_PORTS
 
     def duration(self) -> float:
         return abs(self.read("spin_dist")) / 1.0
@@ -292,9 +320,11 @@ class Wait(_Timed):
 class BackUp(_Timed):
     """Drive backwards backup_dist metres at backup_speed."""
 
-    ports = (InputPort("backup_dist", float, default=0.15, description="metres"),
-             InputPort("backup_speed", float, default=0.025, description="metres per second"),
-             InputPort("time_allowance", float, default=10.0, description="seconds")) + _ERROR_PORTS
+    ports = (
+        InputPort("backup_dist", float, default=0.15, description="metres"),
+        InputPort("backup_speed", float, default=0.025, description="metres per second"),
+        InputPort("time_allowance", float, default=10.0, description="seconds"),
+    ) + _ERROR_PORTS
 
     def duration(self) -> float:
         return abs(self.read("backup_dist")) / max(abs(self.read("backup_speed")), 1e-6)
@@ -303,11 +333,30 @@ class BackUp(_Timed):
         self.robot.set_base_velocity(-abs(self.read("backup_speed")), 0.0, 0.0)
 
 
-NODES = {cls.__name__: cls for cls in (PipelineSequence, GoalUpdated, GlobalUpdatedGoal, ControllerSelector,
-                                       PlannerSelector, ProgressCheckerSelector, GoalCheckerSelector,
-                                       PathHandlerSelector, IsGoalNearby, TruncatePathLocal, ValidatePath,
-                                       ComputePathToPose, FollowPath, WouldAControllerRecoveryHelp,
-                                       WouldAPlannerRecoveryHelp, ClearEntireCostmap, Spin, Wait, BackUp)}
+NODES = {
+    cls.__name__: cls
+    for cls in (
+        PipelineSequence,
+        GoalUpdated,
+        GlobalUpdatedGoal,
+        ControllerSelector,
+        PlannerSelector,
+        ProgressCheckerSelector,
+        GoalCheckerSelector,
+        PathHandlerSelector,
+        IsGoalNearby,
+        TruncatePathLocal,
+        ValidatePath,
+        ComputePathToPose,
+        FollowPath,
+        WouldAControllerRecoveryHelp,
+        WouldAPlannerRecoveryHelp,
+        ClearEntireCostmap,
+        Spin,
+        Wait,
+        BackUp,
+    )
+}
 
 
 @hookimpl

@@ -16,8 +16,10 @@ __all__ = ["TEST_SKILLS", "load_xml_text", "make_catalog", "write_tree"]
 class Emit(Skill):
     """Write a value to an output port and succeed."""
 
-    ports = (InputPort("value", float, default=1.5, description="what to write"),
-             OutputPort("out", float, description="the value"))
+    ports = (
+        InputPort("value", float, default=1.5, description="what to write"),
+        OutputPort("out", float, description="the value"),
+    )
 
     def step(self) -> Status:
         self.write("out", self.read("value"))
@@ -27,8 +29,10 @@ class Emit(Skill):
 class Expect(Skill):
     """Succeed when the input equals `equals` (both as given), else fail with the reason."""
 
-    ports = (InputPort("value", float, description="what arrives"),
-             InputPort("equals", float, description="what it must be"))
+    ports = (
+        InputPort("value", float, description="what arrives"),
+        InputPort("equals", float, description="what it must be"),
+    )
 
     def step(self) -> Status:
         got = self.read("value")
@@ -81,8 +85,10 @@ class Slow(Forever):
 class Cloud(Skill):
     """Write a point array (to check summaries) and a counter."""
 
-    ports = (OutputPort("points", object, description="an (N, 3) array"),
-             InOutPort("counter", int, description="incremented"))
+    ports = (
+        OutputPort("points", object, description="an (N, 3) array"),
+        InOutPort("counter", int, description="incremented"),
+    )
 
     def step(self) -> Status:
         self.write("points", np.zeros((5, 3), dtype=np.float32))

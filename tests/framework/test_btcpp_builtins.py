@@ -43,13 +43,17 @@ class Run:
 
 # ---- scripts as nodes ------------------------------------------------------------------------------
 
+
 def test_script_assigns_and_script_condition_tests(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <Script code="n := 2; n += 3; msg := 'n is ' .. n"/>
         <ScriptCondition code="n == 5 &amp;&amp; msg == 'n is 5'"/>
         <ScriptCondition code="n &gt; 10"/>
-      </Sequence>""")
+      </Sequence>""",
+    )
     assert run.tick() == F
     assert run["n"] == 5 and run["msg"] == "n is 5"
 
@@ -67,20 +71,26 @@ def test_a_script_syntax_error_is_a_load_error_at_its_column(tmp_path):
 
 
 def test_precondition_ticks_the_child_only_when_true_else_returns_else(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <Script code="go := false"/>
         <Precondition if="go" else="SUCCESS"><Script code="ran := true"/></Precondition>
         <Precondition if="!go"><Script code="other := 1"/></Precondition>
-      </Sequence>""")
+      </Sequence>""",
+    )
     assert run.tick() == S
     assert not run.has("ran") and run["other"] == 1
 
 
 # ---- pre/post-condition attributes ----------------------------------------------------------------
 
+
 def test_skip_if_counts_as_done_in_a_sequence_and_as_not_done_in_a_fallback(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <Script code="a := 0; b := 0"/>
         <Script code="a := 1" _skipIf="true"/>
@@ -88,25 +98,31 @@ def test_skip_if_counts_as_done_in_a_sequence_and_as_not_done_in_a_fallback(tmp_
           <Script code="b := 1" _skipIf="true"/>
           <Script code="b := 2"/>
         </Fallback>
-      </Sequence>""")
+      </Sequence>""",
+    )
     assert run.tick() == S
     assert (run["a"], run["b"]) == (0, 2)
 
 
 def test_success_if_and_failure_if_settle_a_node_without_running_it(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <Script code="x := 0"/>
         <Forever _successIf="x == 0"/>
         <Script code="x := 1" _failureIf="x &gt; 5"/>
         <Script code="x := 9" _failureIf="x == 1"/>
-      </Sequence>""")
+      </Sequence>""",
+    )
     assert run.tick() == F
     assert run["x"] == 1
 
 
 def test_while_halts_a_running_node_when_it_turns_false(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Parallel success_count="1" failure_count="2">
         <Forever _while="keep" _onHalted="halted := true"/>
         <Sequence>
@@ -114,7 +130,8 @@ def test_while_halts_a_running_node_when_it_turns_false(tmp_path):
           <Script code="keep := false"/>
           <Forever/>
         </Sequence>
-      </Parallel>""")
+      </Parallel>""",
+    )
     run.built.blackboard.set("/keep", True)
     run.built.blackboard.set("/halted", False)
     assert run.tick(2) == R
@@ -125,17 +142,21 @@ def test_while_halts_a_running_node_when_it_turns_false(tmp_path):
 
 
 def test_on_success_on_failure_and_post(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <Script code="s := 0; f := 0; p := 0"/>
         <AlwaysSuccess _onSuccess="s += 1" _onFailure="f += 1" _post="p += 1"/>
         <ForceSuccess><AlwaysFailure _onSuccess="s += 10" _onFailure="f += 1" _post="p += 1"/></ForceSuccess>
-      </Sequence>""")
+      </Sequence>""",
+    )
     assert run.tick() == S
     assert (run["s"], run["f"], run["p"]) == (1, 1, 2)
 
 
 # ---- leaves ----------------------------------------------------------------------------------------
+
 
 def test_sleep_runs_for_msec_of_sim_time(tmp_path):
     run = Run(tmp_path, '<Sleep msec="250"/>')
@@ -143,21 +164,28 @@ def test_sleep_runs_for_msec_of_sim_time(tmp_path):
 
 
 def test_unset_blackboard_removes_the_entry(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <SetBlackboard value="3" output_key="k"/>
         <UnsetBlackboard key="k"/>
-      </Sequence>""")
+      </Sequence>""",
+    )
     assert run.tick() == S and not run.has("k")
 
 
 def test_was_entry_updated_sees_each_new_write_once(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <SetBlackboard value="1" output_key="k" _skipIf="done"/>
         <Script code="done = true"/>
         <WasEntryUpdated entry="{k}"/>
-      </Sequence>""", validate=False)
+      </Sequence>""",
+        validate=False,
+    )
     run.built.blackboard.set("/done", False)
     assert run.tick() == S
     assert run.tick() == F  # nothing wrote k since
@@ -165,26 +193,34 @@ def test_was_entry_updated_sees_each_new_write_once(tmp_path):
 
 # ---- controls --------------------------------------------------------------------------------------
 
+
 def test_if_then_else_picks_a_branch_and_fails_without_else(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <IfThenElse><AlwaysFailure/><Script code="a := 1"/><Script code="a := 2"/></IfThenElse>
         <IfThenElse><AlwaysSuccess/><Script code="b := 1"/></IfThenElse>
         <ForceSuccess><IfThenElse><AlwaysFailure/><Script code="c := 1"/></IfThenElse></ForceSuccess>
-      </Sequence>""")
+      </Sequence>""",
+    )
     assert run.tick() == S
     assert (run["a"], run["b"], run.has("c")) == (2, 1, False)
 
 
 def test_while_do_else_is_reactive_and_halts_the_other_branch(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <WhileDoElse>
           <ScriptCondition code="c"/>
           <Forever name="do"/>
           <Forever name="else"/>
         </WhileDoElse>
-      </Sequence>""", validate=False)
+      </Sequence>""",
+        validate=False,
+    )
     run.built.blackboard.set("/c", True)
     assert run.tick() == R
     do = run.node("Sequence/WhileDoElse/do").skill
@@ -194,26 +230,33 @@ def test_while_do_else_is_reactive_and_halts_the_other_branch(tmp_path):
 
 
 def test_try_catch_runs_the_catch_child_and_fails(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <TryCatch>
         <Script code="t := 1"/>
         <AlwaysFailure/>
         <Script code="never := 1"/>
         <Script code="caught := true"/>
-      </TryCatch>""")
+      </TryCatch>""",
+    )
     assert run.tick() == F
     assert run["caught"] is True and not run.has("never")
 
 
 def test_try_catch_runs_the_catch_child_on_halt_when_asked(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <ReactiveSequence>
         <ScriptCondition code="go"/>
         <TryCatch catch_on_halt="true">
           <Forever/>
           <Script code="caught := true"/>
         </TryCatch>
-      </ReactiveSequence>""", validate=False)
+      </ReactiveSequence>""",
+        validate=False,
+    )
     run.built.blackboard.set("/go", True)
     assert run.tick() == R
     run.built.blackboard.set("/go", False)
@@ -222,13 +265,17 @@ def test_try_catch_runs_the_catch_child_on_halt_when_asked(tmp_path):
 
 
 def test_switch_runs_the_matching_case_or_the_default_and_halts_on_change(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Switch3 variable="{mode}" case_1="idle" case_2="2" case_3="go">
         <Script code="r := 'idle'"/>
         <Script code="r := 'two'"/>
         <Forever name="going"/>
         <Script code="r := 'default'"/>
-      </Switch3>""", validate=False)
+      </Switch3>""",
+        validate=False,
+    )
     run.built.blackboard.set("/mode", "go")
     assert run.tick() == R
     run.built.blackboard.set("/mode", 2.0)  # numbers compare as numbers
@@ -239,21 +286,27 @@ def test_switch_runs_the_matching_case_or_the_default_and_halts_on_change(tmp_pa
 
 
 def test_parallel_all_waits_for_every_child_then_counts_failures(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <ParallelAll max_failures="2">
         <AlwaysFailure/>
         <Sleep msec="200"/>
         <Script code="x := 1"/>
-      </ParallelAll>""")
+      </ParallelAll>""",
+    )
     assert [run.tick() for _ in range(3)] == [R, R, S]
 
 
 def test_async_sequence_gives_the_tick_back_after_each_child(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <AsyncSequence>
         <Script code="a := 1"/>
         <Script code="b := 1"/>
-      </AsyncSequence>""")
+      </AsyncSequence>""",
+    )
     assert run.tick() == R and not run.has("b")
     assert run.tick() == S and run["b"] == 1
 
@@ -265,54 +318,73 @@ def test_async_fallback_gives_the_tick_back_after_each_failure(tmp_path):
 
 # ---- decorators ------------------------------------------------------------------------------------
 
+
 def test_run_once_skips_or_repeats_the_first_result(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <RunOnce><Script code="n := 1" _skipIf="false"/></RunOnce>
         <RunOnce then_skip="false"><AlwaysSuccess _onSuccess="m := 1"/></RunOnce>
         <Script code="n += 10; m := 0"/>
-      </Sequence>""", validate=False)
+      </Sequence>""",
+        validate=False,
+    )
     assert run.tick() == S
     assert run.tick() == S
     assert (run["n"], run["m"]) == (21, 0)  # the RunOnce children did not run again
 
 
 def test_loop_int_pops_one_value_per_tick_then_if_empty(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <Script code="sum := 0"/>
         <LoopInt queue="1;2;3" value="{v}"><Script code="sum += v"/></LoopInt>
-      </Sequence>""")
+      </Sequence>""",
+    )
     assert [run.tick() for _ in range(4)] == [R, R, R, S]
     assert run["sum"] == 6
 
 
 def test_loop_string_reads_a_list_from_the_blackboard_and_fails_with_the_child(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <LoopString queue="{names}" value="{name}" if_empty="FAILURE">
         <ScriptCondition code="name != 'b'"/>
-      </LoopString>""", validate=False)
+      </LoopString>""",
+        validate=False,
+    )
     run.built.blackboard.set("/names", ["a", "b", "c"])
     assert [run.tick(), run.tick()] == [R, F]
 
 
 def test_loop_bool_and_double_convert_their_literals(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <Script code="t := 0; d := 0"/>
         <LoopBool queue="true;false;true" value="{b}"><Script code="t += b ? 1 : 0"/></LoopBool>
         <LoopDouble queue="0.5;0.25" value="{x}"><Script code="d += x"/></LoopDouble>
-      </Sequence>""")
+      </Sequence>""",
+    )
     run.tick(6)
     assert run["t"] == 2 and run["d"] == 0.75
 
 
 def test_skip_unless_updated_and_wait_value_update(tmp_path):
-    run = Run(tmp_path, """
+    run = Run(
+        tmp_path,
+        """
       <Sequence>
         <SkipUnlessUpdated entry="k"><Script code="n += 1"/></SkipUnlessUpdated>
         <WaitValueUpdate entry="k"><Script code="w += 1"/></WaitValueUpdate>
-      </Sequence>""", validate=False)
+      </Sequence>""",
+        validate=False,
+    )
     for key, value in (("n", 0), ("w", 0), ("k", 1)):
         run.built.blackboard.set("/" + key, value)
     assert run.tick() == S and (run["n"], run["w"]) == (1, 1)
@@ -332,7 +404,9 @@ def test_every_switch_size_takes_n_cases_and_a_default(tmp_path, n):
 
 
 def test_scripts_in_a_subtree_use_its_scope_and_at_names_the_root(tmp_path):
-    doc = load_xml_text(tmp_path, """
+    doc = load_xml_text(
+        tmp_path,
+        """
       <BehaviorTree ID="Main">
         <Sequence>
           <Script code="outer := 1"/>
@@ -341,7 +415,8 @@ def test_scripts_in_a_subtree_use_its_scope_and_at_names_the_root(tmp_path):
       </BehaviorTree>
       <BehaviorTree ID="Inner">
         <Script code="seen += 10; local := 5; @total := seen + local"/>
-      </BehaviorTree>""")
+      </BehaviorTree>""",
+    )
     built = build_tree(doc, make_catalog(), TEST_SKILLS, clock_context(seed=0)[0])
     built.tree.tick()
     bb = built.blackboard

@@ -31,8 +31,9 @@ def _heavy_modules_after(code: str) -> dict:
         f"out['heavy'] = sorted(m for m in {list(FORBIDDEN)!r} if m in sys.modules)\n"
         "print(json.dumps(out))\n"
     )
-    done = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True,
-                          timeout=120, check=False)
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120, check=False
+    )
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout.strip().splitlines()[-1])
 
@@ -53,13 +54,16 @@ def test_catalogue_and_validation_import_no_heavy_stack():
     assert out["diagnostics"] == []
 
 
-@pytest.mark.parametrize("argv", [
-    ["tree", "validate", str(TREE)],
-    ["tree", "show", str(TREE)],
-    ["tree", "convert", str(TREE), "{tmp}/capermoma.yaml"],
-    ["plugins", "list"],
-    ["--help"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["tree", "validate", str(TREE)],
+        ["tree", "show", str(TREE)],
+        ["tree", "convert", str(TREE), "{tmp}/capermoma.yaml"],
+        ["plugins", "list"],
+        ["--help"],
+    ],
+)
 def test_tree_tooling_commands_import_no_heavy_stack(argv, tmp_path):
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
     code = (
@@ -79,11 +83,16 @@ def test_tree_tooling_commands_import_no_heavy_stack(argv, tmp_path):
 
 def test_importtime_of_tree_validate_names_no_heavy_module():
     """The same seen by ``python -X importtime``, the tool the speed numbers come from."""
-    done = subprocess.run([sys.executable, "-X", "importtime", "-m", "capermoma_bt.cli", "tree", "validate",
-                           str(TREE)], cwd=ROOT, capture_output=True, text=True, timeout=120, check=False)
+    done = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "capermoma_bt.cli", "tree", "validate", str(TREE)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert done.returncode == 0, done.stderr
-    imported = {line.rsplit("|", 1)[-1].strip() for line in done.stderr.splitlines()
-                if line.startswith("import time:")}
+    imported = {line.rsplit("|", 1)[-1].strip() for line in done.stderr.splitlines() if line.startswith("import time:")}
     assert "capermoma_bt.framework.registry" in imported  # the probe sees our imports at all
     assert "capermoma_bt.skilllib" in imported  # plugins were loaded (their skills import it), not skipped
     assert not imported & set(FORBIDDEN)
@@ -134,18 +143,21 @@ def test_command_table_lists_what_each_module_registers():
     assert list(cli.build_parser("no-such-command")._subparsers._group_actions[0].choices) == list(every)  # noqa: SLF001
 
 
-@pytest.mark.parametrize(("argv", "word"), [
-    (["tree", "validate", "x.xml"], "tree"),
-    (["--debug", "--plugins", "tree", "plugins", "list"], "plugins"),
-    (["--plug", "a,b", "run", "t.xml"], "run"),
-    (["--plugins=a", "bench", "exp1"], "bench"),
-    (["--debug"], None),
-    (["-h", "tree"], None),
-    (["--debug", "--help", "tree"], None),
-    (["tree", "--help"], "tree"),
-    (["--", "report"], "report"),
-    ([], None),
-])
+@pytest.mark.parametrize(
+    ("argv", "word"),
+    [
+        (["tree", "validate", "x.xml"], "tree"),
+        (["--debug", "--plugins", "tree", "plugins", "list"], "plugins"),
+        (["--plug", "a,b", "run", "t.xml"], "run"),
+        (["--plugins=a", "bench", "exp1"], "bench"),
+        (["--debug"], None),
+        (["-h", "tree"], None),
+        (["--debug", "--help", "tree"], None),
+        (["tree", "--help"], "tree"),
+        (["--", "report"], "report"),
+        ([], None),
+    ],
+)
 def test_command_word_skips_options_and_the_plugins_value(argv, word):
     from capermoma_bt.cli import command_word
 

@@ -46,8 +46,9 @@ def test_the_nav2_like_tree_is_sound_with_the_stub_plugin():
 def test_it_ticks_to_success_on_the_standin_robot_through_a_recovery():
     doc = load_tree(DATA / "nav2_like_navigate.xml")
     context, robot = standin_context(seed=0)
-    result = run_tree(doc, context, robot, plugins=nav2_plugins(), viz="none", max_sim_time=60.0,
-                      external={"goal": "1.2;0.6;0.0"})
+    result = run_tree(
+        doc, context, robot, plugins=nav2_plugins(), viz="none", max_sim_time=60.0, external={"goal": "1.2;0.6;0.0"}
+    )
     assert result.outcome == "SUCCESS"
     pose = robot.base_pose()
     assert math.hypot(pose.x - 1.2, pose.y - 0.6) < 0.05
@@ -56,10 +57,12 @@ def test_it_ticks_to_success_on_the_standin_robot_through_a_recovery():
 
 
 def test_qualified_ids_pick_one_distribution_without_a_preference(tmp_path):
-    text = ('<root BTCPP_format="4"><BehaviorTree ID="M"><Sequence>'
-            '<nav2-stub:Wait wait_duration="0.2"/>'
-            '<Action ID="capermoma-bt-core-skills:Wait" seconds="0.2"/>'
-            '</Sequence></BehaviorTree></root>')
+    text = (
+        '<root BTCPP_format="4"><BehaviorTree ID="M"><Sequence>'
+        '<nav2-stub:Wait wait_duration="0.2"/>'
+        '<Action ID="capermoma-bt-core-skills:Wait" seconds="0.2"/>'
+        "</Sequence></BehaviorTree></root>"
+    )
     path = tmp_path / "q.xml"
     path.write_text(text)
     with pytest.warns(registry.PluginLoadWarning):

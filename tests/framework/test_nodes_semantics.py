@@ -53,6 +53,7 @@ def children(journal: list[str], **scripts: list[Status]) -> list[Scripted]:
 
 # ---- Sequence family -------------------------------------------------------------------------------
 
+
 def test_sequence_resumes_at_running_child_without_reticking_earlier_ones():
     j: list[str] = []
     seq = nodes.Sequence("seq", children(j, a=[S], b=[R, S], c=[S]))
@@ -122,6 +123,7 @@ def test_reactive_sequence_running_child_halts_later_running_child():
 
 # ---- Fallback family -----------------------------------------------------------------------------
 
+
 def test_fallback_tries_in_order_and_resumes_at_running_child():
     j: list[str] = []
     fb = nodes.Fallback("fb", children(j, a=[F], b=[R, S], c=[S]))
@@ -149,6 +151,7 @@ def test_reactive_fallback_higher_priority_success_halts_running_child():
 
 
 # ---- Parallel ----------------------------------------------------------------------------------
+
 
 def test_parallel_default_needs_all_successes_and_skips_finished_children():
     j: list[str] = []
@@ -211,6 +214,7 @@ def test_parallel_reads_thresholds_from_the_blackboard_when_it_starts():
 
 # ---- RecoveryNode (Nav2) -------------------------------------------------------------------------
 
+
 def test_recovery_success_first_time_never_runs_recovery():
     j: list[str] = []
     rec = nodes.RecoveryNode("r", children(j, act=[S], fix=[S]))
@@ -222,8 +226,17 @@ def test_recovery_runs_recovery_then_retries_in_the_same_tick():
     j: list[str] = []
     rec = nodes.RecoveryNode("r", children(j, act=[F, S], fix=[S]), number_of_retries=1)
     assert tick(rec) == S
-    assert j == ["act:start", "act:F", "act:stop:FAILURE", "fix:start", "fix:S", "fix:stop:SUCCESS",
-                 "act:start", "act:S", "act:stop:SUCCESS"]
+    assert j == [
+        "act:start",
+        "act:F",
+        "act:stop:FAILURE",
+        "fix:start",
+        "fix:S",
+        "fix:stop:SUCCESS",
+        "act:start",
+        "act:S",
+        "act:stop:SUCCESS",
+    ]
 
 
 def test_recovery_gives_up_after_number_of_retries():
@@ -266,13 +279,24 @@ def test_recovery_needs_two_children():
 
 # ---- decorators --------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("cls, child, expected", [
-    (nodes.Inverter, S, F), (nodes.Inverter, F, S), (nodes.Inverter, R, R),
-    (nodes.ForceSuccess, F, S), (nodes.ForceSuccess, S, S), (nodes.ForceSuccess, R, R),
-    (nodes.ForceFailure, S, F), (nodes.ForceFailure, F, F), (nodes.ForceFailure, R, R),
-    (nodes.KeepRunningUntilFailure, S, R), (nodes.KeepRunningUntilFailure, F, F),
-    (nodes.KeepRunningUntilFailure, R, R),
-])
+
+@pytest.mark.parametrize(
+    "cls, child, expected",
+    [
+        (nodes.Inverter, S, F),
+        (nodes.Inverter, F, S),
+        (nodes.Inverter, R, R),
+        (nodes.ForceSuccess, F, S),
+        (nodes.ForceSuccess, S, S),
+        (nodes.ForceSuccess, R, R),
+        (nodes.ForceFailure, S, F),
+        (nodes.ForceFailure, F, F),
+        (nodes.ForceFailure, R, R),
+        (nodes.KeepRunningUntilFailure, S, R),
+        (nodes.KeepRunningUntilFailure, F, F),
+        (nodes.KeepRunningUntilFailure, R, R),
+    ],
+)
 def test_status_mapping_decorators(cls, child, expected):
     node = cls(name="d", child=Scripted("c", [child], []))
     assert tick(node) == expected
@@ -352,6 +376,7 @@ def test_repeat_reads_num_cycles_from_blackboard():
 
 # ---- Timeout and Delay on the sim clock ------------------------------------------------------------
 
+
 def test_timeout_fails_and_halts_child_on_sim_time_not_wall_time():
     clock = SimClock()
     j: list[str] = []
@@ -413,6 +438,7 @@ def test_delay_halt_restarts_the_delay():
 
 
 # ---- leaves --------------------------------------------------------------------------------------
+
 
 def test_always_success_and_failure():
     assert tick(nodes.AlwaysSuccess("s")) == S

@@ -78,8 +78,10 @@ def fake_eps(monkeypatch):
 
 
 def test_skills_from_entry_points_with_distribution_and_version(fake_eps):
-    fake_eps += [FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a", "2.1")),
-                 FakeEntryPoint("Beta", Beta, dist=FakeDist("dist-b"))]
+    fake_eps += [
+        FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a", "2.1")),
+        FakeEntryPoint("Beta", Beta, dist=FakeDist("dist-b")),
+    ]
     plugins = registry.load_plugins()
     assert list(plugins.skills) == ["Alpha", "Beta"]
     assert plugins.skill_classes() == {"Alpha": Alpha, "Beta": Beta}
@@ -93,9 +95,11 @@ def test_skills_from_entry_points_with_distribution_and_version(fake_eps):
 
 def test_two_distributions_claiming_one_name_is_a_clash_reported_once_naming_both(fake_eps, monkeypatch):
     monkeypatch.delenv(registry.PREFER_VAR, raising=False)
-    fake_eps += [FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a", "1.0")),
-                 FakeEntryPoint("Alpha", Beta, dist=FakeDist("dist-b", "3.0")),
-                 FakeEntryPoint("Beta", Beta, dist=FakeDist("dist-b", "3.0"))]
+    fake_eps += [
+        FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a", "1.0")),
+        FakeEntryPoint("Alpha", Beta, dist=FakeDist("dist-b", "3.0")),
+        FakeEntryPoint("Beta", Beta, dist=FakeDist("dist-b", "3.0")),
+    ]
     with pytest.warns(registry.PluginLoadWarning) as caught:
         plugins = registry.load_plugins()
     messages = [str(w.message) for w in caught]
@@ -112,8 +116,10 @@ def test_two_distributions_claiming_one_name_is_a_clash_reported_once_naming_bot
 
 
 def test_a_preference_settles_a_clash(fake_eps, monkeypatch):
-    fake_eps += [FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a", "1.0")),
-                 FakeEntryPoint("Alpha", Beta, dist=FakeDist("dist-b", "3.0"))]
+    fake_eps += [
+        FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a", "1.0")),
+        FakeEntryPoint("Alpha", Beta, dist=FakeDist("dist-b", "3.0")),
+    ]
     monkeypatch.setenv(registry.PREFER_VAR, "Alpha=dist-b")
     assert registry.load_plugins().skill_classes() == {"Alpha": Beta}
     monkeypatch.setenv(registry.PREFER_VAR, "dist_a")
@@ -121,21 +127,28 @@ def test_a_preference_settles_a_clash(fake_eps, monkeypatch):
 
 
 def test_the_same_distribution_seen_twice_is_not_a_conflict(fake_eps):
-    fake_eps += [FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a")),
-                 FakeEntryPoint("Alpha", Alpha, dist=FakeDist("Dist_A"))]
+    fake_eps += [
+        FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a")),
+        FakeEntryPoint("Alpha", Alpha, dist=FakeDist("Dist_A")),
+    ]
     assert list(registry.load_plugins().skills) == ["Alpha"]
 
 
 def test_failing_import_warns_naming_it_and_the_others_keep_working(fake_eps):
-    fake_eps += [FakeEntryPoint("Broken", ModuleNotFoundError("No module named 'torchvisionx'\nmore"),
-                                dist=FakeDist("dist-broken", "0.3")),
-                 FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a"))]
+    fake_eps += [
+        FakeEntryPoint(
+            "Broken", ModuleNotFoundError("No module named 'torchvisionx'\nmore"), dist=FakeDist("dist-broken", "0.3")
+        ),
+        FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a")),
+    ]
     with pytest.warns(registry.PluginLoadWarning) as caught:
         plugins = registry.load_plugins()
     assert list(plugins.skills) == ["Alpha"]
     message = str(caught[0].message)
-    assert message == ("capermoma_bt.skills entry point 'Broken' = fake_module:Broken of dist-broken 0.3 "
-                       "failed to import and is skipped: ModuleNotFoundError: No module named 'torchvisionx'")
+    assert message == (
+        "capermoma_bt.skills entry point 'Broken' = fake_module:Broken of dist-broken 0.3 "
+        "failed to import and is skipped: ModuleNotFoundError: No module named 'torchvisionx'"
+    )
     assert plugins.warnings == [message]
 
 
@@ -143,9 +156,11 @@ def test_an_entry_point_that_is_no_skill_is_skipped_with_a_warning(fake_eps):
     class NoStep(Skill):
         pass
 
-    fake_eps += [FakeEntryPoint("Thing", object(), dist=FakeDist("d1")),
-                 FakeEntryPoint("NoStep", NoStep, dist=FakeDist("d2")),
-                 FakeEntryPoint("Beta", Beta, dist=FakeDist("d3"))]
+    fake_eps += [
+        FakeEntryPoint("Thing", object(), dist=FakeDist("d1")),
+        FakeEntryPoint("NoStep", NoStep, dist=FakeDist("d2")),
+        FakeEntryPoint("Beta", Beta, dist=FakeDist("d3")),
+    ]
     with pytest.warns(registry.PluginLoadWarning) as caught:
         plugins = registry.load_plugins()
     assert list(plugins.skills) == ["Beta"]
@@ -155,8 +170,10 @@ def test_an_entry_point_that_is_no_skill_is_skipped_with_a_warning(fake_eps):
 
 
 def test_env_filter_limits_distributions_and_normalises_names(fake_eps, monkeypatch):
-    fake_eps += [FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a")),
-                 FakeEntryPoint("Beta", Beta, dist=FakeDist("dist-b"))]
+    fake_eps += [
+        FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a")),
+        FakeEntryPoint("Beta", Beta, dist=FakeDist("dist-b")),
+    ]
     monkeypatch.setenv(registry.ENV_VAR, " Dist_B ")
     assert list(registry.load_plugins().skills) == ["Beta"]
     monkeypatch.setenv(registry.ENV_VAR, "dist-a,dist-b")
@@ -166,8 +183,10 @@ def test_env_filter_limits_distributions_and_normalises_names(fake_eps, monkeypa
 
 
 def test_env_filter_lets_both_of_a_conflict_be_chosen_between(fake_eps, monkeypatch):
-    fake_eps += [FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a")),
-                 FakeEntryPoint("Alpha", Beta, dist=FakeDist("dist-b"))]
+    fake_eps += [
+        FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a")),
+        FakeEntryPoint("Alpha", Beta, dist=FakeDist("dist-b")),
+    ]
     monkeypatch.setenv(registry.ENV_VAR, "dist-b")
     assert registry.load_plugins().skill_classes() == {"Alpha": Beta}
 
@@ -175,20 +194,29 @@ def test_env_filter_lets_both_of_a_conflict_be_chosen_between(fake_eps, monkeypa
 def test_unknown_name_in_env_filter_is_a_user_error(fake_eps, monkeypatch):
     fake_eps += [FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a"))]
     monkeypatch.setenv(registry.ENV_VAR, "dist-a,dist-typo")
-    with pytest.raises(UserError, match=r"'dist-typo' is not an installed plugin distribution; did you mean 'dist-a'\? \(installed: dist-a\)"):
+    with pytest.raises(
+        UserError,
+        match=r"'dist-typo' is not an installed plugin distribution; did you mean 'dist-a'\? \(installed: dist-a\)",
+    ):
         registry.load_plugins()
 
 
 def test_load_group_is_generic(fake_eps):
-    fake_eps += [FakeEntryPoint("colour", ColourDetector, group=registry.DETECTORS_GROUP, dist=FakeDist("det")),
-                 FakeEntryPoint("bogus", Alpha, group=registry.DETECTORS_GROUP, dist=FakeDist("det")),
-                 FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a"))]
+    fake_eps += [
+        FakeEntryPoint("colour", ColourDetector, group=registry.DETECTORS_GROUP, dist=FakeDist("det")),
+        FakeEntryPoint("bogus", Alpha, group=registry.DETECTORS_GROUP, dist=FakeDist("det")),
+        FakeEntryPoint("Alpha", Alpha, dist=FakeDist("dist-a")),
+    ]
     with pytest.warns(registry.PluginLoadWarning, match="'bogus'.*not a subclass of .*Detector"):
         found = registry.load_group(registry.DETECTORS_GROUP, Detector)
     assert list(found) == ["colour"]
     entry = found["colour"]
-    assert (entry.obj, entry.distribution, entry.version, entry.group) == \
-        (ColourDetector, "det", "1.0", registry.DETECTORS_GROUP)
+    assert (entry.obj, entry.distribution, entry.version, entry.group) == (
+        ColourDetector,
+        "det",
+        "1.0",
+        registry.DETECTORS_GROUP,
+    )
 
 
 def test_register_skills_hook_adds_skills_and_clashes_like_entry_points(fake_eps):
@@ -228,8 +256,10 @@ def test_hook_modules_from_entry_points_are_registered(fake_eps):
 def test_a_skill_named_like_a_built_in_node_does_not_replace_it_unless_preferred(fake_eps, monkeypatch):
     monkeypatch.delenv(registry.PREFER_VAR, raising=False)
     fake_eps += [FakeEntryPoint("Sequence", Alpha, dist=FakeDist("dist-a"))]
-    with pytest.warns(registry.PluginLoadWarning, match="'Sequence' is claimed by two distributions: capermoma-bt"
-                                                        ".* dist-a .*the built-in node is used"):
+    with pytest.warns(
+        registry.PluginLoadWarning,
+        match="'Sequence' is claimed by two distributions: capermoma-bt.* dist-a .*the built-in node is used",
+    ):
         plugins = registry.load_plugins()
     catalog = plugins.catalog()
     assert catalog["Sequence"].kind == "Control" and catalog["dist-a:Sequence"].cls is Alpha
@@ -240,19 +270,34 @@ def test_a_skill_named_like_a_built_in_node_does_not_replace_it_unless_preferred
 
 # ---- the command, on the distributions really installed (plugins/core and plugins/example) ------
 
+
 def test_plugins_list_json_lists_core_and_example_skills(capsys, monkeypatch):
     monkeypatch.setenv(registry.ENV_VAR, "")
     assert cli.main(["plugins", "list", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     by_id = {row["id"]: row for row in data["plugins"]}
-    assert {"MoveBase", "MoveJoints", "OpenGripper", "CloseGripper", "Wait", "Log", "CheckBlackboard",
-            "CountTicks"} <= set(by_id)
+    assert {
+        "MoveBase",
+        "MoveJoints",
+        "OpenGripper",
+        "CloseGripper",
+        "Wait",
+        "Log",
+        "CheckBlackboard",
+        "CountTicks",
+    } <= set(by_id)
     assert by_id["MoveBase"]["distribution"] == "capermoma-bt-core-skills"
     assert by_id["CountTicks"]["distribution"] == "capermoma-bt-example"
     assert by_id["CountTicks"]["version"] == "0.1.0"
     ports = {p["name"]: p for p in by_id["CountTicks"]["ports"]}
-    assert ports["ticks"] == {"name": "ticks", "direction": "input", "type": "int", "default": "3",
-                              "required": False, "description": "how many ticks to count (at least 1)"}
+    assert ports["ticks"] == {
+        "name": "ticks",
+        "direction": "input",
+        "type": "int",
+        "default": "3",
+        "required": False,
+        "description": "how many ticks to count (at least 1)",
+    }
     assert ports["count"]["direction"] == "output"
     assert by_id["CheckBlackboard"]["kind"] == "Condition"
 

@@ -38,8 +38,18 @@ def _run(tmp_path, body=PATROL, **kw):
     ctx, clock = clock_context(seed=0)
     console, buf = _console()
     kw.setdefault("viz", "changes")
-    result = run_tree(doc, ctx, clock, catalog=make_catalog(), skills=TEST_SKILLS, log_path=tmp_path / "run.jsonl",
-                      console=console, seed=3, hooks=registry.plugin_manager(), **kw)
+    result = run_tree(
+        doc,
+        ctx,
+        clock,
+        catalog=make_catalog(),
+        skills=TEST_SKILLS,
+        log_path=tmp_path / "run.jsonl",
+        console=console,
+        seed=3,
+        hooks=registry.plugin_manager(),
+        **kw,
+    )
     return result, buf.getvalue()
 
 
@@ -53,22 +63,34 @@ def test_run_result_and_tick_log_contents(tmp_path):
     assert set(result.compute_time_by_skill) >= {"Cloud", "Boom", "Slow", "Emit"}
     assert all(v >= 0 for v in result.compute_time_by_node.values())
     reasons = [(f["node"], f["reason"]) for f in result.failures]
-    assert reasons == [("Root/Try/Boom", "step() raised RuntimeError: boom in step"),
-                       ("Root/Try/Timeout", "timeout: child still running after 0.3 s of sim time")]
+    assert reasons == [
+        ("Root/Try/Boom", "step() raised RuntimeError: boom in step"),
+        ("Root/Try/Timeout", "timeout: child still running after 0.3 s of sim time"),
+    ]
 
     log = read_tick_log(tmp_path / "run.jsonl")
     assert log.header["seed"] == 3 and log.header["main_tree"] == "Main"
     assert log.header["tree_file"].endswith("t.xml") and log.header["watch"] == ["x"]
     assert [n["path"] for n in log.header["nodes"]] == [
-        "Root", "Root/Cloud", "Root/Try", "Root/Try/Boom", "Root/Try/Timeout", "Root/Try/Timeout/Work",
-        "Root/Try/Emit"]
+        "Root",
+        "Root/Cloud",
+        "Root/Try",
+        "Root/Try/Boom",
+        "Root/Try/Timeout",
+        "Root/Try/Timeout/Work",
+        "Root/Try/Emit",
+    ]
     first = log.ticks[0]
     assert (first["tick"], first["sim_time"], first["root"]) == (1, 0.0, "RUNNING")
     assert {"node": "Root/Cloud", "from": "INVALID", "to": "SUCCESS"} in first["changes"]
     assert {"node": "Root/Try/Boom", "from": "INVALID", "to": "FAILURE"} in first["changes"]
     writes = {w["key"]: w for w in first["writes"]}
-    assert writes["/cloud"] == {"node": "Root/Cloud", "port": "points", "key": "/cloud",
-                                "value": {"shape": [5, 3], "dtype": "float32"}}
+    assert writes["/cloud"] == {
+        "node": "Root/Cloud",
+        "port": "points",
+        "key": "/cloud",
+        "value": {"shape": [5, 3], "dtype": "float32"},
+    }
     assert writes["/n"]["value"] == 1
     assert "Traceback" in first["failures"][0]["exception"]
     assert first["running"] == ["Root/Try/Timeout/Work"]
@@ -143,8 +165,13 @@ def test_hooks_observe_start_ticks_and_end(tmp_path):
     ctx, clock = clock_context(seed=0)
     run_tree(doc, ctx, clock, catalog=make_catalog(), skills=TEST_SKILLS, viz="none", hooks=pm)
     pm.unregister(observer)
-    assert seen == [("start", "Main"), ("tick", 1, 0.0, 2), ("tick", 2, 0.1, 0), ("tick", 3, 0.2, 2),
-                    ("end", "FAILURE")]
+    assert seen == [
+        ("start", "Main"),
+        ("tick", 1, 0.0, 2),
+        ("tick", 2, 0.1, 0),
+        ("tick", 3, 0.2, 2),
+        ("end", "FAILURE"),
+    ]
 
 
 def test_replay_shows_what_the_run_showed(tmp_path):
@@ -179,6 +206,7 @@ def test_broken_tick_log_is_a_user_error(tmp_path):
 
 # ---- the command line -----------------------------------------------------------------------------
 
+
 def test_cli_run_demo_xml_succeeds_and_replays(tmp_path, capsys):
     log = tmp_path / "demo.jsonl"
     assert cli.main(["run", "trees/demo.xml", "--viz", "changes", "--log", str(log)]) == 0
@@ -199,8 +227,9 @@ def test_cli_run_yaml_twin_gives_the_same_log(tmp_path):
         return [{k: v for k, v in t.items() if k not in ("wall_time", "compute_s")} for t in ticks]
 
     assert strip(la.ticks) == strip(lb.ticks)
-    assert [{k: v for k, v in n.items() if k != "location"} for n in la.header["nodes"]] == \
-        [{k: v for k, v in n.items() if k != "location"} for n in lb.header["nodes"]]
+    assert [{k: v for k, v in n.items() if k != "location"} for n in la.header["nodes"]] == [
+        {k: v for k, v in n.items() if k != "location"} for n in lb.header["nodes"]
+    ]
 
 
 def test_cli_exit_codes(tmp_path, capsys):
@@ -235,11 +264,13 @@ def test_changes_view_honours_no_color(monkeypatch):
 def test_live_view_collapses_idle_subtrees_when_the_tree_is_tall(tmp_path):
     from capermoma_bt.framework.viz import render_tree
 
-    nodes = [{"path": "R", "label": "R", "id": "Sequence", "kind": "Control", "parent": None},
-             {"path": "R/A", "label": "A", "id": "SubTree", "kind": "SubTree", "parent": "R"},
-             {"path": "R/A/x", "label": "x", "id": "Emit", "kind": "Action", "parent": "R/A"},
-             {"path": "R/B", "label": "B", "id": "SubTree", "kind": "SubTree", "parent": "R"},
-             {"path": "R/B/y", "label": "y", "id": "Emit", "kind": "Action", "parent": "R/B"}]
+    nodes = [
+        {"path": "R", "label": "R", "id": "Sequence", "kind": "Control", "parent": None},
+        {"path": "R/A", "label": "A", "id": "SubTree", "kind": "SubTree", "parent": "R"},
+        {"path": "R/A/x", "label": "x", "id": "Emit", "kind": "Action", "parent": "R/A"},
+        {"path": "R/B", "label": "B", "id": "SubTree", "kind": "SubTree", "parent": "R"},
+        {"path": "R/B/y", "label": "y", "id": "Emit", "kind": "Action", "parent": "R/B"},
+    ]
     status = {"R": "RUNNING", "R/A": "SUCCESS", "R/A/x": "SUCCESS", "R/B": "RUNNING", "R/B/y": "RUNNING"}
     console, buf = _console()
     console.print(render_tree(nodes, status, collapse=True))

@@ -43,6 +43,7 @@ def run_ticks(built, clock=None, n=1):
 
 # ---- the Skill API ----------------------------------------------------------------------------
 
+
 def test_spec_from_class_declaration():
     class Explore(Skill):
         """Explore until the target is seen.
@@ -50,9 +51,11 @@ def test_spec_from_class_declaration():
         More text that is not the description.
         """
 
-        ports = (InputPort("target_label", str, description="label to find"),
-                 InputPort("min_score", float, default=0.6, description="lowest score"),
-                 OutputPort("target_point", object, description="first 3-D estimate"))
+        ports = (
+            InputPort("target_label", str, description="label to find"),
+            InputPort("min_score", float, default=0.6, description="lowest score"),
+            OutputPort("target_point", object, description="first 3-D estimate"),
+        )
         budget_s = 30.0
 
         def step(self):
@@ -97,20 +100,26 @@ def test_summaries_are_json_safe_and_short():
 
 # ---- ports and remapping -------------------------------------------------------------------------
 
+
 def test_literal_default_and_blackboard_ports(tmp_path):
-    built = build(tmp_path, """
+    built = build(
+        tmp_path,
+        """
       <BehaviorTree ID="Main"><Sequence>
         <Emit value="2.5" out="{a}"/>
         <Emit out="{b}"/>
         <Expect value="{a}" equals="2.5"/>
         <Expect value="{b}" equals="1.5"/>
-      </Sequence></BehaviorTree>""")
+      </Sequence></BehaviorTree>""",
+    )
     assert run_ticks(built) == Status.SUCCESS
     assert built.blackboard.get("/a") == 2.5 and built.blackboard.get("/b") == 1.5
 
 
 def test_subtree_scope_explicit_remap_and_literal(tmp_path):
-    built = build(tmp_path, """
+    built = build(
+        tmp_path,
+        """
       <BehaviorTree ID="Main"><Sequence>
         <Emit value="3" out="{obj}"/>
         <SubTree ID="Child" name="Inner" target="{obj}" expected="3" result="{copied}"/>
@@ -120,7 +129,8 @@ def test_subtree_scope_explicit_remap_and_literal(tmp_path):
         <Expect value="{target}" equals="{expected}"/>
         <Emit value="{target}" out="{result}"/>
         <Emit value="9" out="{private}"/>
-      </Sequence></BehaviorTree>""")
+      </Sequence></BehaviorTree>""",
+    )
     assert run_ticks(built) == Status.SUCCESS
     bb = built.blackboard
     assert bb.get("/copied") == 3.0
@@ -130,7 +140,9 @@ def test_subtree_scope_explicit_remap_and_literal(tmp_path):
 
 
 def test_two_instances_of_one_subtree_do_not_share_keys(tmp_path):
-    built = build(tmp_path, """
+    built = build(
+        tmp_path,
+        """
       <BehaviorTree ID="Main"><Sequence>
         <SubTree ID="W" name="One" v="1" r="{r1}"/>
         <SubTree ID="W" name="Two" v="2" r="{r2}"/>
@@ -138,7 +150,8 @@ def test_two_instances_of_one_subtree_do_not_share_keys(tmp_path):
       <BehaviorTree ID="W"><Sequence>
         <Emit value="{v}" out="{tmp}"/>
         <Emit value="{tmp}" out="{r}"/>
-      </Sequence></BehaviorTree>""")
+      </Sequence></BehaviorTree>""",
+    )
     assert run_ticks(built) == Status.SUCCESS
     bb = built.blackboard
     assert (bb.get("/r1"), bb.get("/r2")) == (1.0, 2.0)
@@ -146,7 +159,9 @@ def test_two_instances_of_one_subtree_do_not_share_keys(tmp_path):
 
 
 def test_autoremap_maps_same_named_keys_but_not_private_ones(tmp_path):
-    built = build(tmp_path, """
+    built = build(
+        tmp_path,
+        """
       <BehaviorTree ID="Main"><Sequence>
         <Emit value="4" out="{shared}"/>
         <SubTree ID="A" _autoremap="true"/>
@@ -155,30 +170,37 @@ def test_autoremap_maps_same_named_keys_but_not_private_ones(tmp_path):
       <BehaviorTree ID="A"><Sequence>
         <Emit value="{shared}" out="{back}"/>
         <Emit value="5" out="{_own}"/>
-      </Sequence></BehaviorTree>""")
+      </Sequence></BehaviorTree>""",
+    )
     assert run_ticks(built) == Status.SUCCESS
     assert "/_own" not in built.blackboard and built.blackboard.get("/Sequence/A/_own") == 5.0
 
 
 def test_nested_subtree_remaps_chain_and_root_reference(tmp_path):
-    built = build(tmp_path, """
+    built = build(
+        tmp_path,
+        """
       <BehaviorTree ID="Main"><Sequence>
         <Emit value="6" out="{top}"/>
         <SubTree ID="Outer" mid="{top}"/>
         <Expect value="{deep}" equals="6"/>
       </Sequence></BehaviorTree>
       <BehaviorTree ID="Outer"><SubTree ID="Inner" low="{mid}"/></BehaviorTree>
-      <BehaviorTree ID="Inner"><Emit value="{low}" out="{@deep}"/></BehaviorTree>""")
+      <BehaviorTree ID="Inner"><Emit value="{low}" out="{@deep}"/></BehaviorTree>""",
+    )
     assert run_ticks(built) == Status.SUCCESS
     assert built.blackboard.get("/deep") == 6.0
 
 
 def test_paths_are_unique_and_map_back_to_the_model(tmp_path):
-    built = build(tmp_path, """
+    built = build(
+        tmp_path,
+        """
       <BehaviorTree ID="Main"><Sequence name="Root">
         <Emit/><Emit/><SubTree ID="S" name="Sub"/>
       </Sequence></BehaviorTree>
-      <BehaviorTree ID="S"><Emit name="Leaf"/></BehaviorTree>""")
+      <BehaviorTree ID="S"><Emit name="Leaf"/></BehaviorTree>""",
+    )
     paths = [info.path for info in built.nodes]
     assert paths == ["Root", "Root/Emit[1]", "Root/Emit[2]", "Root/Sub", "Root/Sub/Leaf"]
     leaf = built.nodes[-1]
@@ -189,11 +211,14 @@ def test_paths_are_unique_and_map_back_to_the_model(tmp_path):
 def test_type_mismatch_on_the_blackboard_fails_the_node_with_reason(tmp_path):
     # The validator rejects this tree (object written, float read); values that arrive at run time
     # are checked again on read, which is what this test builds past the validator to see.
-    doc = load_xml_text(tmp_path, """
+    doc = load_xml_text(
+        tmp_path,
+        """
       <BehaviorTree ID="Main"><Sequence>
         <Cloud points="{x}" counter="{n}"/>
         <Expect value="{x}" equals="1"/>
-      </Sequence></BehaviorTree>""")
+      </Sequence></BehaviorTree>""",
+    )
     with pytest.raises(ValidationError, match="connect ports of the same type"):
         build_tree(doc, make_catalog(), TEST_SKILLS, context())
     built = build_tree(doc, make_catalog(), TEST_SKILLS, context(), validate=False)
@@ -204,13 +229,15 @@ def test_type_mismatch_on_the_blackboard_fails_the_node_with_reason(tmp_path):
 
 
 def test_reading_an_unset_key_fails_with_reason():
-    doc = TreeDocument(trees={"M": TreeDefinition("M", NodeModel("Expect", params={"value": "{nothing}",
-                                                                                  "equals": "1"}))})
+    doc = TreeDocument(
+        trees={"M": TreeDefinition("M", NodeModel("Expect", params={"value": "{nothing}", "equals": "1"}))}
+    )
     built = build_tree(doc, make_catalog(), TEST_SKILLS, context(), validate=False)
     built.tree.tick()
     assert built.root.status == Status.FAILURE
-    assert built.events.failures[0].reason == ("input port 'value' reads blackboard key '/nothing', "
-                                               "which holds no value yet")
+    assert built.events.failures[0].reason == (
+        "input port 'value' reads blackboard key '/nothing', which holds no value yet"
+    )
 
 
 def test_port_errors_for_undeclared_ports():
@@ -265,13 +292,17 @@ def test_context_rng_is_the_only_randomness(tmp_path):
 
 # ---- exceptions fail the node, not the program --------------------------------------------------
 
+
 @pytest.mark.parametrize("where", ["start", "step"])
 def test_exception_fails_the_node_and_a_fallback_acts(tmp_path, where):
-    built = build(tmp_path, f"""
+    built = build(
+        tmp_path,
+        f"""
       <BehaviorTree ID="Main"><Fallback>
         <Boom where="{where}"/>
         <Emit out="{{fallback_ran}}"/>
-      </Fallback></BehaviorTree>""")
+      </Fallback></BehaviorTree>""",
+    )
     assert run_ticks(built) == Status.SUCCESS
     assert built.blackboard.get("/fallback_ran") == 1.5
     failures, _, _ = built.events.drain()
@@ -288,6 +319,7 @@ def test_exception_in_stop_is_recorded_and_the_status_stands(tmp_path):
 
 
 # ---- budgets and halts ----------------------------------------------------------------------------
+
 
 def test_class_budget_fails_with_timeout_on_sim_time(tmp_path):
     clock = SimClock()
@@ -310,8 +342,12 @@ def test_budget_port_overrides_class_default(tmp_path):
 
 def test_halting_a_running_skill_calls_stop_with_invalid_once(tmp_path):
     clock = SimClock()
-    built = build(tmp_path, """
-      <BehaviorTree ID="Main"><Timeout msec="200"><Forever/></Timeout></BehaviorTree>""", clock)
+    built = build(
+        tmp_path,
+        """
+      <BehaviorTree ID="Main"><Timeout msec="200"><Forever/></Timeout></BehaviorTree>""",
+        clock,
+    )
     statuses = [run_ticks(built, clock) for _ in range(3)]
     assert statuses == [Status.RUNNING, Status.RUNNING, Status.FAILURE]
     forever = built.node("Timeout/Forever").skill
@@ -330,8 +366,9 @@ def test_condition_returning_running_fails():
 
     catalog = make_catalog()
     catalog.add(Bad.spec("Bad"))
-    built = build_tree(TreeDocument(trees={"M": TreeDefinition("M", NodeModel("Bad"))}), catalog,
-                       {"Bad": Bad}, context())
+    built = build_tree(
+        TreeDocument(trees={"M": TreeDefinition("M", NodeModel("Bad"))}), catalog, {"Bad": Bad}, context()
+    )
     built.tree.tick()
     assert built.root.status == Status.FAILURE
     assert built.events.failures[0].reason == "a Condition must not return RUNNING"
@@ -344,8 +381,9 @@ def test_step_returning_a_non_status_fails():
 
     catalog = make_catalog()
     catalog.add(Sloppy.spec("Sloppy"))
-    built = build_tree(TreeDocument(trees={"M": TreeDefinition("M", NodeModel("Sloppy"))}), catalog,
-                       {"Sloppy": Sloppy}, context())
+    built = build_tree(
+        TreeDocument(trees={"M": TreeDefinition("M", NodeModel("Sloppy"))}), catalog, {"Sloppy": Sloppy}, context()
+    )
     built.tree.tick()
     assert built.root.status == Status.FAILURE
     assert built.events.failures[0].reason.startswith("step() returned True")

@@ -12,17 +12,42 @@ def run(text: str, values: dict | None = None, enums: dict | None = None):
     return compile_script(text, enums=enums).run(env), env.values
 
 
-@pytest.mark.parametrize(("text", "value"), [
-    ("1 + 2 * 3", 7), ("(1 + 2) * 3", 9), ("7 / 2", 3.5), ("-2 * -3", 6), ("10 - 2 - 3", 5),
-    ("0x10 + 1", 17), ("1e3", 1000.0), (".5 + .25", 0.75),
-    ("6 & 3", 2), ("6 | 3", 7), ("6 ^ 3", 5), ("~0", -1), ("(1 + 1) | 4", 6),
-    ("3 > 2", True), ("2 >= 3", False), ("1 < 2 < 3", True), ("3 > 2 > 2", False), ("0.1 + 0.2 == 0.3", True),
-    ("1 != 2", True), ("'abc' == 'abc'", True), ("'a' < 'b'", True), ("'5' == 5", True),
-    ("true && false", False), ("true || false", True), ("!false", True),
-    ("!true || false && true", False),  # || and && are one level, left to right, as in BT.CPP
-    ("1 > 2 ? 'yes' : 'no'", "no"), ("'x' .. 1 .. true", "x1true"), ("'a' + 'b'", "ab"),
-    ("RED + 1", 2), ("GREEN == 2", True),
-])
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [
+        ("1 + 2 * 3", 7),
+        ("(1 + 2) * 3", 9),
+        ("7 / 2", 3.5),
+        ("-2 * -3", 6),
+        ("10 - 2 - 3", 5),
+        ("0x10 + 1", 17),
+        ("1e3", 1000.0),
+        (".5 + .25", 0.75),
+        ("6 & 3", 2),
+        ("6 | 3", 7),
+        ("6 ^ 3", 5),
+        ("~0", -1),
+        ("(1 + 1) | 4", 6),
+        ("3 > 2", True),
+        ("2 >= 3", False),
+        ("1 < 2 < 3", True),
+        ("3 > 2 > 2", False),
+        ("0.1 + 0.2 == 0.3", True),
+        ("1 != 2", True),
+        ("'abc' == 'abc'", True),
+        ("'a' < 'b'", True),
+        ("'5' == 5", True),
+        ("true && false", False),
+        ("true || false", True),
+        ("!false", True),
+        ("!true || false && true", False),  # || and && are one level, left to right, as in BT.CPP
+        ("1 > 2 ? 'yes' : 'no'", "no"),
+        ("'x' .. 1 .. true", "x1true"),
+        ("'a' + 'b'", "ab"),
+        ("RED + 1", 2),
+        ("GREEN == 2", True),
+    ],
+)
 def test_expressions(text, value):
     assert run(text, enums={"RED": 1, "GREEN": 2})[0] == value
 
@@ -41,19 +66,22 @@ def test_assigning_an_entry_that_does_not_exist_needs_colon_equals():
         run("ghost + 1")
 
 
-@pytest.mark.parametrize(("text", "message", "offset"), [
-    ("1 +", "expected a value, found the end of the script", 3),
-    ("a := (1", "expected ')', found the end of the script", 7),
-    ("1 + 2 & 3", "math and bitwise operators do not mix without parentheses", 6),
-    ("'open", "unterminated string (opened with ')", 0),
-    ("3 = 4", "the left side of '=' must be a blackboard entry", 0),
-    ("a b", "expected ';' or the end of the script, found 'b'", 2),
-    ("a := b := 1", "assignments do not chain; write one per statement", 7),
-    ("x # y", "unexpected character '#'", 2),
-    ("RED := 3", "'RED' is an enum value and cannot be assigned", 0),
-    ("", "the script is empty", 0),
-    ("12abc", "malformed number '12a'", 0),
-])
+@pytest.mark.parametrize(
+    ("text", "message", "offset"),
+    [
+        ("1 +", "expected a value, found the end of the script", 3),
+        ("a := (1", "expected ')', found the end of the script", 7),
+        ("1 + 2 & 3", "math and bitwise operators do not mix without parentheses", 6),
+        ("'open", "unterminated string (opened with ')", 0),
+        ("3 = 4", "the left side of '=' must be a blackboard entry", 0),
+        ("a b", "expected ';' or the end of the script, found 'b'", 2),
+        ("a := b := 1", "assignments do not chain; write one per statement", 7),
+        ("x # y", "unexpected character '#'", 2),
+        ("RED := 3", "'RED' is an enum value and cannot be assigned", 0),
+        ("", "the script is empty", 0),
+        ("12abc", "malformed number '12a'", 0),
+    ],
+)
 def test_syntax_errors_say_what_and_where(text, message, offset):
     with pytest.raises(ScriptError) as info:
         compile_script(text, enums={"RED": 1})

@@ -37,7 +37,7 @@ def test_render_text_expands_and_marks_subtrees(demo):
 def test_render_text_marks_unknown_recursive_and_unused():
     doc = load_tree(DATA / "bad_pick.xml", strict=False)
     text = render_text(doc, fake_catalog())
-    assert '├─ Explor  target_label=apple  [not installed]' in text
+    assert "├─ Explor  target_label=apple  [not installed]" in text
     assert "SubTree ⇒ Graps  [unknown tree]" in text
     assert "SubTree ⇒ Loop  [recursive: not expanded]" in text
     assert "\nEmpty  (not included by the main tree)\n└─ (empty)\n" in text
@@ -47,8 +47,12 @@ def test_to_json_is_the_model(demo):
     data = json.loads(to_json(demo))
     assert data == demo.to_dict()
     assert data["main_tree"] == "Fetch"
-    assert data["trees"][1]["ports"][1] == {"name": "tolerance", "direction": "input", "default": "0.05",
-                                            "description": "how close the base must get, in metres"}
+    assert data["trees"][1]["ports"][1] == {
+        "name": "tolerance",
+        "direction": "input",
+        "default": "0.05",
+        "description": "how close the base must get, in metres",
+    }
 
 
 def test_to_dot_has_nodes_edges_and_subtree_cluster(demo):
@@ -56,7 +60,7 @@ def test_to_dot_has_nodes_edges_and_subtree_cluster(demo):
     assert dot.startswith('digraph "Fetch" {')
     assert 'n1 [label="Sequence\\n\\"fetch\\"", shape=box, fillcolor="#d6e6f5"];' in dot
     assert 'n5 [label="IsDetected\\nlabel={target}", shape=ellipse, fillcolor="#fbefc4"];' in dot
-    assert 'subgraph cluster_11 {' in dot and 'label="SubTree ApproachAndGrasp"; style=dashed;' in dot
+    assert "subgraph cluster_11 {" in dot and 'label="SubTree ApproachAndGrasp"; style=dashed;' in dot
     assert "  n10 -> n11;" in dot and "  n11 -> n12;" in dot
     assert dot.count(" -> ") == 19  # 20 shown nodes in one connected tree
     assert dot.rstrip().endswith("}")
@@ -78,6 +82,7 @@ def test_write_graph(tmp_path: Path, demo, suffix):
 
 def test_write_graph_refuses_unknown_format(tmp_path: Path, demo):
     from capermoma_bt.errors import UserError
+
     with pytest.raises(UserError, match=r"cannot draw a '\.jpg' file; name it \.svg, \.png, \.pdf or \.dot"):
         write_graph(demo, tmp_path / "x.jpg")
 
@@ -87,17 +92,28 @@ def test_groot_export_parses_and_lists_ports():
     root = SafeET.fromstring(text.encode())
     assert root.tag == "root" and root.get("BTCPP_format") == "4"
     entries = {e.get("ID"): e for e in root.find("TreeNodesModel")}
-    assert sorted(entries) == ["Approach", "Explore", "GraspObject", "IsDetected", "Lift", "LookAround",
-                               "RecoveryNode", "UtilitySelector"]
+    assert sorted(entries) == [
+        "Approach",
+        "Explore",
+        "GraspObject",
+        "IsDetected",
+        "Lift",
+        "LookAround",
+        "RecoveryNode",
+        "UtilitySelector",
+    ]
     assert entries["IsDetected"].tag == "Condition" and entries["RecoveryNode"].tag == "Control"
     ports = [(p.tag, p.get("name"), p.get("type"), p.get("default"), p.text) for p in entries["Explore"]]
-    assert ports == [("input_port", "target_label", "str", None, "object class to look for"),
-                     ("input_port", "min_score", "float", "0.5", "lowest detection score accepted"),
-                     ("output_port", "target_pose", "Pose2D", None, "where the object was seen")]
+    assert ports == [
+        ("input_port", "target_label", "str", None, "object class to look for"),
+        ("input_port", "min_score", "float", "0.5", "lowest detection score accepted"),
+        ("output_port", "target_pose", "Pose2D", None, "where the object was seen"),
+    ]
     assert entries["Lift"][1].get("default") == "false"
 
 
 # ----------------------------------------------------------------------------------------- the CLI
+
 
 @pytest.fixture()
 def cli_catalog(monkeypatch):
@@ -118,9 +134,15 @@ def test_cli_validate_json_and_parse_errors(cli_catalog, capsys):
     assert main(["tree", "validate", "--json", str(DATA / "billion_laughs.xml")]) == 2
     result = json.loads(capsys.readouterr().out)
     assert result["ok"] is False
-    assert result["diagnostics"] == [{"file": str(DATA / "billion_laughs.xml"), "line": 3, "column": 2,
-                                      "message": "XML entity declarations are refused (EntitiesForbidden: 'lol')",
-                                      "hint": "remove the <!DOCTYPE>/<!ENTITY> block; tree files need no entities"}]
+    assert result["diagnostics"] == [
+        {
+            "file": str(DATA / "billion_laughs.xml"),
+            "line": 3,
+            "column": 2,
+            "message": "XML entity declarations are refused (EntitiesForbidden: 'lol')",
+            "hint": "remove the <!DOCTYPE>/<!ENTITY> block; tree files need no entities",
+        }
+    ]
     assert main(["tree", "validate", str(DATA / "duplicate_tree.xml")]) == 2
     assert "BehaviorTree ID 'Grasp' is defined twice" in capsys.readouterr().out
     assert main(["tree", "validate", "--external-key", "target", str(DATA / "demo.xml")]) == 0

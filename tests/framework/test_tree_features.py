@@ -40,6 +40,7 @@ def run_doc(doc, external=None):
 
 # ---- anonymous trees ---------------------------------------------------------------------------------
 
+
 def test_a_behavior_tree_without_id_loads_runs_and_is_written_back_without_one():
     doc = load_xml('<root BTCPP_format="4">\n  <BehaviorTree>\n    <Script code="x := 3"/>\n  </BehaviorTree>\n</root>')
     assert list(doc.trees) == ["BehaviorTree_0"] and doc.main.id == "BehaviorTree_0"
@@ -49,13 +50,22 @@ def test_a_behavior_tree_without_id_loads_runs_and_is_written_back_without_one()
 
 # ---- includes ----------------------------------------------------------------------------------------
 
+
 def test_include_is_relative_to_the_including_file_and_its_trees_can_be_subtrees(tmp_path):
-    write(tmp_path / "sub" / "parts.xml", '<root BTCPP_format="4">\n  <include path="deeper.xml"/>\n'
-          '  <BehaviorTree ID="Part"><SubTree ID="Deep"/></BehaviorTree>\n</root>')
-    write(tmp_path / "sub" / "deeper.xml", '<root BTCPP_format="4">\n'
-          '  <BehaviorTree ID="Deep"><Script code="@deep := 1"/></BehaviorTree>\n</root>')
-    main = write(tmp_path / "main.xml", '<root BTCPP_format="4">\n  <include path="sub/parts.xml"/>\n'
-                 '  <BehaviorTree ID="Main"><SubTree ID="Part"/></BehaviorTree>\n</root>')
+    write(
+        tmp_path / "sub" / "parts.xml",
+        '<root BTCPP_format="4">\n  <include path="deeper.xml"/>\n'
+        '  <BehaviorTree ID="Part"><SubTree ID="Deep"/></BehaviorTree>\n</root>',
+    )
+    write(
+        tmp_path / "sub" / "deeper.xml",
+        '<root BTCPP_format="4">\n  <BehaviorTree ID="Deep"><Script code="@deep := 1"/></BehaviorTree>\n</root>',
+    )
+    main = write(
+        tmp_path / "main.xml",
+        '<root BTCPP_format="4">\n  <include path="sub/parts.xml"/>\n'
+        '  <BehaviorTree ID="Main"><SubTree ID="Part"/></BehaviorTree>\n</root>',
+    )
     doc = load_tree(main)
     assert set(doc.trees) == {"Main", "Part", "Deep"} and doc.main.id == "Main"  # the file's only own tree
     assert validate(doc, NodeCatalog(CONTROL_NODES)) == []
@@ -84,17 +94,20 @@ def test_include_problems_are_one_line_each(tmp_path):
 
 def test_yaml_files_include_too(tmp_path):
     write(tmp_path / "lib.yaml", "trees:\n  Lib:\n    root: AlwaysSuccess\n")
-    doc = load_tree(write(tmp_path / "m.yaml", "main_tree: M\ninclude: [lib.yaml]\ntrees:\n"
-                                                "  M:\n    root: {SubTree: {ID: Lib}}\n"))
+    doc = load_tree(
+        write(tmp_path / "m.yaml", "main_tree: M\ninclude: [lib.yaml]\ntrees:\n  M:\n    root: {SubTree: {ID: Lib}}\n")
+    )
     assert set(doc.trees) == {"M", "Lib"}
 
 
 # ---- main tree and external entries ------------------------------------------------------------------
 
-TWO_TREES = ('<root BTCPP_format="4" main_tree_to_execute="A">\n'
-             '  <BehaviorTree ID="A"><Script code="who := \'A\'"/></BehaviorTree>\n'
-             '  <BehaviorTree ID="B"><Sequence><Script code="who := \'B\'"/>'
-             '<Timeout msec="{limit}"><Sleep msec="100"/></Timeout></Sequence></BehaviorTree>\n</root>\n')
+TWO_TREES = (
+    '<root BTCPP_format="4" main_tree_to_execute="A">\n'
+    '  <BehaviorTree ID="A"><Script code="who := \'A\'"/></BehaviorTree>\n'
+    '  <BehaviorTree ID="B"><Sequence><Script code="who := \'B\'"/>'
+    '<Timeout msec="{limit}"><Sleep msec="100"/></Timeout></Sequence></BehaviorTree>\n</root>\n'
+)
 
 
 def test_main_tree_and_set_pick_the_tree_and_type_the_entries(tmp_path, capsys):
@@ -103,12 +116,16 @@ def test_main_tree_and_set_pick_the_tree_and_type_the_entries(tmp_path, capsys):
     built = run_doc(load_tree(path, main_tree="B"), external={"limit": "500"})
     assert built.blackboard.get("/who") == "B" and built.root.status.name == "SUCCESS"
     assert cli.main(["tree", "validate", str(path), "--main-tree", "B", "--set", "limit=soon"]) == 2
-    assert "Timeout reads {limit} as int (port 'msec'), but its value 'soon' (given with --set limit=soon) " \
-           "does not convert" in capsys.readouterr().out
+    assert (
+        "Timeout reads {limit} as int (port 'msec'), but its value 'soon' (given with --set limit=soon) "
+        "does not convert" in capsys.readouterr().out
+    )
     assert cli.main(["tree", "validate", str(path), "--main-tree", "b"]) == 2
     assert "main tree 'b' is not defined; did you mean 'B'?" in capsys.readouterr().out
-    assert cli.main(["run", str(path), "--main-tree", "B", "--set", "limit=500", "--viz", "none",
-                     "--out", str(tmp_path)]) == 0
+    assert (
+        cli.main(["run", str(path), "--main-tree", "B", "--set", "limit=500", "--viz", "none", "--out", str(tmp_path)])
+        == 0
+    )
     assert cli.main(["run", str(path), "--set", "novalue"]) == 2
     assert "--set 'novalue': write KEY=VALUE" in capsys.readouterr().err
 
@@ -128,10 +145,10 @@ def test_structured_literals_follow_convertfromstring():
     assert convert_literal("1;2;3", list[int]) == [1, 2, 3]
     assert convert_literal("a;b", list[str]) == ["a", "b"]
     catalog = NodeCatalog((*CONTROL_NODES, NodeSpec("GoTo", "Action", {"goal": PortSpec("goal", "input", Point)})))
-    doc = load_xml('<root BTCPP_format="4"><BehaviorTree ID="M"><GoTo goal="1;x"/></BehaviorTree></root>',
-                   source="p.xml")
-    assert [d.message for d in validate(doc, catalog)] == [
-        "port 'goal' of GoTo is Point: '1;x' is not a valid Point"]
+    doc = load_xml(
+        '<root BTCPP_format="4"><BehaviorTree ID="M"><GoTo goal="1;x"/></BehaviorTree></root>', source="p.xml"
+    )
+    assert [d.message for d in validate(doc, catalog)] == ["port 'goal' of GoTo is Point: '1;x' is not a valid Point"]
 
 
 # ---- convert keeps what a Groot2 user wrote ------------------------------------------------------------
@@ -179,16 +196,19 @@ def test_convert_keeps_the_files_own_models_descriptions_and_comments(tmp_path):
 
 
 def test_scripts_may_write_and_and_unescaped_as_behaviortree_cpp_accepts_it():
-    text = ('<root BTCPP_format="4">\n  <BehaviorTree ID="M">\n'
-            '    <ScriptCondition name="a &amp; b" code="x == 1 && y == 2 && (z ==)"/>\n'
-            '  </BehaviorTree>\n</root>\n')
+    text = (
+        '<root BTCPP_format="4">\n  <BehaviorTree ID="M">\n'
+        '    <ScriptCondition name="a &amp; b" code="x == 1 && y == 2 && (z ==)"/>\n'
+        "  </BehaviorTree>\n</root>\n"
+    )
     doc = load_xml(text, source="amp.xml")
     node = doc.trees["M"].root
     assert node.name == "a & b" and node.params["code"] == "x == 1 && y == 2 && (z ==)"
     # the error is where the user wrote it, not where the escaped text would put it
     assert [str(d) for d in validate(doc, NodeCatalog(CONTROL_NODES))] == [
         "amp.xml:3:70: script in 'code' of ScriptCondition 'a & b': expected a value, found ')'; "
-        "see the scripting language in docs/tree-files.md"]
+        "see the scripting language in docs/tree-files.md"
+    ]
     assert load_xml(dump_xml(doc)) == doc  # written back escaped, loads the same
 
 
@@ -200,7 +220,9 @@ def test_a_pose_port_takes_x_y_theta_as_a_literal_on_the_standin(tmp_path):
     assert result.outcome == "SUCCESS"
     pose = robot.base_pose()
     assert abs(pose.x - 0.4) < 0.06 and abs(pose.y + 0.2) < 0.06 and abs(pose.theta - 0.5) < 0.06
-    bad = write(tmp_path / "bad.xml", '<root BTCPP_format="4"><BehaviorTree ID="M">'
-                                      '<MoveBase goal="1;x"/></BehaviorTree></root>')
+    bad = write(
+        tmp_path / "bad.xml", '<root BTCPP_format="4"><BehaviorTree ID="M"><MoveBase goal="1;x"/></BehaviorTree></root>'
+    )
     assert [d.message for d in validate(load_tree(bad), load_plugins().catalog())] == [
-        "port 'goal' of MoveBase is Pose2D: '1;x' is not a valid Pose2D (write x;y;theta, e.g. 1.0;2.0;0.5)"]
+        "port 'goal' of MoveBase is Pose2D: '1;x' is not a valid Pose2D (write x;y;theta, e.g. 1.0;2.0;0.5)"
+    ]

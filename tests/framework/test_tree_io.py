@@ -47,23 +47,42 @@ REMAP_XML = """<?xml version="1.0"?>
 
 
 def _expected_remap_doc() -> TreeDocument:
-    main = NodeModel("Sequence", name="pick", children=[
-        NodeModel("Explore", params={"target_label": "{target}", "min_score": "0.60",
-                                     "target_pose": "{@object_pose}"}),
-        NodeModel("SubTree", name="grasp it", params={"ID": "Grasp", "target": "{object_pose}", "speed": "fast"}),
-        NodeModel("SubTree", params={"ID": "Grasp", "_autoremap": "true"}),
-        NodeModel("IsDetected", params={"label": 'a "quoted" & odd, value: #1'}),
-        NodeModel("Lift", params={"height": "1e-2", "verbose": "True", "_skipIf": "done == true"}),
-    ])
-    grasp = NodeModel("Fallback", children=[NodeModel("GraspObject", params={"target_pose": "{target}"}),
-                                            NodeModel("ForceFailure", children=[NodeModel("AlwaysSuccess")])])
-    return TreeDocument(main_tree="Main", trees={
-        "Main": TreeDefinition("Main", main),
-        "Grasp": TreeDefinition("Grasp", grasp, ports=[
-            TreePort("target", "input", "apple", "what to grasp"), TreePort("speed"),
-            TreePort("grasp", "output", None, "the grasp")]),
-        "Unused": TreeDefinition("Unused", None),
-    })
+    main = NodeModel(
+        "Sequence",
+        name="pick",
+        children=[
+            NodeModel(
+                "Explore", params={"target_label": "{target}", "min_score": "0.60", "target_pose": "{@object_pose}"}
+            ),
+            NodeModel("SubTree", name="grasp it", params={"ID": "Grasp", "target": "{object_pose}", "speed": "fast"}),
+            NodeModel("SubTree", params={"ID": "Grasp", "_autoremap": "true"}),
+            NodeModel("IsDetected", params={"label": 'a "quoted" & odd, value: #1'}),
+            NodeModel("Lift", params={"height": "1e-2", "verbose": "True", "_skipIf": "done == true"}),
+        ],
+    )
+    grasp = NodeModel(
+        "Fallback",
+        children=[
+            NodeModel("GraspObject", params={"target_pose": "{target}"}),
+            NodeModel("ForceFailure", children=[NodeModel("AlwaysSuccess")]),
+        ],
+    )
+    return TreeDocument(
+        main_tree="Main",
+        trees={
+            "Main": TreeDefinition("Main", main),
+            "Grasp": TreeDefinition(
+                "Grasp",
+                grasp,
+                ports=[
+                    TreePort("target", "input", "apple", "what to grasp"),
+                    TreePort("speed"),
+                    TreePort("grasp", "output", None, "the grasp"),
+                ],
+            ),
+            "Unused": TreeDefinition("Unused", None),
+        },
+    )
 
 
 def test_xml_loads_btcpp_v4_with_explicit_form_remapping_ports_and_drops_editor_attributes():
@@ -79,9 +98,11 @@ def test_xml_records_line_and_column_of_elements_and_attributes():
     assert doc.trees["Main"].location == SourceLocation("pick.xml", 3, 3)
     assert doc.trees["Main"].root.location == SourceLocation("pick.xml", 4, 5)
     assert explore.location == SourceLocation("pick.xml", 5, 7)
-    assert explore.param_locations == {"target_label": SourceLocation("pick.xml", 5, 28),
-                                       "min_score": SourceLocation("pick.xml", 6, 15),
-                                       "target_pose": SourceLocation("pick.xml", 6, 32)}
+    assert explore.param_locations == {
+        "target_label": SourceLocation("pick.xml", 5, 28),
+        "min_score": SourceLocation("pick.xml", 6, 15),
+        "target_pose": SourceLocation("pick.xml", 6, 32),
+    }
     assert subtree.param_locations["target"] == SourceLocation("pick.xml", 7, 43)
 
 
@@ -118,24 +139,50 @@ def test_yaml_scalars_are_kept_as_xml_would_hold_them():
 
 
 def test_yaml_short_forms_bare_id_and_child_list():
-    doc = load_yaml("trees:\n  M:\n    root:\n      Sequence:\n        - AlwaysSuccess\n        - Inverter:\n"
-                    "          - AlwaysFailure\n        - LookAround:\n")
-    assert doc.trees["M"].root == NodeModel("Sequence", children=[
-        NodeModel("AlwaysSuccess"), NodeModel("Inverter", children=[NodeModel("AlwaysFailure")]),
-        NodeModel("LookAround")])
+    doc = load_yaml(
+        "trees:\n  M:\n    root:\n      Sequence:\n        - AlwaysSuccess\n        - Inverter:\n"
+        "          - AlwaysFailure\n        - LookAround:\n"
+    )
+    assert doc.trees["M"].root == NodeModel(
+        "Sequence",
+        children=[
+            NodeModel("AlwaysSuccess"),
+            NodeModel("Inverter", children=[NodeModel("AlwaysFailure")]),
+            NodeModel("LookAround"),
+        ],
+    )
 
 
 def test_dump_yaml_quotes_strings_that_yaml_would_read_otherwise():
-    doc = TreeDocument(trees={"M": TreeDefinition("M", NodeModel("X", params={
-        "a": "yes", "b": "", "c": "null", "d": "{k}", "e": "@x", "f": "a: b", "g": " pad", "h": "True"}))})
+    doc = TreeDocument(
+        trees={
+            "M": TreeDefinition(
+                "M",
+                NodeModel(
+                    "X",
+                    params={
+                        "a": "yes",
+                        "b": "",
+                        "c": "null",
+                        "d": "{k}",
+                        "e": "@x",
+                        "f": "a: b",
+                        "g": " pad",
+                        "h": "True",
+                    },
+                ),
+            )
+        }
+    )
     assert load_yaml(dump_yaml(doc)) == doc
 
 
 def test_dump_xml_with_catalog_writes_tree_nodes_model_of_non_builtin_nodes_used():
     text = dump_xml(load_tree(DATA / "demo.xml"), fake_catalog())
     assert '<Action ID="Explore">' in text
-    assert '<input_port name="min_score" type="float" default="0.5">lowest detection score accepted</input_port>' \
-        in text
+    assert (
+        '<input_port name="min_score" type="float" default="0.5">lowest detection score accepted</input_port>' in text
+    )
     assert '<output_port name="target_pose" type="Pose2D">where the object was seen</output_port>' in text
     assert '<Control ID="RecoveryNode">' in text
     assert 'ID="Sequence"' not in text and 'ID="Timeout"' not in text  # BT.CPP built-ins need no model
@@ -145,9 +192,11 @@ def test_dump_xml_with_catalog_writes_tree_nodes_model_of_non_builtin_nodes_used
 def test_billion_laughs_is_refused_with_one_line():
     with pytest.raises(TreeFileError) as info:
         load_tree(DATA / "billion_laughs.xml")
-    assert str(info.value) == (f"{DATA / 'billion_laughs.xml'}:3:2: XML entity declarations are refused "
-                               "(EntitiesForbidden: 'lol'); remove the <!DOCTYPE>/<!ENTITY> block; "
-                               "tree files need no entities")
+    assert str(info.value) == (
+        f"{DATA / 'billion_laughs.xml'}:3:2: XML entity declarations are refused "
+        "(EntitiesForbidden: 'lol'); remove the <!DOCTYPE>/<!ENTITY> block; "
+        "tree files need no entities"
+    )
 
 
 def test_external_entity_is_refused():
@@ -159,8 +208,10 @@ def test_external_entity_is_refused():
 def test_yaml_python_tag_is_refused():
     with pytest.raises(TreeFileError) as info:
         load_tree(DATA / "python_tag.yaml")
-    assert str(info.value) == (f"{DATA / 'python_tag.yaml'}:5:31: YAML tag '!!python/object/apply:os.system' "
-                               "is refused; tree files hold plain mappings and lists only")
+    assert str(info.value) == (
+        f"{DATA / 'python_tag.yaml'}:5:31: YAML tag '!!python/object/apply:os.system' "
+        "is refused; tree files hold plain mappings and lists only"
+    )
     with pytest.raises(TreeFileError, match=r"^t\.yaml:1:8: YAML tag '!!python/name:os.system' is refused"):
         load_yaml("trees: !!python/name:os.system\n", source="t.yaml")
 
@@ -171,52 +222,84 @@ def test_yaml_alias_is_refused():
         load_yaml(text, source="t.yaml")
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ('<root BTCPP_format="4">\n  <BehaviorTree ID="M">\n    <Sequence>\n  </BehaviorTree>\n</root>',
-     "t.xml:4:5: malformed XML: mismatched tag; fix the XML syntax there"),
-    ('<BehaviorTree ID="M"/>',
-     't.xml:1:1: the top element is <BehaviorTree>, not <root>; a BehaviorTree.CPP v4 file starts with '
-     '<root BTCPP_format="4">'),
-    ('<root BTCPP_format="3"/>',
-     't.xml:1:7: BTCPP_format="3" is not supported; capermoma_bt reads version 4; convert the file to v4 '
-     '(Groot2 does this when it opens and saves it)'),
-    ('<root>\n <BehaviorTree ID="M">\n  <Action name="x"/></BehaviorTree></root>',
-     't.xml:3:3: <Action> has no ID; write <Action ID="NodeType" .../> or simply <NodeType .../>'),
-    ('<root>\n  <include/></root>', 't.xml:2:3: <include> has no path; write <include path="other_trees.xml"/>'),
-    ('<root>\n  <include ros_pkg="nav2" path="x.xml"/></root>',
-     "t.xml:2:12: <include ros_pkg=...> needs ROS to find the package; write the file's path relative to this file"),
-    ("", "t.xml:1:1: malformed XML: no element found; fix the XML syntax there"),
-])
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            '<root BTCPP_format="4">\n  <BehaviorTree ID="M">\n    <Sequence>\n  </BehaviorTree>\n</root>',
+            "t.xml:4:5: malformed XML: mismatched tag; fix the XML syntax there",
+        ),
+        (
+            '<BehaviorTree ID="M"/>',
+            "t.xml:1:1: the top element is <BehaviorTree>, not <root>; a BehaviorTree.CPP v4 file starts with "
+            '<root BTCPP_format="4">',
+        ),
+        (
+            '<root BTCPP_format="3"/>',
+            't.xml:1:7: BTCPP_format="3" is not supported; capermoma_bt reads version 4; convert the file to v4 '
+            "(Groot2 does this when it opens and saves it)",
+        ),
+        (
+            '<root>\n <BehaviorTree ID="M">\n  <Action name="x"/></BehaviorTree></root>',
+            't.xml:3:3: <Action> has no ID; write <Action ID="NodeType" .../> or simply <NodeType .../>',
+        ),
+        ("<root>\n  <include/></root>", 't.xml:2:3: <include> has no path; write <include path="other_trees.xml"/>'),
+        (
+            '<root>\n  <include ros_pkg="nav2" path="x.xml"/></root>',
+            "t.xml:2:12: <include ros_pkg=...> needs ROS to find the package; write the file's path relative to this file",
+        ),
+        ("", "t.xml:1:1: malformed XML: no element found; fix the XML syntax there"),
+    ],
+)
 def test_xml_structure_errors_are_one_line_with_place(text, message):
     with pytest.raises(TreeFileError) as info:
         load_xml(text, source="t.xml")
     assert str(info.value) == message
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("trees:\n  Main:\n    root:\n      Explore: {target_label: x\n",
-     "t.yaml:5:1: malformed YAML: while parsing a flow mapping did not find expected ',' or '}'; "
-     "fix the YAML syntax there"),
-    ("trees:\n  Main:\n    root:\n      Explore: {target_label: {target}}\n",
-     "t.yaml:4:31: 'target_label' of 'Explore' is a mapping, not a value; quote blackboard references: "
-     'write "{target}" (YAML reads {target} as a mapping)'),
-    ("trees:\n  M:\n    root:\n      Explore: {target_label: x, target_label: y}\n",
-     "t.yaml:4:34: 'target_label' appears twice in node 'Explore' (first at t.yaml:4:17); keep one of them"),
-    ("trees:\n  M:\n    root:\n      Sequence:\n        - Explore:\n          target_label: x\n",
-     "t.yaml:5:11: a node is a one-key mapping (node ID -> attributes), found 2 keys: Explore, target_label; "
-     "indent the attributes target_label under 'Explore:'"),
-    ("main_tre: Main\ntrees: {}\n",
-     "t.yaml:1:1: unknown key 'main_tre' in the file; did you mean 'main_tree'? the file takes: main_tree, include, "
-     "trees, node_models"),
-    ("trees:\n  M:\n    rot: AlwaysSuccess\n",
-     "t.yaml:3:5: unknown key 'rot' in tree 'M'; did you mean 'root'? tree 'M' takes: root, ports"),
-    ("trees:\n  M:\n    root:\n      - AlwaysSuccess\n",
-     "t.yaml:4:7: a list where one node belongs; a tree's root is one node: wrap the list in a control node, "
-     "e.g. Sequence: [...]"),
-    ("trees:\n  M:\n    ports: {t: {direction: sideways}}\n    root: AlwaysSuccess\n",
-     "t.yaml:3:28: port 't' has direction 'sideways'; use one of input, output, inout"),
-    ("", "t.yaml:1:1: the file is empty; a tree file has main_tree: and trees: (see docs/tree-files.md)"),
-])
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            "trees:\n  Main:\n    root:\n      Explore: {target_label: x\n",
+            "t.yaml:5:1: malformed YAML: while parsing a flow mapping did not find expected ',' or '}'; "
+            "fix the YAML syntax there",
+        ),
+        (
+            "trees:\n  Main:\n    root:\n      Explore: {target_label: {target}}\n",
+            "t.yaml:4:31: 'target_label' of 'Explore' is a mapping, not a value; quote blackboard references: "
+            'write "{target}" (YAML reads {target} as a mapping)',
+        ),
+        (
+            "trees:\n  M:\n    root:\n      Explore: {target_label: x, target_label: y}\n",
+            "t.yaml:4:34: 'target_label' appears twice in node 'Explore' (first at t.yaml:4:17); keep one of them",
+        ),
+        (
+            "trees:\n  M:\n    root:\n      Sequence:\n        - Explore:\n          target_label: x\n",
+            "t.yaml:5:11: a node is a one-key mapping (node ID -> attributes), found 2 keys: Explore, target_label; "
+            "indent the attributes target_label under 'Explore:'",
+        ),
+        (
+            "main_tre: Main\ntrees: {}\n",
+            "t.yaml:1:1: unknown key 'main_tre' in the file; did you mean 'main_tree'? the file takes: main_tree, include, "
+            "trees, node_models",
+        ),
+        (
+            "trees:\n  M:\n    rot: AlwaysSuccess\n",
+            "t.yaml:3:5: unknown key 'rot' in tree 'M'; did you mean 'root'? tree 'M' takes: root, ports",
+        ),
+        (
+            "trees:\n  M:\n    root:\n      - AlwaysSuccess\n",
+            "t.yaml:4:7: a list where one node belongs; a tree's root is one node: wrap the list in a control node, "
+            "e.g. Sequence: [...]",
+        ),
+        (
+            "trees:\n  M:\n    ports: {t: {direction: sideways}}\n    root: AlwaysSuccess\n",
+            "t.yaml:3:28: port 't' has direction 'sideways'; use one of input, output, inout",
+        ),
+        ("", "t.yaml:1:1: the file is empty; a tree file has main_tree: and trees: (see docs/tree-files.md)"),
+    ],
+)
 def test_yaml_structure_errors_are_one_line_with_place(text, message):
     with pytest.raises(TreeFileError) as info:
         load_yaml(text, source="t.yaml")
@@ -227,8 +310,10 @@ def test_duplicate_tree_id_is_raised_strictly_and_recorded_leniently():
     path = DATA / "duplicate_tree.xml"
     with pytest.raises(ValidationError) as info:
         load_tree(path)
-    assert info.value.errors == [f"{path}:8:3: BehaviorTree ID 'Grasp' is defined twice (first defined at "
-                                 f"{path}:5:3); rename one of them; IDs must be unique within a file"]
+    assert info.value.errors == [
+        f"{path}:8:3: BehaviorTree ID 'Grasp' is defined twice (first defined at "
+        f"{path}:5:3); rename one of them; IDs must be unique within a file"
+    ]
     doc = load_tree(path, strict=False)
     assert doc.trees["Grasp"].root == NodeModel("AlwaysSuccess")  # the first one is kept
     assert [str(p) for p in doc.problems] == info.value.errors
@@ -236,8 +321,11 @@ def test_duplicate_tree_id_is_raised_strictly_and_recorded_leniently():
 
 def test_duplicate_tree_id_in_yaml():
     text = "main_tree: Main\ntrees:\n  Main:\n    root: AlwaysSuccess\n  Main:\n    root: AlwaysFailure\n"
-    with pytest.raises(ValidationError, match=r"^d\.yaml:5:3: BehaviorTree ID 'Main' is defined twice "
-                                              r"\(first defined at d\.yaml:3:3\)"):
+    with pytest.raises(
+        ValidationError,
+        match=r"^d\.yaml:5:3: BehaviorTree ID 'Main' is defined twice "
+        r"\(first defined at d\.yaml:3:3\)",
+    ):
         load_yaml(text, source="d.yaml")
 
 
@@ -245,8 +333,10 @@ def test_several_roots_in_one_behavior_tree():
     text = '<root>\n  <BehaviorTree ID="M">\n    <AlwaysSuccess/>\n    <AlwaysFailure/></BehaviorTree></root>'
     with pytest.raises(ValidationError) as info:
         load_xml(text, source="r.xml")
-    assert info.value.errors == ["r.xml:4:5: BehaviorTree 'M' has 2 root nodes; a BehaviorTree holds exactly "
-                                 "one; wrap them in a Sequence (or another control node)"]
+    assert info.value.errors == [
+        "r.xml:4:5: BehaviorTree 'M' has 2 root nodes; a BehaviorTree holds exactly "
+        "one; wrap them in a Sequence (or another control node)"
+    ]
 
 
 def test_load_tree_file_errors_name_the_file(tmp_path: Path):

@@ -18,26 +18,55 @@ def _ports(*ports: PortSpec) -> dict[str, PortSpec]:
 
 
 FAKE_SKILLS = (
-    NodeSpec("Explore", "Action", _ports(
-        PortSpec("target_label", "input", str, required=True, description="object class to look for"),
-        PortSpec("min_score", "input", float, default=0.5, description="lowest detection score accepted"),
-        PortSpec("target_pose", "output", "Pose2D", description="where the object was seen")),
-        description="explore until the target is detected", distribution="fake-skills", version="1.0"),
-    NodeSpec("IsDetected", "Condition", _ports(
-        PortSpec("label", "input", str, required=True, description="object class")),
-        distribution="fake-skills", version="1.0"),
-    NodeSpec("Approach", "Action", _ports(
-        PortSpec("goal", "input", "Pose2D", required=True, description="where to go"),
-        PortSpec("tolerance", "input", float, default=0.1, description="metres")),
-        distribution="fake-skills", version="1.0"),
-    NodeSpec("GraspObject", "Action", _ports(
-        PortSpec("target_pose", "input", "Pose2D", required=True, description="the object"),
-        PortSpec("grasp", "output", "Grasp", description="the grasp executed")),
-        distribution="fake-skills", version="1.0"),
-    NodeSpec("Lift", "Action", _ports(
-        PortSpec("height", "input", float, default=0.05, description="metres"),
-        PortSpec("verbose", "input", bool, default=False, description="log more")),
-        distribution="fake-skills", version="1.0"),
+    NodeSpec(
+        "Explore",
+        "Action",
+        _ports(
+            PortSpec("target_label", "input", str, required=True, description="object class to look for"),
+            PortSpec("min_score", "input", float, default=0.5, description="lowest detection score accepted"),
+            PortSpec("target_pose", "output", "Pose2D", description="where the object was seen"),
+        ),
+        description="explore until the target is detected",
+        distribution="fake-skills",
+        version="1.0",
+    ),
+    NodeSpec(
+        "IsDetected",
+        "Condition",
+        _ports(PortSpec("label", "input", str, required=True, description="object class")),
+        distribution="fake-skills",
+        version="1.0",
+    ),
+    NodeSpec(
+        "Approach",
+        "Action",
+        _ports(
+            PortSpec("goal", "input", "Pose2D", required=True, description="where to go"),
+            PortSpec("tolerance", "input", float, default=0.1, description="metres"),
+        ),
+        distribution="fake-skills",
+        version="1.0",
+    ),
+    NodeSpec(
+        "GraspObject",
+        "Action",
+        _ports(
+            PortSpec("target_pose", "input", "Pose2D", required=True, description="the object"),
+            PortSpec("grasp", "output", "Grasp", description="the grasp executed"),
+        ),
+        distribution="fake-skills",
+        version="1.0",
+    ),
+    NodeSpec(
+        "Lift",
+        "Action",
+        _ports(
+            PortSpec("height", "input", float, default=0.05, description="metres"),
+            PortSpec("verbose", "input", bool, default=False, description="log more"),
+        ),
+        distribution="fake-skills",
+        version="1.0",
+    ),
     NodeSpec("LookAround", "Action", distribution="fake-skills", version="1.0"),
 )
 

@@ -16,10 +16,10 @@ def table_cloud(center_xy=(0.8, 0.1), half=0.3, spacing=0.005, z=TABLE_Z) -> np.
 def sphere_cloud(radius=0.0375, center=(0.8, 0.1, TABLE_Z + 0.0375), n=900):
     k = np.arange(n) + 0.5
     polar = np.arccos(1 - 2 * k / n)
-    az = np.pi * (1 + 5 ** 0.5) * k
+    az = np.pi * (1 + 5**0.5) * k
     normals = np.column_stack([np.cos(az) * np.sin(polar), np.sin(az) * np.sin(polar), np.cos(polar)])
     pts = np.asarray(center) + radius * normals
-    keep = pts[:, 2] > TABLE_Z + 0.003      # the part resting on the table is not seen
+    keep = pts[:, 2] > TABLE_Z + 0.003  # the part resting on the table is not seen
     return pts[keep], normals[keep]
 
 

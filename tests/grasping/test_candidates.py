@@ -5,10 +5,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from capermoma_bt.grasping import (AboveSurface, ApproachCone, GraspCandidate, HandGeometry, synthesize_grasps,
-                                   synthesize_grasps_detailed)
-from capermoma_bt.grasping.candidates import (REASON_CONSTRAINED_OUT, REASON_NO_ANTIPODAL, REASON_NO_COLLISION_FREE,
-                                              REASON_TOO_FEW_POINTS)
+from capermoma_bt.grasping import (
+    AboveSurface,
+    ApproachCone,
+    GraspCandidate,
+    HandGeometry,
+    synthesize_grasps,
+    synthesize_grasps_detailed,
+)
+from capermoma_bt.grasping.candidates import (
+    REASON_CONSTRAINED_OUT,
+    REASON_NO_ANTIPODAL,
+    REASON_NO_COLLISION_FREE,
+    REASON_TOO_FEW_POINTS,
+)
 
 from .synthetic_clouds import TABLE_Z, box_cloud, cylinder_cloud, sphere_cloud, table_cloud
 
@@ -23,14 +33,24 @@ def table():
 
 def _run(cloud, table, seed=0, **kw):
     pts, nrm = cloud
-    return synthesize_grasps_detailed(pts, nrm, table, rng=np.random.default_rng(seed), num_samples=SAMPLES,
-                                      approach_constraints=[AboveSurface(TABLE_Z)], **kw)
+    return synthesize_grasps_detailed(
+        pts,
+        nrm,
+        table,
+        rng=np.random.default_rng(seed),
+        num_samples=SAMPLES,
+        approach_constraints=[AboveSurface(TABLE_Z)],
+        **kw,
+    )
 
 
 @pytest.fixture(scope="module")
 def results(table):
-    return {"sphere": _run(sphere_cloud(), table), "box": _run(box_cloud(), table),
-            "cylinder": _run(cylinder_cloud(), table)}
+    return {
+        "sphere": _run(sphere_cloud(), table),
+        "box": _run(box_cloud(), table),
+        "cylinder": _run(cylinder_cloud(), table),
+    }
 
 
 @pytest.mark.parametrize("name", ["sphere", "box", "cylinder"])
@@ -116,20 +136,38 @@ def test_single_sheet_is_not_antipodal():
 
 def test_approach_cone_constraint(table):
     pts, nrm = cylinder_cloud()
-    res = synthesize_grasps_detailed(pts, nrm, table, rng=np.random.default_rng(0), num_samples=SAMPLES,
-                                     approach_constraints=[ApproachCone((0.0, 0.0, -1.0), np.deg2rad(20))])
+    res = synthesize_grasps_detailed(
+        pts,
+        nrm,
+        table,
+        rng=np.random.default_rng(0),
+        num_samples=SAMPLES,
+        approach_constraints=[ApproachCone((0.0, 0.0, -1.0), np.deg2rad(20))],
+    )
     assert res.candidates
     for c in res.candidates:
         assert c.approach[2] <= -np.cos(np.deg2rad(20)) + 1e-9
-    impossible = synthesize_grasps_detailed(pts, nrm, table, rng=np.random.default_rng(0), num_samples=SAMPLES,
-                                            approach_constraints=[ApproachCone((0.0, 0.0, 1.0), np.deg2rad(10))])
+    impossible = synthesize_grasps_detailed(
+        pts,
+        nrm,
+        table,
+        rng=np.random.default_rng(0),
+        num_samples=SAMPLES,
+        approach_constraints=[ApproachCone((0.0, 0.0, 1.0), np.deg2rad(10))],
+    )
     assert impossible.reason == REASON_CONSTRAINED_OUT
 
 
 def test_estimated_normals_work_too(table):
     pts, _ = sphere_cloud()
-    res = synthesize_grasps_detailed(pts, None, table, rng=np.random.default_rng(0), num_samples=SAMPLES,
-                                     approach_constraints=[AboveSurface(TABLE_Z)])
+    res = synthesize_grasps_detailed(
+        pts,
+        None,
+        table,
+        rng=np.random.default_rng(0),
+        num_samples=SAMPLES,
+        approach_constraints=[AboveSurface(TABLE_Z)],
+    )
     assert res.candidates
 
 

@@ -12,7 +12,7 @@ def test_symmetry_completion_recovers_a_spheres_centre():
     rng = np.random.default_rng(0)
     d = rng.normal(size=(2000, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    d = d[d[:, 0] < 0.0]                      # the half seen from -x
+    d = d[d[:, 0] < 0.0]  # the half seen from -x
     pts = np.array([2.0, 1.0, 0.5]) + 0.04 * d
     full, normals = complete_by_symmetry(pts, d, viewpoint_xy=(0.0, 1.0), percentile=100.0)
     assert len(full) == 2 * len(pts)

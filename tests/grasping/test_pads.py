@@ -25,8 +25,8 @@ def test_pad_depth_follows_the_hands_linkage():
 
 
 def test_centred_grasp_backs_the_palm_off_to_the_closed_pads():
-    g = top_grasp([1.0, 0.0, 0.6])                   # closing centre 4.5 cm below the palm
-    c = centred_on_pads(g)                           # width 0.08 - 2 x 5 mm margin: 0.07 m between the pads
+    g = top_grasp([1.0, 0.0, 0.6])  # closing centre 4.5 cm below the palm
+    c = centred_on_pads(g)  # width 0.08 - 2 x 5 mm margin: 0.07 m between the pads
     assert np.allclose(c.center, g.center)
     assert np.allclose(c.pose[:3, :3], g.pose[:3, :3])
     depth = pad_center_depth(0.07) - PAD_DEPTH_BIAS  # the pads' centre a little beyond the closing centre
@@ -35,10 +35,10 @@ def test_centred_grasp_backs_the_palm_off_to_the_closed_pads():
 
 
 def test_centred_grasp_keeps_the_closed_pads_above_the_support():
-    g = top_grasp([1.0, 0.0, 0.52])                  # a flat object 2 cm above the table at 0.5 m
+    g = top_grasp([1.0, 0.0, 0.52])  # a flat object 2 cm above the table at 0.5 m
     c = centred_on_pads(g, support=0.50, clearance=0.005)
     # the palm points down: backing it off raises the pads by the extra depth
     pad_bottom = c.center[2] + (c.details["center_depth"] - pad_center_depth(0.07)) - 0.045 / 2.0
     assert pad_bottom == pytest.approx(0.505)
-    free = centred_on_pads(top_grasp([1.0, 0.0, 0.6]), support=0.50)   # far above: no change
+    free = centred_on_pads(top_grasp([1.0, 0.0, 0.6]), support=0.50)  # far above: no change
     assert free.details["center_depth"] == pytest.approx(pad_center_depth(0.07) - PAD_DEPTH_BIAS)

@@ -5,8 +5,17 @@ import pytest
 from capermoma_bt.errors import UserError
 from capermoma_bt.grasping.scoring import AntipodalScorer, GraspScorer, available_scorers, load_scorer
 
-BASE = {"antipodal_quality": 1.0, "antipodal_cos": 1.0, "num_points": 40.0, "width": 0.05, "max_opening": 0.135,
-        "depth_error": 0.0, "finger_depth": 0.05, "approach_z": -1.0, "lateral_offset": 0.0}
+BASE = {
+    "antipodal_quality": 1.0,
+    "antipodal_cos": 1.0,
+    "num_points": 40.0,
+    "width": 0.05,
+    "max_opening": 0.135,
+    "depth_error": 0.0,
+    "finger_depth": 0.05,
+    "approach_z": -1.0,
+    "lateral_offset": 0.0,
+}
 
 
 def test_antipodal_scorer_prefers_top_then_side_then_below():

@@ -30,19 +30,56 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parents[2]
-TREE_SEEDS = sorted((REPO / "trees").glob("*.xml")) + sorted((REPO / "trees").glob("*.yaml")) + \
-    sorted((REPO / "tests" / "framework" / "data").glob("*.yaml")) + \
-    sorted((REPO / "tests" / "framework" / "data").glob("*.xml"))
+TREE_SEEDS = (
+    sorted((REPO / "trees").glob("*.xml"))
+    + sorted((REPO / "trees").glob("*.yaml"))
+    + sorted((REPO / "tests" / "framework" / "data").glob("*.yaml"))
+    + sorted((REPO / "tests" / "framework" / "data").glob("*.xml"))
+)
 WORLD_SEEDS = sorted((REPO / "sim_worlds").glob("*.yaml"))
 
 #: A case taking longer than this is a hang.
 TIME_LIMIT_S = 10.0
 
 _CONTROL = [chr(c) for c in range(0, 32)] + ["\x7f", "\x85", "\ufeff", "\u2028", "\ufffe", "\udcff"]
-_NUMBERS = [".nan", ".inf", "-.inf", "nan", "inf", "1e400", "-1e400", "9" * 400, "-" + "9" * 60, "1e9", "-1e9",
-            "0", "-0.0", "1e-320", "0x7fffffffffffffff", "1_000", "0o17", "1:30", "NaN", "Infinity", "&#1;"]
-_TAGS = ["!custom ", "!!int abc ", "!!python/object:os.system ", "!!binary ", "!!str ", "!!float ", "!!map ",
-         "!!seq ", "!<tag:yaml.org,2002:int> ", "&a ", "*a ", "!!null ", "!!bool "]
+_NUMBERS = [
+    ".nan",
+    ".inf",
+    "-.inf",
+    "nan",
+    "inf",
+    "1e400",
+    "-1e400",
+    "9" * 400,
+    "-" + "9" * 60,
+    "1e9",
+    "-1e9",
+    "0",
+    "-0.0",
+    "1e-320",
+    "0x7fffffffffffffff",
+    "1_000",
+    "0o17",
+    "1:30",
+    "NaN",
+    "Infinity",
+    "&#1;",
+]
+_TAGS = [
+    "!custom ",
+    "!!int abc ",
+    "!!python/object:os.system ",
+    "!!binary ",
+    "!!str ",
+    "!!float ",
+    "!!map ",
+    "!!seq ",
+    "!<tag:yaml.org,2002:int> ",
+    "&a ",
+    "*a ",
+    "!!null ",
+    "!!bool ",
+]
 _NUMBER_RE = re.compile(rb"-?\d+(?:\.\d+)?(?:e-?\d+)?")
 _KEY_RE = re.compile(rb"(?m)^\s*-?\s*[A-Za-z_][A-Za-z_0-9]*:|[A-Za-z_][A-Za-z_0-9]*=\"[^\"]*\"")
 
@@ -69,7 +106,7 @@ def _flip(rng: random.Random, data: bytes) -> tuple[bytes, str]:
         return data, "flip (empty)"
     i = rng.randrange(len(data))
     b = rng.randrange(1, 256)
-    return data[:i] + bytes([data[i] ^ b]) + data[i + 1:], f"flip byte {i} ^ 0x{b:02x}"
+    return data[:i] + bytes([data[i] ^ b]) + data[i + 1 :], f"flip byte {i} ^ 0x{b:02x}"
 
 
 def _truncate(rng: random.Random, data: bytes) -> tuple[bytes, str]:
@@ -154,8 +191,16 @@ def mutate(rng: random.Random, seed: Path, *, edits: int | None = None) -> Mutan
     xml = seed.suffix == ".xml"
     done = []
     ops: list[Callable[[random.Random, bytes], tuple[bytes, str]]] = [
-        _flip, _truncate, _control, _number, _delete_key, _tag, _lines, _encoding,
-        lambda r, d: _nest(r, d, xml)]
+        _flip,
+        _truncate,
+        _control,
+        _number,
+        _delete_key,
+        _tag,
+        _lines,
+        _encoding,
+        lambda r, d: _nest(r, d, xml),
+    ]
     weights = [3, 1, 2, 3, 3, 2, 2, 1, 1]
     for _ in range(edits or rng.choice([1, 1, 2, 3])):
         op = rng.choices(ops, weights)[0]
@@ -165,6 +210,7 @@ def mutate(rng: random.Random, seed: Path, *, edits: int | None = None) -> Mutan
 
 
 # -------------------------------------------------------------------------------------- checking
+
 
 class Finding(AssertionError):
     """Something an input did that it must not. ``kind``: ``traceback`` (an exception that is no
@@ -324,9 +370,11 @@ class WorldOracle:
             raise Finding("accepted", f"a start {spec.start[:2]} outside the walls")
         tables = list(built.tables.items())
         for i, (name, body) in enumerate(tables):
-            for other_name, other in tables[i + 1:]:
-                if p.getClosestPoints(body, other, 0.0, physicsClientId=c) and \
-                        min(cp[8] for cp in p.getClosestPoints(body, other, 0.0, physicsClientId=c)) < -2e-3:
+            for other_name, other in tables[i + 1 :]:
+                if (
+                    p.getClosestPoints(body, other, 0.0, physicsClientId=c)
+                    and min(cp[8] for cp in p.getClosestPoints(body, other, 0.0, physicsClientId=c)) < -2e-3
+                ):
                     raise Finding("accepted", f"tables '{name}' and '{other_name}' inside each other")
             for wall in built.walls:
                 points = p.getClosestPoints(body, wall, 0.0, physicsClientId=c)

@@ -13,19 +13,16 @@ from capermoma_bt.framework.validate import validate
 from capermoma_bt.framework.yaml_io import load_yaml
 from capermoma_bt.input_files import compose_yaml, decode_text
 
-XML = ('<root BTCPP_format="4" main_tree_to_execute="Main">\n'
-       '  <BehaviorTree ID="Main">\n'
-       '    <Sequence>\n'
-       '      <Log message="hello"/>\n'
-       '    </Sequence>\n'
-       '  </BehaviorTree>\n'
-       '</root>\n')
-YAML = ("main_tree: Main\n"
-        "trees:\n"
-        "  Main:\n"
-        "    root:\n"
-        "      Sequence:\n"
-        "        - Log: {message: hello}\n")
+XML = (
+    '<root BTCPP_format="4" main_tree_to_execute="Main">\n'
+    '  <BehaviorTree ID="Main">\n'
+    "    <Sequence>\n"
+    '      <Log message="hello"/>\n'
+    "    </Sequence>\n"
+    "  </BehaviorTree>\n"
+    "</root>\n"
+)
+YAML = "main_tree: Main\ntrees:\n  Main:\n    root:\n      Sequence:\n        - Log: {message: hello}\n"
 
 
 def _write(tmp_path: Path, name: str, data: bytes | str) -> Path:
@@ -93,8 +90,13 @@ def test_xml_declaring_another_encoding_is_refused(tmp_path):
 
 
 def _nested_xml(depth: int) -> str:
-    return ('<root BTCPP_format="4"><BehaviorTree ID="Main">\n' + "<Sequence>\n" * (depth - 1) + "<AlwaysSuccess/>\n"
-            + "</Sequence>\n" * (depth - 1) + "</BehaviorTree></root>\n")
+    return (
+        '<root BTCPP_format="4"><BehaviorTree ID="Main">\n'
+        + "<Sequence>\n" * (depth - 1)
+        + "<AlwaysSuccess/>\n"
+        + "</Sequence>\n" * (depth - 1)
+        + "</BehaviorTree></root>\n"
+    )
 
 
 def test_xml_nested_500_levels_is_a_clean_error(tmp_path):
@@ -146,16 +148,20 @@ def test_a_3000_deep_subtree_chain_is_a_clean_error(tmp_path):
 
 def test_a_short_subtree_chain_and_a_subtree_cycle_still_load(tmp_path):
     assert len(load_tree(_write(tmp_path, "chain.xml", _subtree_chain(20))).trees) == 21
-    cycle = ('<root BTCPP_format="4" main_tree_to_execute="A"><BehaviorTree ID="A"><SubTree ID="B"/></BehaviorTree>'
-             '<BehaviorTree ID="B"><SubTree ID="A"/></BehaviorTree></root>')
+    cycle = (
+        '<root BTCPP_format="4" main_tree_to_execute="A"><BehaviorTree ID="A"><SubTree ID="B"/></BehaviorTree>'
+        '<BehaviorTree ID="B"><SubTree ID="A"/></BehaviorTree></root>'
+    )
     assert set(load_tree(_write(tmp_path, "cycle.xml", cycle)).trees) == {"A", "B"}  # validation reports it
 
 
 def test_doctype_system_is_refused_at_the_doctype_line(tmp_path):
     data = '<?xml version="1.0"?>\n<!DOCTYPE root SYSTEM "http://example.com/bt.dtd">\n' + XML
     message = _error(_write(tmp_path, "dtd.xml", data))
-    assert message.startswith(f"{tmp_path / 'dtd.xml'}:2:1: the XML refers to an external document "
-                              f"'http://example.com/bt.dtd', which is refused")
+    assert message.startswith(
+        f"{tmp_path / 'dtd.xml'}:2:1: the XML refers to an external document "
+        f"'http://example.com/bt.dtd', which is refused"
+    )
 
 
 def test_yaml_alias_and_second_document_are_refused():

@@ -85,12 +85,15 @@ def test_a_missing_required_key_is_reported_as_missing(tmp_path, key):
     assert f"1:1: the world is missing '{key}'; fix: add '{key}:'" in errors
 
 
-@pytest.mark.parametrize("tagged,message", [
-    ("!custom 0.5", "YAML tag '!custom' is refused"),
-    ("!!int abc", "'abc' is not a valid int"),
-    ("!!python/object:os.system 1", "YAML tag '!!python/object:os.system' is refused"),
-    ("!!binary aGVsbG8=", "YAML tag '!!binary' is refused"),
-])
+@pytest.mark.parametrize(
+    "tagged,message",
+    [
+        ("!custom 0.5", "YAML tag '!custom' is refused"),
+        ("!!int abc", "'abc' is not a valid int"),
+        ("!!python/object:os.system 1", "YAML tag '!!python/object:os.system' is refused"),
+        ("!!binary aGVsbG8=", "YAML tag '!!binary' is refused"),
+    ],
+)
 def test_yaml_tags_are_refused(tmp_path, tagged, message):
     errors = _errors(tmp_path, GOOD.replace("height: 0.45", f"height: {tagged}"))
     assert len(errors) == 1 and errors[0].startswith("15:64: tables[1].height") and message in errors[0]
@@ -103,8 +106,9 @@ def test_deep_nesting_is_refused(tmp_path):
     assert "nest" in errors[0]
 
 
-@pytest.mark.parametrize("place", ["walls", "table center", "table size", "pose", "start", "color", "doorway",
-                                   "randomize", "joint"])
+@pytest.mark.parametrize(
+    "place", ["walls", "table center", "table size", "pose", "start", "color", "doorway", "randomize", "joint"]
+)
 @pytest.mark.parametrize("value", [".nan", ".inf", "-.inf", "1e400", "1e9"])
 def test_nan_inf_and_absurd_magnitudes_are_refused_anywhere(tmp_path, place, value):
     text = {
@@ -116,7 +120,9 @@ def test_nan_inf_and_absurd_magnitudes_are_refused_anywhere(tmp_path, place, val
         "color": GOOD.replace("height: 0.45}", f"height: 0.45, color: [0.5, {value}, 0.5]}}"),
         "doorway": GOOD.replace("{at: 1.0, width: 1.0}", f"{{at: 1.0, width: {value}}}"),
         "randomize": GOOD + f"randomize: {{start_xy: {value}}}\n",
-        "joint": GOOD.replace("start: [4.5, 1.0, 0.0]", f"start: [4.5, 1.0, 0.0]\n  joints: {{arm_lift_joint: {value}}}"),
+        "joint": GOOD.replace(
+            "start: [4.5, 1.0, 0.0]", f"start: [4.5, 1.0, 0.0]\n  joints: {{arm_lift_joint: {value}}}"
+        ),
     }[place]
     errors = _errors(tmp_path, text)
     assert errors, place
@@ -126,7 +132,9 @@ def test_nan_inf_and_absurd_magnitudes_are_refused_anywhere(tmp_path, place, val
 def test_two_tables_at_one_spot_are_refused(tmp_path):
     text = GOOD.replace("{name: side, center: [4.5, 3.2]", "{name: side, center: [1.6, 2.4]")
     errors = _errors(tmp_path, text)
-    assert any(e.startswith("15:5: table 'side' overlaps table 'table' (") and "w.yaml:14:5)" in e for e in errors), errors
+    assert any(e.startswith("15:5: table 'side' overlaps table 'table' (") and "w.yaml:14:5)" in e for e in errors), (
+        errors
+    )
 
 
 def test_a_table_in_a_wall_is_refused(tmp_path):
@@ -135,8 +143,10 @@ def test_a_table_in_a_wall_is_refused(tmp_path):
 
 
 def test_overlapping_doorways_are_refused(tmp_path):
-    errors = _errors(tmp_path, GOOD.replace("doorways: [{at: 1.0, width: 1.0}]",
-                                            "doorways: [{at: 1.0, width: 1.0}, {at: 1.6, width: 1.0}]"))
+    errors = _errors(
+        tmp_path,
+        GOOD.replace("doorways: [{at: 1.0, width: 1.0}]", "doorways: [{at: 1.0, width: 1.0}, {at: 1.6, width: 1.0}]"),
+    )
     assert len(errors) == 1
     assert errors[0].startswith("12:44: doorway at 1.6 m overlaps the doorway at 1 m (")
     assert errors[0].endswith("w.yaml:12:16); fix: merge them into one wider doorway or move one")
@@ -144,14 +154,17 @@ def test_overlapping_doorways_are_refused(tmp_path):
 
 def test_a_room_with_min_above_max_is_refused(tmp_path):
     errors = _errors(tmp_path, GOOD.replace("min: [3, 0], max: [6, 4]", "min: [6, 0], max: [3, 4]"))
-    assert errors == ["4:37: rooms[1] has max [3.0, 4.0] not above min [6.0, 0.0] in x and y; fix: min is the "
-                      "lower-left corner, max the upper-right"]
+    assert errors == [
+        "4:37: rooms[1] has max [3.0, 4.0] not above min [6.0, 0.0] in x and y; fix: min is the "
+        "lower-left corner, max the upper-right"
+    ]
 
 
 def test_a_start_far_outside_the_walls_is_refused(tmp_path):
     errors = _errors(tmp_path, GOOD.replace("start: [4.5, 1.0, 0.0]", "start: [104.5, 1.0, 0.0]"))
-    assert errors == ["23:10: the robot's start (104.5, 1) is not inside the walls (x 0..6, y 0..4); fix: start the "
-                      "robot in a room"]
+    assert errors == [
+        "23:10: the robot's start (104.5, 1) is not inside the walls (x 0..6, y 0..4); fix: start the robot in a room"
+    ]
 
 
 def test_yaw_in_degrees_by_mistake_is_refused(tmp_path):
@@ -163,8 +176,13 @@ def test_empty_walls_duplicate_objects_and_non_scalar_keys(tmp_path):
     lines = GOOD.replace("walls:\n", "walls: []\nold_walls:\n")
     errors = _errors(tmp_path, lines)
     assert any("walls is empty" in e for e in errors)
-    errors = _errors(tmp_path, GOOD.replace("at: [-0.25, 0.15]}", "at: [-0.25, 0.15], name: a}\n"
-                                                                  "  - {kind: green_ball, on: table, at: [0.25, -0.15], name: a}"))
+    errors = _errors(
+        tmp_path,
+        GOOD.replace(
+            "at: [-0.25, 0.15]}",
+            "at: [-0.25, 0.15], name: a}\n  - {kind: green_ball, on: table, at: [0.25, -0.15], name: a}",
+        ),
+    )
     assert any("two objects are named 'a'" in e for e in errors)
     errors = _errors(tmp_path, GOOD + "? [a, b]\n: 1\n")
     assert any("a key in the world must be a plain name, not a list" in e for e in errors)

@@ -24,8 +24,14 @@ EXAMPLES = int(os.environ.get("CAPERMOMA_FUZZ_EXAMPLES", "0"))
 
 
 def _settings(default: int) -> settings:
-    return settings(max_examples=EXAMPLES or default, derandomize=True, deadline=None, database=None,
-                    suppress_health_check=list(HealthCheck), print_blob=True)
+    return settings(
+        max_examples=EXAMPLES or default,
+        derandomize=True,
+        deadline=None,
+        database=None,
+        suppress_health_check=list(HealthCheck),
+        print_blob=True,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -77,22 +83,73 @@ def test_world_mutants_are_accepted_and_sound_or_refused_cleanly(world_oracle, w
 # ---------------------------------------------------------------------------------- the command line
 
 NUMBERS = ["0", "1", "2", "-1", "0.5", "nan", "inf", "-inf", "1e309", "4294967296", "abc", "", "1_0", "0x10", "7"]
-PATHS = ["{tree}", "{yaml_tree}", "{bad_tree}", "{world}", "{bad_world}", "{dir}", "{file}", "{log}", "{garbage}",
-         "/proc/x", "/proc/x/y.png", "missing.xml", "out.png", "out.yaml", "out.xml", "out.npz", "runs", "",
-         "{dir}/new/out.yaml", "scenario2", "nowhere", "demo"]
-NAMES = ["scenario2", "nowhere", "apple", "mustard_bottle", "oracle", "color", "yolo", "exp1", "live", "none",
-         "changes", "x,y", ",,", "capermoma-bt-core-skills", "capermoma_bt.detectors", "local", "ray"]
+PATHS = [
+    "{tree}",
+    "{yaml_tree}",
+    "{bad_tree}",
+    "{world}",
+    "{bad_world}",
+    "{dir}",
+    "{file}",
+    "{log}",
+    "{garbage}",
+    "/proc/x",
+    "/proc/x/y.png",
+    "missing.xml",
+    "out.png",
+    "out.yaml",
+    "out.xml",
+    "out.npz",
+    "runs",
+    "",
+    "{dir}/new/out.yaml",
+    "scenario2",
+    "nowhere",
+    "demo",
+]
+NAMES = [
+    "scenario2",
+    "nowhere",
+    "apple",
+    "mustard_bottle",
+    "oracle",
+    "color",
+    "yolo",
+    "exp1",
+    "live",
+    "none",
+    "changes",
+    "x,y",
+    ",,",
+    "capermoma-bt-core-skills",
+    "capermoma_bt.detectors",
+    "local",
+    "ray",
+]
 ANY = NUMBERS + PATHS + NAMES
 
-RUN_FLAGS = {"--viz": ["live", "changes", "none", "bogus"], "--watch": NAMES, "--speed": NUMBERS,
-             "--log": PATHS, "--out": PATHS, "--seed": NUMBERS, "--max-sim-time": NUMBERS,
-             "--tick-rate": NUMBERS, "--world": ["scenario2", "nowhere", "{world}", "{bad_world}"], "--gui": None,
-             "--pose": NUMBERS, "--object": NAMES, "--detector": NAMES}
+RUN_FLAGS = {
+    "--viz": ["live", "changes", "none", "bogus"],
+    "--watch": NAMES,
+    "--speed": NUMBERS,
+    "--log": PATHS,
+    "--out": PATHS,
+    "--seed": NUMBERS,
+    "--max-sim-time": NUMBERS,
+    "--tick-rate": NUMBERS,
+    "--world": ["scenario2", "nowhere", "{world}", "{bad_world}"],
+    "--gui": None,
+    "--pose": NUMBERS,
+    "--object": NAMES,
+    "--detector": NAMES,
+}
 COMMANDS: dict[tuple[str, ...], tuple[list[list[str]], dict[str, list[str] | None]]] = {
     ("run",): ([PATHS], RUN_FLAGS),
     ("demo",): ([], {**RUN_FLAGS, "--standin": None}),
-    ("replay",): ([["{log}", "{garbage}", "{file}", "{dir}", "missing.jsonl"]],
-                  {"--viz": ["changes", "none", "bogus"], "--speed": NUMBERS, "--watch": NAMES}),
+    ("replay",): (
+        [["{log}", "{garbage}", "{file}", "{dir}", "missing.jsonl"]],
+        {"--viz": ["changes", "none", "bogus"], "--speed": NUMBERS, "--watch": NAMES},
+    ),
     ("tree", "validate"): ([PATHS], {"--json": None, "--external-key": NAMES}),
     ("tree", "convert"): ([PATHS, PATHS], {}),
     ("tree", "show"): ([PATHS], {"--json": None, "--dot": PATHS}),
@@ -105,10 +162,22 @@ COMMANDS: dict[tuple[str, ...], tuple[list[list[str]], dict[str, list[str] | Non
     ("robot", "urdf"): ([], {}),
     ("reachability", "build"): ([], {"--samples": NUMBERS, "--seed": NUMBERS, "--out": PATHS}),
     ("reachability", "info"): ([["{file}", "{dir}", "missing.npz", "{garbage}"]], {}),
-    ("bench",): ([["exp1", "exp2", "exp3", "random", "perceive", "nope"]],
-                 {"--trials": NUMBERS, "--workers": NUMBERS, "--backend": ["local", "ray", "x"], "--out": PATHS,
-                  "--resume": None, "--seed": NUMBERS, "--wall-budget": NUMBERS, "--sim-budget": NUMBERS,
-                  "--detector": NAMES, "--no-progress": None, "--no-report": None}),
+    ("bench",): (
+        [["exp1", "exp2", "exp3", "random", "perceive", "nope"]],
+        {
+            "--trials": NUMBERS,
+            "--workers": NUMBERS,
+            "--backend": ["local", "ray", "x"],
+            "--out": PATHS,
+            "--resume": None,
+            "--seed": NUMBERS,
+            "--wall-budget": NUMBERS,
+            "--sim-budget": NUMBERS,
+            "--detector": NAMES,
+            "--no-progress": None,
+            "--no-report": None,
+        },
+    ),
     ("report",): ([PATHS], {"--out": PATHS, "--results-md": PATHS}),
 }
 #: Commands whose output lists every problem on stdout (exit 2 then needs no line on stderr).
@@ -154,20 +223,31 @@ def _stub(name: str):
                 if key in ("seed", "pose", "speed") and value is not None:
                     assert value >= 0, f"{name} was called with {key}={value!r}"
         raise _Reached(name)
+
     return stand_in
 
 
-STUBS = ["capermoma_bt.framework.runner.run_tree", "capermoma_bt.experiments.trial.run_trial",
-         "capermoma_bt.experiments.trial.run_spec",
-         "capermoma_bt.experiments.campaign.run_campaign", "capermoma_bt.experiments.report.write_report",
-         "capermoma_bt.experiments.report.write_results_md", "capermoma_bt.sim.draw.draw_world",
-         "capermoma_bt.reachability.store.build_and_save", "capermoma_bt.reachability.store.default_map",
-         "capermoma_bt.app.cli_tree.write_graph"]
+STUBS = [
+    "capermoma_bt.framework.runner.run_tree",
+    "capermoma_bt.experiments.trial.run_trial",
+    "capermoma_bt.experiments.trial.run_spec",
+    "capermoma_bt.experiments.campaign.run_campaign",
+    "capermoma_bt.experiments.report.write_report",
+    "capermoma_bt.experiments.report.write_results_md",
+    "capermoma_bt.sim.draw.draw_world",
+    "capermoma_bt.reachability.store.build_and_save",
+    "capermoma_bt.reachability.store.default_map",
+    "capermoma_bt.app.cli_tree.write_graph",
+]
 
 
 def _repo_files() -> dict[Path, bytes]:
-    return {path: path.read_bytes() for folder in ("trees", "sim_worlds", "docs") for path in
-            sorted((fuzzing.REPO / folder).rglob("*")) if path.is_file()}
+    return {
+        path: path.read_bytes()
+        for folder in ("trees", "sim_worlds", "docs")
+        for path in sorted((fuzzing.REPO / folder).rglob("*"))
+        if path.is_file()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -192,11 +272,21 @@ def files(work) -> dict[str, str]:
 
     log = work / "demo.ticklog.jsonl"
     assert main(["run", str(tree), "--log", str(log), "--viz", "none"]) == 0
-    yield {"{tree}": str(tree), "{yaml_tree}": str(yaml_tree), "{bad_tree}": str(bad_tree), "{world}": str(world),
-           "{bad_world}": str(bad_world), "{dir}": str(work / "dir"), "{file}": str(work / "file"),
-           "{log}": str(log), "{garbage}": str(work / "garbage.jsonl")}
+    yield {
+        "{tree}": str(tree),
+        "{yaml_tree}": str(yaml_tree),
+        "{bad_tree}": str(bad_tree),
+        "{world}": str(world),
+        "{bad_world}": str(bad_world),
+        "{dir}": str(work / "dir"),
+        "{file}": str(work / "file"),
+        "{log}": str(log),
+        "{garbage}": str(work / "garbage.jsonl"),
+    }
     after = _repo_files()
-    changed = sorted(str(p.relative_to(fuzzing.REPO)) for p in set(before) | set(after) if before.get(p) != after.get(p))
+    changed = sorted(
+        str(p.relative_to(fuzzing.REPO)) for p in set(before) | set(after) if before.get(p) != after.get(p)
+    )
     assert not changed, f"the fuzzed command lines changed files of the repository: {changed}"
 
 
@@ -259,8 +349,11 @@ def _mutate_result(rnd: random.Random, text: str) -> tuple[str, str]:
 
     if rnd.random() < 0.2:  # bytes, not structure
         i = rnd.randrange(len(text) + 1)
-        return (text[:i], f"truncate at {i}") if rnd.random() < 0.5 else \
-            (text[:i] + rnd.choice(["\x00", "NaN", "}", "[" * 5000, "\ufeff"]) + text[i:], f"insert at {i}")
+        return (
+            (text[:i], f"truncate at {i}")
+            if rnd.random() < 0.5
+            else (text[:i] + rnd.choice(["\x00", "NaN", "}", "[" * 5000, "\ufeff"]) + text[i:], f"insert at {i}")
+        )
     data = json.loads(text)
     path = rnd.choice([p for p in _json_paths(data) if p])
     parent = data
@@ -278,14 +371,30 @@ def results_root(work) -> Path:
     from capermoma_bt.experiments.results import StageTime, TrialResult, TrialSpec, save_result
 
     root = work / "results"
-    for i, (campaign, world, pose, obj) in enumerate([("exp1", "scenario1", 0, "apple"), ("exp1", "scenario2", 1, "apple"),
-                                                     ("exp3", "scenario2", 2, "mustard_bottle")]):
-        spec = TrialSpec(campaign=campaign, trial_id=f"t{i}", tree="trees/capermoma.xml", world=world, pose=pose,
-                         object_label=obj, seed=i)
-        result = TrialResult(spec=spec, outcome=("success", "failure", "error")[i], failure_reason="" if i == 0 else
-                             "grasp: it slipped", stages={"exploration": StageTime(12.0, 1.0),
-                                                          "grasp": StageTime(30.0, 2.5)},
-                             wall_s=40.0, metrics={"placed": True, "lifted": i == 0})
+    for i, (campaign, world, pose, obj) in enumerate(
+        [
+            ("exp1", "scenario1", 0, "apple"),
+            ("exp1", "scenario2", 1, "apple"),
+            ("exp3", "scenario2", 2, "mustard_bottle"),
+        ]
+    ):
+        spec = TrialSpec(
+            campaign=campaign,
+            trial_id=f"t{i}",
+            tree="trees/capermoma.xml",
+            world=world,
+            pose=pose,
+            object_label=obj,
+            seed=i,
+        )
+        result = TrialResult(
+            spec=spec,
+            outcome=("success", "failure", "error")[i],
+            failure_reason="" if i == 0 else "grasp: it slipped",
+            stages={"exploration": StageTime(12.0, 1.0), "grasp": StageTime(30.0, 2.5)},
+            wall_s=40.0,
+            metrics={"placed": True, "lifted": i == 0},
+        )
         save_result(result, root / campaign / "trials" / f"t{i}.json")
     return root
 

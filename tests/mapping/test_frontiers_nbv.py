@@ -13,7 +13,7 @@ def test_frontier_cells_clusters_and_min_size():
     unknown = np.ones((10, 10), bool)
     free[1:9, 1:9] = True
     unknown[1:9, 1:9] = False
-    unknown[4, 4] = True      # a lone unknown cell inside: 8 frontier neighbours
+    unknown[4, 4] = True  # a lone unknown cell inside: 8 frontier neighbours
     free[4, 4] = False
     fm = frontier_mask(free, unknown)
     # The ring of the free square's border (28 cells) plus the 8 around the hole.
@@ -60,7 +60,7 @@ def test_best_heading_window():
 def corridor_grid():
     """Free known corridor x in [0, 3], y in [-1, 1], walls at y = +-1, unknown beyond x = 3."""
     g = OccupancyGrid(resolution=0.05, bounds=(-1.0, -2.0, 8.0, 2.0), grow=False)
-    xy = g.cell_to_world(np.stack(np.mgrid[0:g.shape[0], 0:g.shape[1]], axis=-1))
+    xy = g.cell_to_world(np.stack(np.mgrid[0 : g.shape[0], 0 : g.shape[1]], axis=-1))
     inside = (xy[..., 0] > 0) & (xy[..., 0] < 3.0) & (np.abs(xy[..., 1]) < 1.0)
     wall = (xy[..., 0] > -0.1) & (np.abs(np.abs(xy[..., 1]) - 1.0) < 0.05)
     g._laser[inside] = -2.0
@@ -72,8 +72,9 @@ def corridor_grid():
 
 def test_ray_gain_counts_unknown_area():
     g = corridor_grid()
-    gain, interest = ray_gains(g.occupied(), g.unknown(), g.resolution, g.origin, np.array([[2.5, 0.0]]),
-                               n_rays=72, sensor_range=2.0)
+    gain, interest = ray_gains(
+        g.occupied(), g.unknown(), g.resolution, g.origin, np.array([[2.5, 0.0]]), n_rays=72, sensor_range=2.0
+    )
     # Rays toward +x see unknown from x = 3 on; rays toward the walls see none.
     toward_x = gain[0, 0]
     # The area of the ray's wedge from r = 0.5 to 2: (2^2 - 0.5^2) / 2 * dtheta.
@@ -86,7 +87,7 @@ def test_next_best_view_faces_the_unknown_end():
     g = corridor_grid()
     res = next_best_view(g, Pose2D(0.5, 0.0, 0.0), np.random.default_rng(0))
     assert res is not None
-    assert 1.0 < res.goal.x < 3.0 and abs(res.goal.y) < 0.6   # inside, clear of the inflated walls
+    assert 1.0 < res.goal.x < 3.0 and abs(res.goal.y) < 0.6  # inside, clear of the inflated walls
     assert abs(res.goal.theta) < math.radians(25)
     assert res.cost == pytest.approx(math.hypot(res.goal.x - 0.525, res.goal.y - 0.025), abs=0.3)
     assert res.utility == pytest.approx(res.gain * math.exp(-0.25 * res.cost))
@@ -98,13 +99,13 @@ def test_next_best_view_faces_the_unknown_end():
 
 def test_no_frontier_or_unreachable_gives_none_with_a_reason():
     g = corridor_grid()
-    g._laser[g.unknown()] = 2.0   # everything else known occupied: a closed room
+    g._laser[g.unknown()] = 2.0  # everything else known occupied: a closed room
     diag = {}
     assert next_best_view(g, Pose2D(0.5, 0.0, 0.0), np.random.default_rng(0), diagnostics=diag) is None
     assert diag["reason"] == "no frontier left"
     g = corridor_grid()
-    xy = g.cell_to_world(np.stack(np.mgrid[0:g.shape[0], 0:g.shape[1]], axis=-1))
-    g._laser[(xy[..., 0] > 1.0) & (xy[..., 0] < 1.1)] = 2.0   # a wall across the corridor
+    xy = g.cell_to_world(np.stack(np.mgrid[0 : g.shape[0], 0 : g.shape[1]], axis=-1))
+    g._laser[(xy[..., 0] > 1.0) & (xy[..., 0] < 1.1)] = 2.0  # a wall across the corridor
     diag = {}
     assert next_best_view(g, Pose2D(0.5, 0.0, 0.0), np.random.default_rng(0), diagnostics=diag) is None
     assert "no reachable" in diag["reason"]
@@ -113,13 +114,13 @@ def test_no_frontier_or_unreachable_gives_none_with_a_reason():
 def test_path_cost_and_interest_change_the_choice():
     # Two frontiers: a small opening near the robot and a large one far away.
     g = OccupancyGrid(resolution=0.05, bounds=(-1.0, -1.0, 11.0, 3.0), grow=False)
-    xy = g.cell_to_world(np.stack(np.mgrid[0:g.shape[0], 0:g.shape[1]], axis=-1))
+    xy = g.cell_to_world(np.stack(np.mgrid[0 : g.shape[0], 0 : g.shape[1]], axis=-1))
     g._laser[:] = 2.0
     hall = (xy[..., 0] > 0) & (xy[..., 0] < 8.0) & (xy[..., 1] > 0) & (xy[..., 1] < 1.2)
     g._laser[hall] = -2.0
-    g._laser[(xy[..., 0] >= 8.0) & (xy[..., 1] > 0) & (xy[..., 1] < 1.2)] = 0.0    # wide open end, far
+    g._laser[(xy[..., 0] >= 8.0) & (xy[..., 1] > 0) & (xy[..., 1] < 1.2)] = 0.0  # wide open end, far
     side = (xy[..., 0] > 1.2) & (xy[..., 0] < 1.6) & (xy[..., 1] >= 1.2) & (xy[..., 1] < 2.0)
-    g._laser[side] = 0.0                                                              # a niche, near
+    g._laser[side] = 0.0  # a niche, near
     robot = Pose2D(0.7, 0.6, 0.0)
     near = next_best_view(g, robot, np.random.default_rng(1), lam=2.0)
     far = next_best_view(g, robot, np.random.default_rng(1), lam=0.0)

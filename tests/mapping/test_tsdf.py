@@ -11,9 +11,11 @@ R = 0.05
 
 
 def scene():
-    return SyntheticScene(spheres=[Sphere(tuple(C), R, (0.85, 0.1, 0.1), 5, "apple")],
-                          boxes=[Box((1.2, -0.3, 0.0), (1.8, 0.3, 0.75), (0.5, 0.35, 0.2), 3, "table")],
-                          room=((-2, -2, 0), (3, 2, 2.5)))
+    return SyntheticScene(
+        spheres=[Sphere(tuple(C), R, (0.85, 0.1, 0.1), 5, "apple")],
+        boxes=[Box((1.2, -0.3, 0.0), (1.8, 0.3, 0.75), (0.5, 0.35, 0.2), 3, "table")],
+        room=((-2, -2, 0), (3, 2, 2.5)),
+    )
 
 
 def views(n=5, dist=0.9, height=1.1):
@@ -57,8 +59,8 @@ def test_pixels_outside_the_mask_are_not_integrated():
     f = frames[0]
     loose = f.segmentation == 5
     vv, uu = np.nonzero(loose)
-    loose[vv.min() - 8:vv.min(), uu.min():uu.max() + 1] = True
-    assert np.nanmin(f.depth[vv.min() - 8:vv.min() - 2, uu.min():uu.max() + 1]) > 1.2  # apple at ~0.9 m
+    loose[vv.min() - 8 : vv.min(), uu.min() : uu.max() + 1] = True
+    assert np.nanmin(f.depth[vv.min() - 8 : vv.min() - 2, uu.min() : uu.max() + 1]) > 1.2  # apple at ~0.9 m
     only = TargetMapper()
     only.integrate(f, loose, scene=False)
     p2, _ = only.target_cloud()

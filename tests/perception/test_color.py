@@ -29,8 +29,9 @@ def shaded_disc(img, center, radius, rgb):
     inside = r <= radius
     shade = (1.0 - 0.5 * (r / radius) ** 2)[inside]
     img[inside] = (np.asarray(rgb, float)[None, :] * shade[:, None]).astype(np.uint8)
-    cv2.circle(img, (int(center[0] - radius / 3), int(center[1] - radius / 3)), max(1, radius // 5),
-               (255, 255, 255), -1)
+    cv2.circle(
+        img, (int(center[0] - radius / 3), int(center[1] - radius / 3)), max(1, radius // 5), (255, 255, 255), -1
+    )
     return inside
 
 
@@ -52,8 +53,8 @@ def test_red_disc_is_an_apple_with_a_filled_mask():
 def test_small_far_apple_is_found_and_square_red_box_is_not():
     img = table_image()
     truth = shaded_disc(img, (60, 60), 5, (217, 25, 25))
-    cv2.rectangle(img, (200, 100), (230, 130), (217, 25, 25), -1)   # a red box: a decoy shape
-    cv2.rectangle(img, (250, 20), (300, 34), (217, 25, 25), -1)     # a long red bar
+    cv2.rectangle(img, (200, 100), (230, 130), (217, 25, 25), -1)  # a red box: a decoy shape
+    cv2.rectangle(img, (250, 20), (300, 34), (217, 25, 25), -1)  # a long red bar
     dets = ColorDetector(labels=["apple"]).detect(frame_of(img))
     assert len(dets) == 1
     assert iou(dets[0].mask, truth) > 0.7
@@ -61,9 +62,9 @@ def test_small_far_apple_is_found_and_square_red_box_is_not():
 
 def test_yellow_bottle_and_blue_cup_and_grey_noise():
     img = table_image()
-    cv2.rectangle(img, (40, 60), (62, 130), (230, 190, 25), -1)      # mustard bottle, side view
-    cv2.circle(img, (200, 150), 18, (26, 38, 128), -1)                 # cup body
-    cv2.rectangle(img, (216, 140), (226, 160), (26, 38, 128), 3)       # its handle
+    cv2.rectangle(img, (40, 60), (62, 130), (230, 190, 25), -1)  # mustard bottle, side view
+    cv2.circle(img, (200, 150), 18, (26, 38, 128), -1)  # cup body
+    cv2.rectangle(img, (216, 140), (226, 160), (26, 38, 128), 3)  # its handle
     dets = ColorDetector().detect(frame_of(img))
     labels = sorted(d.label for d in dets)
     assert labels == ["coffee_cup", "mustard_bottle"]
@@ -85,8 +86,9 @@ def test_color_table_override_and_errors():
     img = table_image()
     cv2.circle(img, (100, 100), 15, (30, 200, 40), -1)  # green
     assert ColorDetector(labels=["apple"]).detect(frame_of(img)) == []
-    det = ColorDetector(labels=["lime"], color_table={"lime": {"hsv": [[[45, 100, 50], [75, 255, 255]]],
-                                                               "circle_fill_min": 0.7}})
+    det = ColorDetector(
+        labels=["lime"], color_table={"lime": {"hsv": [[[45, 100, 50], [75, 255, 255]]], "circle_fill_min": 0.7}}
+    )
     assert [d.label for d in det.detect(frame_of(img))] == ["lime"]
     with pytest.raises(UserError, match="no colour entry for pear"):
         ColorDetector(labels=["pear"])

@@ -8,10 +8,13 @@ from capermoma_bt.perception.synthetic import Box, Sphere, SyntheticScene, look_
 
 def scene_frame():
     scene = SyntheticScene(
-        spheres=[Sphere((2.0, 0.0, 0.80), 0.04, (0.85, 0.1, 0.1), 5, "apple"),
-                 Sphere((2.0, 0.3, 0.80), 0.05, (0.1, 0.7, 0.2), 6, "lime")],
+        spheres=[
+            Sphere((2.0, 0.0, 0.80), 0.04, (0.85, 0.1, 0.1), 5, "apple"),
+            Sphere((2.0, 0.3, 0.80), 0.05, (0.1, 0.7, 0.2), 6, "lime"),
+        ],
         boxes=[Box((1.7, -0.4, 0.0), (2.3, 0.6, 0.76), (0.5, 0.35, 0.2), 3, "table")],
-        room=((-3, -3, 0), (4, 3, 2.5)))
+        room=((-3, -3, 0), (4, 3, 2.5)),
+    )
     return render_frame(scene, look_at((0.5, 0.0, 1.1), (2.0, 0.0, 0.8)))
 
 

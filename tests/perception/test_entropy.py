@@ -23,7 +23,7 @@ def test_entropy_of_known_histograms():
 def test_grid_entropies_per_cell_with_uneven_sizes():
     img = np.zeros((10, 11), np.uint8)  # rows split 3/3/4, columns 3/4/4
     img[0:3, 0:3] = np.array([[0, 255, 0], [255, 0, 255], [0, 255, 0]])  # 5 zeros, 4 x 255
-    img[6:10, 7:11] = np.arange(16).reshape(4, 4)                      # 16 distinct values
+    img[6:10, 7:11] = np.arange(16).reshape(4, 4)  # 16 distinct values
     ent = grid_entropies(img)
     p = np.array([5, 4]) / 9
     assert ent[0, 0] == pytest.approx(float(-(p * np.log2(p)).sum()))
@@ -47,7 +47,7 @@ def test_interpolation_equations():
 def textured_in_cell(row, col, shape=(240, 320), seed=0):
     img = np.full(shape, 100, np.uint8)
     h, w = shape[0] // 3, shape[1] // 3
-    img[row * h:(row + 1) * h, col * w:(col + 1) * w] = np.random.default_rng(seed).integers(0, 256, (h, w))
+    img[row * h : (row + 1) * h, col * w : (col + 1) * w] = np.random.default_rng(seed).integers(0, 256, (h, w))
     return img
 
 

@@ -26,12 +26,15 @@ def _tiny_weights(path, classes=CLASSES, widths=(8, 8, 8, 8)):
 
 
 def _frame(seg_value=-1):
-    scene = SyntheticScene(spheres=[Sphere((1.5, 0.0, 0.8), 0.04, (0.85, 0.1, 0.1), 1, "apple")],
-                           boxes=[Box((1.4, -0.3, 0.0), (1.9, 0.3, 0.76), (0.55, 0.42, 0.28), 2, "table")],
-                           room=((-1, -3, 0), (4, 3, 2.5)))
+    scene = SyntheticScene(
+        spheres=[Sphere((1.5, 0.0, 0.8), 0.04, (0.85, 0.1, 0.1), 1, "apple")],
+        boxes=[Box((1.4, -0.3, 0.0), (1.9, 0.3, 0.76), (0.55, 0.42, 0.28), 2, "table")],
+        room=((-1, -3, 0), (4, 3, 2.5)),
+    )
     frame = render_frame(scene, look_at((0.0, 0.0, 1.0), (1.5, 0.0, 0.8)), default_intrinsics(96, 64))
     if seg_value != -1:
         from dataclasses import replace
+
         frame = replace(frame, segmentation=np.full_like(frame.segmentation, seg_value), instance_labels={})
     return frame
 
@@ -148,18 +151,37 @@ target:
 robot:
   start: [0.0, 0.0, 0.0]
 """)
-    proc = subprocess.run([sys.executable, "-m", "capermoma_bt.cli", "run", "trees/perceive.xml", "--world", str(world),
-                           "--out", str(tmp_path / "out"), "--viz", "none", "--detector", "learned"], capture_output=True, text=True,
-                          cwd=str(__import__("pathlib").Path(__file__).resolve().parents[2]))
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "capermoma_bt.cli",
+            "run",
+            "trees/perceive.xml",
+            "--world",
+            str(world),
+            "--out",
+            str(tmp_path / "out"),
+            "--viz",
+            "none",
+            "--detector",
+            "learned",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=str(__import__("pathlib").Path(__file__).resolve().parents[2]),
+    )
     assert proc.returncode == 2, proc.stderr
     assert "not trained on eraser; it knows apple, mustard_bottle, coffee_cup" in proc.stderr
     assert "Traceback" not in proc.stderr
 
 
 def test_tree_tooling_does_not_import_torch():
-    code = ("import sys; import capermoma_bt.cli as c; c.build_parser(); import capermoma_bt.perception.learned; "
-            "from capermoma_bt.framework.registry import load_group; from capermoma_bt.perception.detection "
-            "import Detector; load_group('capermoma_bt.detectors', Detector); print('torch' in sys.modules)")
+    code = (
+        "import sys; import capermoma_bt.cli as c; c.build_parser(); import capermoma_bt.perception.learned; "
+        "from capermoma_bt.framework.registry import load_group; from capermoma_bt.perception.detection "
+        "import Detector; load_group('capermoma_bt.detectors', Detector); print('torch' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "False"
 
@@ -170,16 +192,17 @@ def test_average_precision_and_matching():
     assert learning.average_precision([], [], 3) == 0.0
     assert np.isnan(learning.average_precision([0.5], [False], 0))
     inst = np.zeros((8, 8), np.uint8)
-    inst[1:5, 1:5] = 1   # 16 px apple
-    inst[6, 6] = 2       # 1 px apple: an ignore region at min_gt_pixels 4
+    inst[1:5, 1:5] = 1  # 16 px apple
+    inst[6, 6] = 2  # 1 px apple: an ignore region at min_gt_pixels 4
     inst_class = np.zeros(256, np.uint8)
     inst_class[1] = inst_class[2] = 1
     hit = inst == 1
     tiny = inst == 2
     wrong = np.zeros((8, 8), bool)
     wrong[5:8, 0:2] = True
-    out, n_gt = learning.match_frame([("apple", 0.9, hit), ("apple", 0.5, tiny), ("apple", 0.4, wrong)], inst,
-                                     inst_class, CLASSES, min_gt_pixels=4)
+    out, n_gt = learning.match_frame(
+        [("apple", 0.9, hit), ("apple", 0.5, tiny), ("apple", 0.4, wrong)], inst, inst_class, CLASSES, min_gt_pixels=4
+    )
     assert n_gt == {"apple": 1}
     assert out == [("apple", 0.9, True), ("apple", 0.4, False)]
     # a detection at least half on an ignored instance is ignored too, whatever its IoU
@@ -225,8 +248,12 @@ def test_train_and_evaluate_run_end_to_end_on_a_tiny_set(tmp_path):
     # going on from those weights records where it started
     meta2 = learning.train(data, tmp_path / "w2.pt", settings, init=out, log=lines.append)
     assert meta2["history"][0]["sha256"] == loaded.sha256
-    result = learning.evaluate(lambda: LearnedDetector(weights=str(out)), data, latency_frames=2,
-                               one_label_factory=lambda: LearnedDetector(labels=["apple"], weights=str(out)))
+    result = learning.evaluate(
+        lambda: LearnedDetector(weights=str(out)),
+        data,
+        latency_frames=2,
+        one_label_factory=lambda: LearnedDetector(labels=["apple"], weights=str(out)),
+    )
     assert result["frames"] == 4 and set(result["classes"]) == set(data.manifest["classes"][1:])
     assert result["latency_ms"]["frames"] == 2 and result["latency_ms"]["one_label_median"] > 0
     assert "| apple |" in learning.format_report(result)
@@ -248,8 +275,9 @@ def test_full_resolution_output_and_growing_from_stride_2_weights(tmp_path):
     x = torch.randn(1, 4, 64, 96)
     with torch.inference_mode():
         grown = full(x)
-        upsampled = torch.nn.functional.interpolate(segnet.load_weights(path).net(x), size=(64, 96),
-                                                    mode="bilinear", align_corners=False)
+        upsampled = torch.nn.functional.interpolate(
+            segnet.load_weights(path).net(x), size=(64, 96), mode="bilinear", align_corners=False
+        )
     assert grown.shape == (1, 4, 64, 96)
     # the refinement starts as the identity: the grown net is the stride-2 net, upsampled
     assert torch.allclose(grown, upsampled, atol=1e-4)
@@ -298,8 +326,9 @@ def test_decoy_crops_are_centred_on_a_red_decoy():
     inst_class[:, 1] = 1
     inst_decoy = np.zeros((n, 256), bool)
     inst_decoy[:, 2] = True
-    data = learning.Data(np.zeros((n, h, w, 3), np.uint8), np.zeros((n, h, w), np.uint16), classes, instances,
-                         inst_class, inst_decoy, {})
+    data = learning.Data(
+        np.zeros((n, h, w, 3), np.uint8), np.zeros((n, h, w), np.uint16), classes, instances, inst_class, inst_decoy, {}
+    )
     rng = np.random.default_rng(0)
     for _ in range(5):
         _, _, lab = learning._crops(data, np.arange(n), 32, 48, rng, 0.0, decoy_crops=1.0)

@@ -21,8 +21,15 @@ FLOORS = {"apple": 0.44, "mustard_bottle": 0.75, "coffee_cup": 0.55}  # measured
 def test_the_shipped_model_segments_the_experiment_objects_in_fresh_renders():
     # a seed the training and validation sets do not use; the focus kinds always on the table,
     # seen from 0.8-2 m as the approach sees them
-    settings = DatasetSettings(views_per_scene=2, kinds=(0, 2), focus_prob=1.0, distance=(0.8, 2.0),
-                               distractors=(1, 3), red_decoys=(1, 1), look_jitter=0.1)
+    settings = DatasetSettings(
+        views_per_scene=2,
+        kinds=(0, 2),
+        focus_prob=1.0,
+        distance=(0.8, 2.0),
+        distractors=(1, 3),
+        red_decoys=(1, 1),
+        look_jitter=0.1,
+    )
     renderer = SceneRenderer(settings)
     detector = LearnedDetector(labels=list(FOCUS))
     inter = dict.fromkeys(FOCUS, 0)
@@ -33,8 +40,15 @@ def test_the_shipped_model_segments_the_experiment_objects_in_fresh_renders():
             renderer.build(rng)
             for _ in range(settings.views_per_scene):
                 view = renderer.render(rng)
-                frame = CameraFrame(0.0, view["rgb"], view["depth"], np.full(view["classes"].shape, -1, np.int32),
-                                    renderer.intr, np.eye(4), {})
+                frame = CameraFrame(
+                    0.0,
+                    view["rgb"],
+                    view["depth"],
+                    np.full(view["classes"].shape, -1, np.int32),
+                    renderer.intr,
+                    np.eye(4),
+                    {},
+                )
                 dets = detector.detect(frame)
                 for label in FOCUS:
                     c = renderer.classes.index(label)

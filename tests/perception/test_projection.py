@@ -3,16 +3,25 @@ import dataclasses
 import numpy as np
 import pytest
 
-from capermoma_bt.perception import Detection, OracleDetector, backproject, detection_point, mask_centroid_point, project
+from capermoma_bt.perception import (
+    Detection,
+    OracleDetector,
+    backproject,
+    detection_point,
+    mask_centroid_point,
+    project,
+)
 from capermoma_bt.perception.synthetic import Box, Sphere, SyntheticScene, default_intrinsics, look_at, render_frame
 
 APPLE = np.array([2.0, 0.1, 0.80])
 
 
 def frame(eye=(0.6, -0.3, 1.1)):
-    scene = SyntheticScene(spheres=[Sphere(tuple(APPLE), 0.04, (0.85, 0.1, 0.1), 5, "apple")],
-                           boxes=[Box((1.7, -0.4, 0.0), (2.3, 0.6, 0.76), (0.5, 0.35, 0.2), 3, "table")],
-                           room=((-3, -3, 0), (4, 3, 2.5)))
+    scene = SyntheticScene(
+        spheres=[Sphere(tuple(APPLE), 0.04, (0.85, 0.1, 0.1), 5, "apple")],
+        boxes=[Box((1.7, -0.4, 0.0), (2.3, 0.6, 0.76), (0.5, 0.35, 0.2), 3, "table")],
+        room=((-3, -3, 0), (4, 3, 2.5)),
+    )
     return render_frame(scene, look_at(eye, APPLE + [0.1, 0.05, 0.0]))
 
 

@@ -4,17 +4,21 @@ from capermoma_bt.perception import Detection, OracleDetector, TargetTracker
 from capermoma_bt.perception.synthetic import Box, Sphere, SyntheticScene, look_at, render_frame
 
 APPLE = np.array([2.0, 0.0, 0.80])
-DECOY = np.array([2.0, 1.6, 0.80])   # a second "apple" on another table
+DECOY = np.array([2.0, 1.6, 0.80])  # a second "apple" on another table
 
 
 def scene(with_decoy=True):
     spheres = [Sphere(tuple(APPLE), 0.04, (0.85, 0.1, 0.1), 5, "apple")]
     if with_decoy:
         spheres.append(Sphere(tuple(DECOY), 0.04, (0.85, 0.1, 0.1), 7, "apple"))
-    return SyntheticScene(spheres=spheres,
-                          boxes=[Box((1.7, -0.4, 0.0), (2.3, 0.4, 0.76), (0.5, 0.35, 0.2), 3, "table"),
-                                 Box((1.7, 1.2, 0.0), (2.3, 2.0, 0.76), (0.5, 0.35, 0.2), 4, "table")],
-                          room=((-3, -3, 0), (4, 3.5, 2.5)))
+    return SyntheticScene(
+        spheres=spheres,
+        boxes=[
+            Box((1.7, -0.4, 0.0), (2.3, 0.4, 0.76), (0.5, 0.35, 0.2), 3, "table"),
+            Box((1.7, 1.2, 0.0), (2.3, 2.0, 0.76), (0.5, 0.35, 0.2), 4, "table"),
+        ],
+        room=((-3, -3, 0), (4, 3.5, 2.5)),
+    )
 
 
 def test_locks_on_the_real_target_despite_false_positives():

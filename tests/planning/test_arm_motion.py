@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from capermoma_bt.planning.arm_motion import (cartesian_approach, plan_joint_path, sample_trajectory,
-                                              time_parameterize)
+from capermoma_bt.planning.arm_motion import cartesian_approach, plan_joint_path, sample_trajectory, time_parameterize
 from capermoma_bt.planning.kinematics import HsrKinematics
 from capermoma_bt.robot import hsrb_model
 
@@ -21,6 +20,7 @@ def _validity(kin: HsrKinematics):
     def is_valid(q) -> bool:
         poses = kin.fk_frames(q, LINKS)
         return not any(bool(np.all(p[:3, 3] > BOX_LO) and np.all(p[:3, 3] < BOX_HI)) for p in poses.values())
+
     return is_valid
 
 
@@ -54,9 +54,11 @@ def test_free_straight_line_is_two_waypoints(kin: HsrKinematics) -> None:
 
 
 def test_time_parameterize_at_velocity_limits() -> None:
-    path = [{"arm_lift_joint": 0.0, "arm_flex_joint": 0.0},
-            {"arm_lift_joint": 0.4, "arm_flex_joint": -0.6},   # lift 2.0 s, flex 0.5 s
-            {"arm_lift_joint": 0.4, "arm_flex_joint": -1.8}]   # flex 1.0 s
+    path = [
+        {"arm_lift_joint": 0.0, "arm_flex_joint": 0.0},
+        {"arm_lift_joint": 0.4, "arm_flex_joint": -0.6},  # lift 2.0 s, flex 0.5 s
+        {"arm_lift_joint": 0.4, "arm_flex_joint": -1.8},
+    ]  # flex 1.0 s
     timed = time_parameterize(path)
     assert [t for t, _ in timed] == pytest.approx([0.0, 2.0, 3.0])
     # never faster than any joint's limit
@@ -84,7 +86,8 @@ def test_cartesian_approach_moves_straight_along_palm_z(kin: HsrKinematics) -> N
     assert lift is not None
     assert kin.fk(lift[-1], "hand_palm_link")[2, 3] == pytest.approx(start[2, 3] + 0.05, abs=0.0025)
     assert {j: lift[-1][j] for j in hsrb_model.BASE_JOINTS} == pytest.approx(
-        {"odom_x_joint": 0.0, "odom_y_joint": 0.0, "odom_t_joint": 0.3})
+        {"odom_x_joint": 0.0, "odom_y_joint": 0.0, "odom_t_joint": 0.3}
+    )
     assert cartesian_approach(kin, q0, 1.0, 3.0, 3, use_base=False) is None  # 3 m: out of reach
 
 
@@ -113,4 +116,4 @@ def test_a_slow_machine_gets_the_same_plan(kin: HsrKinematics, monkeypatch) -> N
     t0 = time.perf_counter()
     slowed = plan_joint_path(kin, START, GOAL, list(hsrb_model.ARM_JOINTS), slow, seed=3, time_limit=0.3)
     assert time.perf_counter() - t0 > 0.3  # it ran past its nominal time limit ...
-    assert slowed == fast                  # ... and planned the same path
+    assert slowed == fast  # ... and planned the same path

@@ -8,8 +8,14 @@ import numpy as np
 import pytest
 
 from capermoma_bt.mapping.occupancy import OccupancyGrid
-from capermoma_bt.planning.execution import (BaseDriver, BaseMover, TrajectoryExecutor, scene_checker,
-                                             unwrap_heading, whole_body_q)
+from capermoma_bt.planning.execution import (
+    BaseDriver,
+    BaseMover,
+    TrajectoryExecutor,
+    scene_checker,
+    unwrap_heading,
+    whole_body_q,
+)
 from capermoma_bt.planning.navigator import Navigator, NavStatus
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.robot.interface import Pose2D
@@ -115,6 +121,7 @@ def test_the_scene_checker_sees_only_base_arm_and_head_joints() -> None:
             def check(q):
                 seen.append(dict(q))
                 return True
+
             return check
 
     check = scene_checker(Robot())

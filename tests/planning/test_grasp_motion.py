@@ -6,15 +6,31 @@ import numpy as np
 import pytest
 
 from capermoma_bt.grasping import GraspCandidate
-from capermoma_bt.planning.grasp_motion import (GraspMotion, MotionFailure, PlaceMotion, plan_carry_fold,
-                                                plan_grasp_motion, plan_place_motion)
+from capermoma_bt.planning.grasp_motion import (
+    GraspMotion,
+    MotionFailure,
+    PlaceMotion,
+    plan_carry_fold,
+    plan_grasp_motion,
+    plan_place_motion,
+)
 from capermoma_bt.planning.kinematics import HsrKinematics
 from capermoma_bt.planning.postures import carry_posture
 from capermoma_bt.robot.interface import Pose2D
 
-Q0 = {"odom_x_joint": 0.0, "odom_y_joint": 0.0, "odom_t_joint": 0.0, "torso_lift_joint": 0.0,
-      "arm_lift_joint": 0.0, "arm_flex_joint": 0.0, "arm_roll_joint": -1.57, "wrist_flex_joint": -1.57,
-      "wrist_roll_joint": 0.0, "head_pan_joint": 0.0, "head_tilt_joint": 0.0}
+Q0 = {
+    "odom_x_joint": 0.0,
+    "odom_y_joint": 0.0,
+    "odom_t_joint": 0.0,
+    "torso_lift_joint": 0.0,
+    "arm_lift_joint": 0.0,
+    "arm_flex_joint": 0.0,
+    "arm_roll_joint": -1.57,
+    "wrist_flex_joint": -1.57,
+    "wrist_roll_joint": 0.0,
+    "head_pan_joint": 0.0,
+    "head_tilt_joint": 0.0,
+}
 BASE = Pose2D(0.0, 0.0, 0.0)
 
 
@@ -51,12 +67,10 @@ def test_the_same_seed_plans_the_same_motion(kin: HsrKinematics) -> None:
 
 
 def test_failures_report_the_most_advanced_cause(kin: HsrKinematics) -> None:
-    far = plan_grasp_motion(kin, Q0, BASE, top_grasp([3.0, 0.0, 0.6]), free, np.random.default_rng(0),
-                            base_motion=0.05)
+    far = plan_grasp_motion(kin, Q0, BASE, top_grasp([3.0, 0.0, 0.6]), free, np.random.default_rng(0), base_motion=0.05)
     assert isinstance(far, MotionFailure) and far.reason == "ik_failed"
     assert far.detail.startswith("no pre-grasp IK")
-    blocked = plan_grasp_motion(kin, Q0, BASE, top_grasp([0.6, 0.1, 0.5]), lambda q: False,
-                                np.random.default_rng(0))
+    blocked = plan_grasp_motion(kin, Q0, BASE, top_grasp([0.6, 0.1, 0.5]), lambda q: False, np.random.default_rng(0))
     assert isinstance(blocked, MotionFailure) and blocked.reason == "collision"
     assert "the pre-grasp configuration collides" in blocked.detail
 
@@ -66,7 +80,9 @@ def test_a_put_down_goes_straight_down_to_the_place_pose(kin: HsrKinematics) -> 
     motion = plan_place_motion(kin, Q0, BASE, palm, free, np.random.default_rng(0), preplace_height=0.06)
     assert isinstance(motion, PlaceMotion), motion
     heights = [kin.fk(q, "hand_palm_link")[2, 3] for q in motion.descend]
-    assert heights[0] == pytest.approx(palm[2, 3] + 0.06, abs=0.01) and heights[-1] == pytest.approx(palm[2, 3], abs=0.01)
+    assert heights[0] == pytest.approx(palm[2, 3] + 0.06, abs=0.01) and heights[-1] == pytest.approx(
+        palm[2, 3], abs=0.01
+    )
     assert all(a >= b - 1e-6 for a, b in zip(heights, heights[1:]))
     out = plan_place_motion(kin, Q0, BASE, top_grasp([3.0, 0.0, 0.5]).pose, free, np.random.default_rng(0))
     assert isinstance(out, MotionFailure) and (out.reason, out.detail) == ("place_motion", "no pre-place IK")

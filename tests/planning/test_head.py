@@ -7,8 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from capermoma_bt.planning.head import (DEFAULT_INTRINSICS, PAN_LIMITS, TILT_LIMITS, camera_pose,
-                                        head_tracking_step, pixel_error, project, solve_head)
+from capermoma_bt.planning.head import (
+    DEFAULT_INTRINSICS,
+    PAN_LIMITS,
+    TILT_LIMITS,
+    camera_pose,
+    head_tracking_step,
+    pixel_error,
+    project,
+    solve_head,
+)
 from capermoma_bt.planning.kinematics import HsrKinematics
 from capermoma_bt.robot.interface import Pose2D
 

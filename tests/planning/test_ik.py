@@ -29,8 +29,11 @@ def test_whole_body_random_reachable_targets(kin: HsrKinematics) -> None:
     solved = 0
     for i in range(200):
         q = _random_arm(rng)
-        q.update(odom_x_joint=rng.uniform(-0.5, 0.5), odom_y_joint=rng.uniform(-0.5, 0.5),
-                 odom_t_joint=rng.uniform(-1.0, 1.0))
+        q.update(
+            odom_x_joint=rng.uniform(-0.5, 0.5),
+            odom_y_joint=rng.uniform(-0.5, 0.5),
+            odom_t_joint=rng.uniform(-1.0, 1.0),
+        )
         target = kin.fk(q, "hand_palm_link")
         result = solve_ik(kin, target, q0=Q0, use_base=True, seed=i)
         _check(kin, result, target)

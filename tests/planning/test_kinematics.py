@@ -19,12 +19,15 @@ def test_joint_names_and_limits(kin: HsrKinematics) -> None:
         assert kin.velocity_limit(name) == pytest.approx(hsrb_model.joint_spec(name).velocity)
 
 
-@pytest.mark.parametrize("joints, frame, xyz", [
-    ({}, "hand_palm_link", (0.158, 0.078, 0.8255)),
-    ({}, "head_rgbd_sensor_link", (-0.0598, 0.022, 0.9672)),
-    ({"arm_flex_joint": -math.pi / 2}, "hand_palm_link", (0.6265, 0.078, 0.323)),
-    ({"arm_flex_joint": -math.pi / 2, "wrist_flex_joint": -math.pi / 2}, "hand_palm_link", (0.474, 0.078, 0.1945)),
-])
+@pytest.mark.parametrize(
+    "joints, frame, xyz",
+    [
+        ({}, "hand_palm_link", (0.158, 0.078, 0.8255)),
+        ({}, "head_rgbd_sensor_link", (-0.0598, 0.022, 0.9672)),
+        ({"arm_flex_joint": -math.pi / 2}, "hand_palm_link", (0.6265, 0.078, 0.323)),
+        ({"arm_flex_joint": -math.pi / 2, "wrist_flex_joint": -math.pi / 2}, "hand_palm_link", (0.474, 0.078, 0.1945)),
+    ],
+)
 def test_fk_matches_reference_poses(kin: HsrKinematics, joints: dict, frame: str, xyz: tuple) -> None:
     assert kin.fk(joints, frame)[:3, 3] == pytest.approx(xyz, abs=5e-4)
 

@@ -23,7 +23,7 @@ def _world() -> tuple[np.ndarray, np.ndarray]:
     obstacles[:, :2] = obstacles[:, -2:] = obstacles[:2, :] = obstacles[-2:, :] = True
     obstacles[0:65, 58:62] = True  # wall at x 1.9..2.1, from y -2 up to 1.25
     radius = int(round(0.4 / RES))
-    yy, xx = np.mgrid[-radius:radius + 1, -radius:radius + 1]
+    yy, xx = np.mgrid[-radius : radius + 1, -radius : radius + 1]
     inflated = ndimage.binary_dilation(obstacles, structure=(xx**2 + yy**2) <= radius**2)
     return obstacles, inflated
 
@@ -47,8 +47,9 @@ def _simulate(follower: PathFollower, pose: Pose2D, dt: float = 0.1, t_max: floa
         assert math.hypot(*(cmd[:2] - v[:2])) / dt <= cfg.max_acc_xy + 1e-6
         assert abs(cmd[2] - v[2]) / dt <= cfg.max_acc_theta + 1e-6
         c, s = math.cos(pose.theta), math.sin(pose.theta)
-        pose = Pose2D(pose.x + (c * cmd[0] - s * cmd[1]) * dt, pose.y + (s * cmd[0] + c * cmd[1]) * dt,
-                      pose.theta + cmd[2] * dt)
+        pose = Pose2D(
+            pose.x + (c * cmd[0] - s * cmd[1]) * dt, pose.y + (s * cmd[0] + c * cmd[1]) * dt, pose.theta + cmd[2] * dt
+        )
         v, t = cmd, t + dt
         poses.append(pose)
     return t, poses
@@ -87,8 +88,10 @@ def test_failure_reasons() -> None:
     assert plan_path_result(blocked, RES, ORIGIN, (0.5, -1.0), (2.0, -1.0)).failure is PlanFailure.GOAL_BLOCKED
     assert plan_path_result(blocked, RES, ORIGIN, (0.5, -1.0), (9.0, 0.0)).failure is PlanFailure.GOAL_BLOCKED
     # in the wall's middle: the nearest free cell is 0.5 m away
-    assert plan_path_result(blocked, RES, ORIGIN, (2.0, -1.0), (0.5, -1.0),
-                            escape_radius=0.3).failure is PlanFailure.START_BLOCKED
+    assert (
+        plan_path_result(blocked, RES, ORIGIN, (2.0, -1.0), (0.5, -1.0), escape_radius=0.3).failure
+        is PlanFailure.START_BLOCKED
+    )
     assert plan_path_result(blocked, RES, ORIGIN, (2.0, -1.0), (0.5, -1.0), escape_radius=0.6).ok
     closed = blocked.copy()
     closed[:, 55:65] = True  # the wall now reaches the top

@@ -80,13 +80,16 @@ def test_unreachable_goal_fails_with_reason():
 
 def test_narrow_doorway_uses_the_hard_grid():
     from scipy import ndimage
+
     occupied = room()
     occupied[:, 50:52] = True
     occupied[45:61, 50:52] = False  # a 0.8 m doorway
+
     def inflate(r):
         k = int(round(r / RES))
-        yy, xx = np.mgrid[-k:k + 1, -k:k + 1]
-        return ndimage.binary_dilation(occupied, structure=(xx ** 2 + yy ** 2) <= k * k)
+        yy, xx = np.mgrid[-k : k + 1, -k : k + 1]
+        return ndimage.binary_dilation(occupied, structure=(xx**2 + yy**2) <= k * k)
+
     soft, hard = inflate(0.40), inflate(0.32)
     nav = Navigator((4.0, 2.6), seed=2)
     t, pose = 0.0, Pose2D(1.0, 2.6, 0.0)

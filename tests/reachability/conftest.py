@@ -14,4 +14,5 @@ def small_map() -> ReachabilityMap:
 @pytest.fixture(scope="session")
 def shipped_map() -> ReachabilityMap:
     from capermoma_bt.reachability.store import default_map
+
     return default_map()

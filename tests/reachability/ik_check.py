@@ -26,8 +26,7 @@ class ArmIK:
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self.frame].homogeneous.copy()
 
-    def solve(self, base: Pose2D, seed: dict[str, float], target: np.ndarray, iters: int = 80
-              ) -> tuple[float, float]:
+    def solve(self, base: Pose2D, seed: dict[str, float], target: np.ndarray, iters: int = 80) -> tuple[float, float]:
         """Position (m) and orientation (deg) error after DLS from ``seed``."""
         m, d = self.model, self.data
         lo, hi = m.lowerPositionLimit[self.arm], m.upperPositionLimit[self.arm]

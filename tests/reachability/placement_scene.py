@@ -8,7 +8,7 @@ from capermoma_bt.grasping.candidates import GraspCandidate
 
 RESOLUTION = 0.05
 ORIGIN = (-5.0, -5.0)
-TABLE = (0.6, 1.4, -0.3, 0.3)          # x0, x1, y0, y1 of the table's footprint
+TABLE = (0.6, 1.4, -0.3, 0.3)  # x0, x1, y0, y1 of the table's footprint
 TABLE_Z = 0.75
 
 
@@ -30,7 +30,7 @@ def grasp(position, approach, closing, score=0.8) -> GraspCandidate:
     y /= np.linalg.norm(y)
     pose = np.eye(4)
     pose[:3, :3] = np.column_stack([np.cross(y, z), y, z])
-    pose[:3, 3] = np.asarray(position, float) - 0.045 * z   # pad centre at the object
+    pose[:3, 3] = np.asarray(position, float) - 0.045 * z  # pad centre at the object
     return GraspCandidate(pose, 0.08, score, z.copy(), 0.9, {"center_depth": 0.045})
 
 

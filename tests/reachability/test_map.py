@@ -21,7 +21,9 @@ def _rz(a):
 
 def test_rpy_round_trip_and_yaw_invariance():
     rng = np.random.default_rng(0)
-    rpy = np.column_stack([rng.uniform(-np.pi, np.pi, 200), rng.uniform(-1.4, 1.4, 200), rng.uniform(-np.pi, np.pi, 200)])
+    rpy = np.column_stack(
+        [rng.uniform(-np.pi, np.pi, 200), rng.uniform(-1.4, 1.4, 200), rng.uniform(-np.pi, np.pi, 200)]
+    )
     rot = rpy_to_palm_rotation(rpy)
     np.testing.assert_allclose(palm_rpy(rot), rpy, atol=1e-9)
     turned = palm_rpy(np.einsum("ij,njk->nik", _rz(0.7), rot))
@@ -31,7 +33,7 @@ def test_rpy_round_trip_and_yaw_invariance():
 
 def test_common_grasps_sit_mid_bin():
     grid = MapGrid((0, 0, 0), (1, 1, 1))
-    top = np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1.0]])      # approach down, closing along x
+    top = np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1.0]])  # approach down, closing along x
     rpy = palm_rpy(top[None])[0]
     assert rpy[0] == pytest.approx(-np.pi / 2) and rpy[1] == pytest.approx(0.0)
     np.testing.assert_array_equal(grid.angle_index(rpy), [12, 0, 0])  # closing axis along x: yaw 0
@@ -62,8 +64,16 @@ def test_save_load_round_trip(small_map, tmp_path):
     path = small_map.save(tmp_path / "m.npz")
     loaded = ReachabilityMap.load(path)
     assert loaded.grid == small_map.grid
-    for name in ("keys", "counts", "manip_mean", "manip_max", "best_pose", "best_q", "inverse_order",
-                 "inverse_offsets"):
+    for name in (
+        "keys",
+        "counts",
+        "manip_mean",
+        "manip_max",
+        "best_pose",
+        "best_q",
+        "inverse_order",
+        "inverse_offsets",
+    ):
         np.testing.assert_array_equal(getattr(loaded, name), getattr(small_map, name))
     (tmp_path / "bad.npz").write_bytes(b"not a map")
     with pytest.raises(Exception):

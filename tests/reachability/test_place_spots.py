@@ -40,9 +40,13 @@ def test_a_region_smaller_than_the_margin_gives_its_centre():
 def test_free_spots_drop_those_with_something_standing_on_them():
     spots = np.array([[0.0, 0.0], [0.2, 0.0], [0.4, 0.0]])
     surface = 0.5
-    points = np.array([[0.0, 0.0, 0.505],    # the surface itself (noise): not an obstacle
-                       [0.21, 0.01, 0.56],   # an object on the second spot
-                       [0.4, 0.0, 1.2]])     # far above (the robot's arm): ignored
+    points = np.array(
+        [
+            [0.0, 0.0, 0.505],  # the surface itself (noise): not an obstacle
+            [0.21, 0.01, 0.56],  # an object on the second spot
+            [0.4, 0.0, 1.2],
+        ]
+    )  # far above (the robot's arm): ignored
     assert free_spots(spots, points, surface, radius=0.05).tolist() == [True, False, True]
     assert free_spots(spots, None, surface, radius=0.05).all()
 
@@ -50,10 +54,10 @@ def test_free_spots_drop_those_with_something_standing_on_them():
 def test_the_first_stop_goes_around_a_region_against_a_wall():
     res, origin = 0.05, (0.0, 0.0)
     passable = np.ones((80, 80), bool)  # 4 x 4 m
-    passable[:, 60:] = False            # a wall and what lies behind it from x = 3 m on
-    passable[30:50, 36:60] = False      # a cabinet beside the region, towards the robot
-    center = (2.8, 2.0)                 # the region, against the wall
-    robot = (3.5 - 3.0, 2.0)            # the robot straight in front of it
+    passable[:, 60:] = False  # a wall and what lies behind it from x = 3 m on
+    passable[30:50, 36:60] = False  # a cabinet beside the region, towards the robot
+    center = (2.8, 2.0)  # the region, against the wall
+    robot = (3.5 - 3.0, 2.0)  # the robot straight in front of it
     stop = stop_near(center, robot, passable, res, origin, distance=0.9)
     assert stop is not None
     r, c = int(stop[1] / res), int(stop[0] / res)

@@ -5,8 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from capermoma_bt.reachability.placement import (REASON_COLLISION, REASON_DISTANCE, REASON_NO_GRASPS,
-                                                 REASON_UNREACHABLE, PlacementChoice, footprint_free, place_base)
+from capermoma_bt.reachability.placement import (
+    REASON_COLLISION,
+    REASON_DISTANCE,
+    REASON_NO_GRASPS,
+    REASON_UNREACHABLE,
+    PlacementChoice,
+    footprint_free,
+    place_base,
+)
 from capermoma_bt.robot.hsrb_model import BASE_RADIUS
 from capermoma_bt.robot.interface import Pose2D
 
@@ -29,7 +36,7 @@ def _clearance_to_table(x, y):
 
 def test_footprint_free_exact():
     blocked = np.zeros((10, 10), dtype=bool)
-    blocked[5, 5] = True                      # the cell x in [0.5, 0.6), y in [0.5, 0.6)
+    blocked[5, 5] = True  # the cell x in [0.5, 0.6), y in [0.5, 0.6)
     xy = np.array([[0.55, 0.55], [0.55, 0.75], [0.55, 0.85], [0.05, 0.05], [-0.5, 0.5]])
     # the blocked cell's nearest point is 0.15 m from (0.55, 0.75), 0.25 m from (0.55, 0.85)
     free = footprint_free(xy, blocked, 0.1, (0.0, 0.0), footprint_radius=0.26, outside_is_blocked=False)
@@ -86,14 +93,18 @@ def test_reasons(shipped_map):
     assert _place(shipped_map, high, target=(0.8, 0.1, 3.0)).reason == REASON_UNREACHABLE
     assert _place(shipped_map, synthetic_grasps(), min_dist=5.0, max_dist=6.0).reason == REASON_DISTANCE
     full = np.ones((200, 200), dtype=bool)
-    res = place_base(synthetic_grasps(), shipped_map, full, RESOLUTION, ORIGIN, ROBOT,
-                     target_xyz=(0.8, 0.1, TABLE_Z))
+    res = place_base(synthetic_grasps(), shipped_map, full, RESOLUTION, ORIGIN, ROBOT, target_xyz=(0.8, 0.1, TABLE_Z))
     assert res.reason == REASON_COLLISION and res.best is None and res.ranked == []
 
 
 def test_path_cost_pulls_toward_the_robot(shipped_map):
-    near_left = _place(shipped_map, synthetic_grasps(), weights=__import__(
-        "capermoma_bt.reachability.placement", fromlist=["PlacementWeights"]).PlacementWeights(path=5.0))
+    near_left = _place(
+        shipped_map,
+        synthetic_grasps(),
+        weights=__import__("capermoma_bt.reachability.placement", fromlist=["PlacementWeights"]).PlacementWeights(
+            path=5.0
+        ),
+    )
     b = near_left.best.base
     # with a heavy path cost the base ends up on the table's side that faces the robot (x < 0.6)
     assert b.x < TABLE[0]

@@ -48,7 +48,7 @@ def test_labels_agree_with_the_instance_masks(tmp_path):
         assert np.array_equal(cls, z["inst_class"][k][inst])
         ids = np.unique(inst[inst > 0])
         assert np.array_equal(ids, np.arange(1, ids.size + 1))  # ids are dense from 1
-        assert not z["inst_class"][k][ids.size + 1:].any()
+        assert not z["inst_class"][k][ids.size + 1 :].any()
         labelled += int((cls > 0).sum())
         # depth is in millimetres within the sensor's range (0 = invalid)
         d = z["depth"][k][z["depth"][k] > 0]
@@ -101,10 +101,11 @@ def test_camera_poses_are_the_heads(tmp_path):
             # the head camera is 0.97 m above the floor with the arm down, 1.31 m at full lift
             assert 0.9 < z < 1.35
             import pybullet as p
-            pan = p.getJointState(renderer.robot, renderer._joint["head_pan_joint"],
-                                  physicsClientId=renderer.client)[0]
-            tilt = p.getJointState(renderer.robot, renderer._joint["head_tilt_joint"],
-                                   physicsClientId=renderer.client)[0]
+
+            pan = p.getJointState(renderer.robot, renderer._joint["head_pan_joint"], physicsClientId=renderer.client)[0]
+            tilt = p.getJointState(renderer.robot, renderer._joint["head_tilt_joint"], physicsClientId=renderer.client)[
+                0
+            ]
             assert -3.84 <= pan <= 1.75 and -1.57 <= tilt <= 0.52
     finally:
         renderer.close()

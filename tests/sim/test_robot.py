@@ -187,8 +187,10 @@ def test_attached_object_is_checked(grasp_world):
 
 
 def test_two_sessions_do_not_interfere(room_world):
-    with open_session(room_world, seed=None, camera_size=(80, 60)) as a, \
-            open_session(room_world, seed=None, camera_size=(80, 60)) as b:
+    with (
+        open_session(room_world, seed=None, camera_size=(80, 60)) as a,
+        open_session(room_world, seed=None, camera_size=(80, 60)) as b,
+    ):
         assert a.client != b.client
         a.robot.set_base_velocity(0.3, 0.0, 0.0)
         a.step(1.0)

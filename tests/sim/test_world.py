@@ -56,8 +56,9 @@ def test_validation_reports_every_error_with_its_line(tmp_path):
 
 def test_overlaps_and_edges_are_reported(tmp_path):
     text = BAD.replace(", colour: red", "").replace("height: high", "height: 1.2").replace("width: 0.6", "width: 1.0")
-    text = text.replace("{name: table, center: [2, 1.5], height: 0.5}",
-                        "{name: table, center: [2, 1.5], size: [0.6, 0.4], height: 0.5}")
+    text = text.replace(
+        "{name: table, center: [2, 1.5], height: 0.5}", "{name: table, center: [2, 1.5], size: [0.6, 0.4], height: 0.5}"
+    )
     text = text.replace("kind: appel", "kind: apple").replace("poses: [[0, 0]]", "poses: [[0, 0], [0.35, 0]]")
     text = text.replace("start: [1.0, 1.5]", "start: [1.9, 1.5, 0]")
     errors = _errors(tmp_path, text)
@@ -145,6 +146,7 @@ def test_ground_truth_tracks_moved_and_fallen_objects(room_world):
         gt = sim.world.ground_truth
         assert gt.displacements() == {"apple": pytest.approx(0.0, abs=1e-4)}
         import pybullet as p
+
         p.resetBasePositionAndOrientation(gt.target_body, [2.0, 1.0, 0.1], [0, 0, 0, 1], physicsClientId=sim.client)
         sim.step(1.0)
         assert gt.fell_to_floor("apple") and gt.displacement("apple") > 1.0 and not gt.lifted()

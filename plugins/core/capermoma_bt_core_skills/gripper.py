@@ -26,8 +26,12 @@ class CloseGripper(Skill):
 
     ports = (
         InputPort("force", float, default=10.0, description="grasp force, newtons"),
-        InputPort("require_contact", bool, default=False,
-                  description="fail unless both fingers touch something when they stop"),
+        InputPort(
+            "require_contact",
+            bool,
+            default=False,
+            description="fail unless both fingers touch something when they stop",
+        ),
         OutputPort("width", float, description="fingertip separation when the fingers stopped"),
     )
 

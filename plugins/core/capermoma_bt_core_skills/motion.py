@@ -19,8 +19,9 @@ class MoveBase(Skill):
     stage = "navigation"
 
     ports = (
-        InputPort("goal", Pose2D, required=False, description="the goal as a Pose2D from the blackboard "
-                  "(else x, y, theta)"),
+        InputPort(
+            "goal", Pose2D, required=False, description="the goal as a Pose2D from the blackboard (else x, y, theta)"
+        ),
         InputPort("x", float, required=False, description="goal x in the map frame, metres"),
         InputPort("y", float, required=False, description="goal y in the map frame, metres"),
         InputPort("theta", float, default=0.0, description="goal heading, radians"),

@@ -8,7 +8,7 @@ children with ``yield from self.tick_child(...)`` and returns the node's status.
 from __future__ import annotations
 
 import enum
-from typing import Sequence as SequenceT
+from collections.abc import Sequence as SequenceT
 
 from py_trees.behaviour import Behaviour
 

@@ -31,8 +31,16 @@ from capermoma_bt.robot.interface import Pose2D
 from capermoma_bt.skilllib import holding, kinematics, look_at, sense, world_model
 
 #: Why the place subtree fails (the first word of its message).
-PLACE_FAILURES = ("no_place_target", "not_holding", "dropped", "place_unreachable", "place_motion", "drive_failed",
-                  "still_held", "not_placed")
+PLACE_FAILURES = (
+    "no_place_target",
+    "not_holding",
+    "dropped",
+    "place_unreachable",
+    "place_motion",
+    "drive_failed",
+    "still_held",
+    "not_placed",
+)
 
 
 class CarryStep(Skill):
@@ -185,15 +193,22 @@ class DriveNearPlace(CarryStep):
     def act(self, model: Any, target: dict[str, Any], first: bool) -> Status:
         if first:
             seed = self.read("drive_seed", None)
-            self.mover = BaseMover(self.robot, self.read("stop"), near_m=0.0, follower=CARRY_FOLLOWER,
-                                   seed=int(self.rng.integers(1 << 30)) if seed is None else int(seed))
+            self.mover = BaseMover(
+                self.robot,
+                self.read("stop"),
+                near_m=0.0,
+                follower=CARRY_FOLLOWER,
+                seed=int(self.rng.integers(1 << 30)) if seed is None else int(seed),
+            )
         look_at(self, self.target_centre(target))
         status, reason = self.mover.tick(self.now(), model.grid)
         if status is NavStatus.FAILED:
             return self.fail(f"place_unreachable: cannot drive near the place target ({reason})")
         near = np.asarray(self.read("near_point"), float)
         pose = self.robot.base_pose()
-        if status is NavStatus.RUNNING and not (self.mover.tight and math.hypot(pose.x - near[0], pose.y - near[1]) <= 1.1):
+        if status is NavStatus.RUNNING and not (
+            self.mover.tight and math.hypot(pose.x - near[0], pose.y - near[1]) <= 1.1
+        ):
             return Status.RUNNING
         self.robot.stop_base()
         return Status.SUCCESS

@@ -27,20 +27,40 @@ class GraspObject(Skill):
         InputPort("grasp", object, description="the GraspCandidate to execute (map frame)"),
         InputPort("arm_seed", object, required=False, description="arm joints to start the IK from"),
         InputPort("pregrasp_distance", float, default=0.10, description="pre-grasp offset back along the approach, m"),
-        InputPort("base_motion", float, default=0.12,
-                  description="how far the IK may move the base from where it stands, m (0: arm only)"),
+        InputPort(
+            "base_motion",
+            float,
+            default=0.12,
+            description="how far the IK may move the base from where it stands, m (0: arm only)",
+        ),
         InputPort("approach_speed", float, default=0.2, description="approach speed as a fraction of the limits"),
         InputPort("force", float, default=12.0, description="closing force, newtons"),
         InputPort("lift", float, default=0.08, description="lift height after closing, m (>= 0.05)"),
         InputPort("plan_time", float, default=1.0, description="OMPL budget for the pre-grasp motion, s of compute"),
-        InputPort("support_height", float, required=False,
-                  description="height of the surface the object stands on (m): the closed fingertips stay above it"),
-        InputPort("centre_on_pads", bool, default=True,
-                  description="back the palm off so that the closed pads meet the grasp's closing centre"),
-        OutputPort("held_grasp", object, description="the grasp as executed: palm pose at closing, object centre, "
-                                                     "width between the fingers (for placing)"),
-        OutputPort("failure", str, description="why the grasp failed: ik_failed, plan_failed, collision, missed, "
-                                               "slipped, object_moved ('' on success)"),
+        InputPort(
+            "support_height",
+            float,
+            required=False,
+            description="height of the surface the object stands on (m): the closed fingertips stay above it",
+        ),
+        InputPort(
+            "centre_on_pads",
+            bool,
+            default=True,
+            description="back the palm off so that the closed pads meet the grasp's closing centre",
+        ),
+        OutputPort(
+            "held_grasp",
+            object,
+            description="the grasp as executed: palm pose at closing, object centre, "
+            "width between the fingers (for placing)",
+        ),
+        OutputPort(
+            "failure",
+            str,
+            description="why the grasp failed: ik_failed, plan_failed, collision, missed, "
+            "slipped, object_moved ('' on success)",
+        ),
     )
     budget_s = 60.0
 
@@ -67,7 +87,9 @@ class GraspObject(Skill):
                 return Status.RUNNING
             self.executor.stop()
             if self.phase == "pregrasp":
-                self.executor = TrajectoryExecutor(self.robot, self.approach_path, speed_scale=self.read("approach_speed"))
+                self.executor = TrajectoryExecutor(
+                    self.robot, self.approach_path, speed_scale=self.read("approach_speed")
+                )
                 self.phase = "approach"
                 return Status.RUNNING
             robot.close_gripper(self.read("force"))
@@ -114,32 +136,55 @@ class GraspObject(Skill):
         details = dict(g.details)
         details["width_at_close"] = self.width_at_close
         details["pad_depth_at_close"] = pad_center_depth(self.width_at_close)
-        return GraspCandidate(self.palm_at_close.copy(), self.width_at_close, g.score, self.palm_at_close[:3, 2].copy(),
-                              g.antipodal_quality, details)
+        return GraspCandidate(
+            self.palm_at_close.copy(),
+            self.width_at_close,
+            g.score,
+            self.palm_at_close[:3, 2].copy(),
+            g.antipodal_quality,
+            details,
+        )
 
     # ---------------------------------------------------------------------------------- planning
     def _plan(self) -> Status:
         grasp = self.read("grasp")
         model = sense(self, world_model(self))
         est = model.target_estimate
-        if est is not None and model.target_in_view and np.linalg.norm(np.asarray(est)[:2] - grasp.center[:2]) > MOVED_DISTANCE:
-            return self._failed("object_moved", f"the target is {np.linalg.norm(np.asarray(est)[:2] - grasp.center[:2]):.2f} m "
-                                                "from where its grasp was planned")
+        if (
+            est is not None
+            and model.target_in_view
+            and np.linalg.norm(np.asarray(est)[:2] - grasp.center[:2]) > MOVED_DISTANCE
+        ):
+            return self._failed(
+                "object_moved",
+                f"the target is {np.linalg.norm(np.asarray(est)[:2] - grasp.center[:2]):.2f} m "
+                "from where its grasp was planned",
+            )
         if self.read("centre_on_pads"):
             grasp = centred_on_pads(grasp, self.read("support_height", None))
-        motion = plan_grasp_motion(kinematics(self), whole_body_q(self.robot), self.robot.base_pose(), grasp,
-                                   scene_checker(self.robot), self.rng, arm_seed=self.read("arm_seed", None),
-                                   pregrasp_distance=self.read("pregrasp_distance"),
-                                   base_motion=self.read("base_motion"), plan_time=self.read("plan_time"),
-                                   veto_plan=lambda: planner_fails(self.services, "arm"))
+        motion = plan_grasp_motion(
+            kinematics(self),
+            whole_body_q(self.robot),
+            self.robot.base_pose(),
+            grasp,
+            scene_checker(self.robot),
+            self.rng,
+            arm_seed=self.read("arm_seed", None),
+            pregrasp_distance=self.read("pregrasp_distance"),
+            base_motion=self.read("base_motion"),
+            plan_time=self.read("plan_time"),
+            veto_plan=lambda: planner_fails(self.services, "arm"),
+        )
         if isinstance(motion, MotionFailure):
             return self._failed(motion.reason, motion.detail)
         self.approach_path = motion.approach
         self.executed = motion.grasp
         self.executor = TrajectoryExecutor(self.robot, motion.path)
         self.phase = "pregrasp"
-        self.log(f"pre-grasp planned: {len(motion.path)} waypoints, {self.executor.duration:.1f} s; base moves "
-                 f"{motion.base_moved * 100:.1f} cm")
+        self.log(
+            f"pre-grasp planned: {len(motion.path)} waypoints, {self.executor.duration:.1f} s; base moves "
+            f"{motion.base_moved * 100:.1f} cm"
+        )
         return Status.RUNNING
 
     def stop(self, new_status: Status) -> None:
@@ -176,8 +221,9 @@ class StowArm(Skill):
             q = whole_body_q(robot)
             path = None
             if self.read("retreat") > 0:
-                path = cartesian_approach(kin, q, -1.0, self.read("retreat"), steps=5, use_base=False,
-                                          tol_pos=0.01, tol_rot=0.1)
+                path = cartesian_approach(
+                    kin, q, -1.0, self.read("retreat"), steps=5, use_base=False, tol_pos=0.01, tol_rot=0.1
+                )
                 if path is None:  # straight up instead
                     q_up = dict(q)
                     q_up["arm_lift_joint"] = min(q["arm_lift_joint"] + self.read("retreat"), 0.69)
@@ -195,8 +241,9 @@ class StowArm(Skill):
             goal["arm_lift_joint"] = max(q["arm_lift_joint"], 0.0) if q["arm_flex_joint"] < -0.3 else 0.0
             path = None
             try:
-                path = plan_joint_path(kin, q, goal, ARM, scene_checker(robot), time_limit=0.5,
-                                       seed=int(self.rng.integers(1 << 30)))
+                path = plan_joint_path(
+                    kin, q, goal, ARM, scene_checker(robot), time_limit=0.5, seed=int(self.rng.integers(1 << 30))
+                )
             except Exception as err:  # noqa: BLE001 - a checker problem must not keep the arm out
                 self.log(f"stow planning raised {type(err).__name__}: {err}")
             if path is None:

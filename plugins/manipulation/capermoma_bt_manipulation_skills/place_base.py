@@ -55,14 +55,31 @@ class PlanPlaceBase(CarryStep):
         for spot in self._spots(model, target, surface, radius):
             penalty = CENTRE_PREFERENCE * float(np.linalg.norm(spot - centre[:2]))
             for T in place_poses(grasp, self.read("support_height"), spot, surface):
-                cands.append(GraspCandidate(pose=T, width=grasp.width, score=1.0 - penalty, approach=T[:3, 2].copy(),
-                                            antipodal_quality=1.0, details=dict(grasp.details)))
+                cands.append(
+                    GraspCandidate(
+                        pose=T,
+                        width=grasp.width,
+                        score=1.0 - penalty,
+                        approach=T[:3, 2].copy(),
+                        antipodal_quality=1.0,
+                        details=dict(grasp.details),
+                    )
+                )
         pose = self.robot.base_pose()
-        result = place_base(cands, reachability_map(self), model.grid.occupied(), model.resolution, model.origin,
-                            (pose.x, pose.y), target_xyz=centre, footprint_radius=PLACEMENT_FOOTPRINT,
-                            max_dist=1.0 + 0.5 * float(np.hypot(*np.asarray(target["size"], float)[:2])),
-                            distance_field=base_path_field(model, (pose.x, pose.y)),
-                            consider_flipped=False, max_ranked=10)
+        result = place_base(
+            cands,
+            reachability_map(self),
+            model.grid.occupied(),
+            model.resolution,
+            model.origin,
+            (pose.x, pose.y),
+            target_xyz=centre,
+            footprint_radius=PLACEMENT_FOOTPRINT,
+            max_dist=1.0 + 0.5 * float(np.hypot(*np.asarray(target["size"], float)[:2])),
+            distance_field=base_path_field(model, (pose.x, pose.y)),
+            consider_flipped=False,
+            max_ranked=10,
+        )
         if result.best is None:
             return self.fail(f"place_unreachable: no base pose reaches the place target ({result.reason})")
         spot = result.best.grasp.pose[:2, 3]
@@ -116,8 +133,9 @@ class CarryToPlacement(CarryStep):
 
     def act(self, model: Any, target: dict[str, Any], first: bool) -> Status:
         if first:
-            self.mover = BaseMover(self.robot, self.read("placement").base, seed=int(self.rng.integers(1 << 30)),
-                                   follower=CARRY_FOLLOWER)
+            self.mover = BaseMover(
+                self.robot, self.read("placement").base, seed=int(self.rng.integers(1 << 30)), follower=CARRY_FOLLOWER
+            )
             return Status.RUNNING
         look_at(self, self.target_centre(target))
         status, reason = self.mover.tick(self.now(), model.grid)
@@ -145,9 +163,16 @@ class PlanPutDown(CarryStep):
     def act(self, model: Any, target: dict[str, Any], first: bool) -> Status:
         robot = self.robot
         choice = self.read("placement")
-        motion = plan_place_motion(kinematics(self), whole_body_q(robot), robot.base_pose(), choice.grasp.pose,
-                                   scene_checker(robot, attached_body=self.read("held_body", None)), self.rng,
-                                   arm_seed=choice.arm_seed, preplace_height=PREPLACE_HEIGHT)
+        motion = plan_place_motion(
+            kinematics(self),
+            whole_body_q(robot),
+            robot.base_pose(),
+            choice.grasp.pose,
+            scene_checker(robot, attached_body=self.read("held_body", None)),
+            self.rng,
+            arm_seed=choice.arm_seed,
+            preplace_height=PREPLACE_HEIGHT,
+        )
         if isinstance(motion, MotionFailure):
             self.write("reason", motion.detail)
             return self.failed(motion.reason, motion.detail)

@@ -46,8 +46,7 @@ def excluded(failures: Sequence[dict[str, Any]] | None) -> tuple[set[int], list[
 
 
 def _same_base(a: Pose2D, b: Pose2D) -> bool:
-    return math.hypot(a.x - b.x, a.y - b.y) < SAME_BASE_M and \
-        abs(wrap_angle(a.theta - b.theta)) < SAME_BASE_RAD
+    return math.hypot(a.x - b.x, a.y - b.y) < SAME_BASE_M and abs(wrap_angle(a.theta - b.theta)) < SAME_BASE_RAD
 
 
 class PlanBasePlacement(Skill):
@@ -56,10 +55,18 @@ class PlanBasePlacement(Skill):
     stage = "placement"
     ports = (
         InputPort("grasps", object, description="grasp candidates, best first (SynthesizeGrasps)"),
-        InputPort("failures", object, required=False,
-                  description="earlier failed attempts (NoteGraspFailure): their grasps or base poses are skipped"),
-        InputPort("mode", str, default="reachability",
-                  description="'reachability', or 'none' (ablation: stay where the approach ended, best grasp)"),
+        InputPort(
+            "failures",
+            object,
+            required=False,
+            description="earlier failed attempts (NoteGraspFailure): their grasps or base poses are skipped",
+        ),
+        InputPort(
+            "mode",
+            str,
+            default="reachability",
+            description="'reachability', or 'none' (ablation: stay where the approach ended, best grasp)",
+        ),
         InputPort("min_dist", float, default=0.25, description="closest base-to-object distance, metres"),
         InputPort("max_dist", float, default=1.0, description="farthest base-to-object distance, metres"),
         OutputPort("base_goal", Pose2D, description="where the base should stand for the grasp"),
@@ -86,11 +93,20 @@ class PlanBasePlacement(Skill):
         sense(self, model)
         pose = self.robot.base_pose()
         target = np.mean([g.center for g in grasps], axis=0)
-        result = place_base([grasps[i] for i in open_idx], reachability_map(self), model.grid.occupied(),
-                            model.resolution, model.origin, (pose.x, pose.y), target_xyz=target,
-                            min_dist=self.read("min_dist"), max_dist=self.read("max_dist"),
-                            footprint_radius=PLACEMENT_FOOTPRINT, max_ranked=80,
-                            distance_field=base_path_field(model, (pose.x, pose.y)))
+        result = place_base(
+            [grasps[i] for i in open_idx],
+            reachability_map(self),
+            model.grid.occupied(),
+            model.resolution,
+            model.origin,
+            (pose.x, pose.y),
+            target_xyz=target,
+            min_dist=self.read("min_dist"),
+            max_dist=self.read("max_dist"),
+            footprint_radius=PLACEMENT_FOOTPRINT,
+            max_ranked=80,
+            distance_field=base_path_field(model, (pose.x, pose.y)),
+        )
         if result.best is None:
             return self.fail(f"no_placement: {result.reason} ({result.stats})")
         for choice in result.ranked:
@@ -101,9 +117,11 @@ class PlanBasePlacement(Skill):
             self.write("grasp", choice.grasp)
             self.write("grasp_index", gi)
             self.write("arm_seed", dict(choice.arm_seed))
-            self.log(f"base at ({choice.base.x:.2f}, {choice.base.y:.2f}, {choice.base.theta:.2f}) for grasp {gi} "
-                     f"(score {choice.score:.2f}, reach {choice.reach:.2f}, path {choice.path_cost:.2f} m; "
-                     f"{result.stats['free']} free of {result.stats['proposals']} proposals)")
+            self.log(
+                f"base at ({choice.base.x:.2f}, {choice.base.y:.2f}, {choice.base.theta:.2f}) for grasp {gi} "
+                f"(score {choice.score:.2f}, reach {choice.reach:.2f}, path {choice.path_cost:.2f} m; "
+                f"{result.stats['free']} free of {result.stats['proposals']} proposals)"
+            )
             return Status.SUCCESS
         return self.fail(f"no_placement: every ranked placement failed before ({len(result.ranked)} ranked)")
 

@@ -91,8 +91,9 @@ class StowAfterPlace(ExecuteStep):
         robot = self.robot
         q = whole_body_q(robot)
         goal = stow_goal(q)
-        path = plan_joint_path(kinematics(self), q, goal, ARM, scene_checker(robot), time_limit=0.5,
-                               seed=int(self.rng.integers(1 << 30))) or [q, goal]
+        path = plan_joint_path(
+            kinematics(self), q, goal, ARM, scene_checker(robot), time_limit=0.5, seed=int(self.rng.integers(1 << 30))
+        ) or [q, goal]
         return TrajectoryExecutor(robot, [*path, {**goal, **STOW_POSE}])
 
 
@@ -119,8 +120,10 @@ class VerifyPlaced(CarryStep):
         if seen is None:
             if self.elapsed() < 2.5:  # a few more frames before giving up
                 return Status.RUNNING
-            return self.fail(f"not_placed: the camera does not see the object near where it was released "
-                             f"({np.round(expected, 2).tolist()})")
+            return self.fail(
+                f"not_placed: the camera does not see the object near where it was released "
+                f"({np.round(expected, 2).tolist()})"
+            )
         if not in_region(seen, target):
             return self.fail(f"not_placed: the object rests at {np.round(seen, 3).tolist()}, outside the place region")
         self.write("placed_at", seen)
@@ -149,5 +152,3 @@ class VerifyPlaced(CarryStep):
             if d < best_d:
                 best, best_d = point, d
         return best
-
-

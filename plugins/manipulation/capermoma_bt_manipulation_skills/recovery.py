@@ -19,8 +19,11 @@ class NoteGraspFailure(Skill):
 
     def step(self) -> Status:
         failures = list(self.read("failures", None) or [])
-        entry = {"reason": self.read("failure", "") or "unknown", "grasp_index": int(self.read("grasp_index")),
-                 "base": self.read("base_goal", None)}
+        entry = {
+            "reason": self.read("failure", "") or "unknown",
+            "grasp_index": int(self.read("grasp_index")),
+            "base": self.read("base_goal", None),
+        }
         failures.append(entry)
         self.write("failures", failures)
         self.log(f"attempt {len(failures)} failed ({entry['reason']}) with grasp {entry['grasp_index']}")

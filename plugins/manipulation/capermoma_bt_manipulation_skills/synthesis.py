@@ -21,10 +21,16 @@ class SynthesizeGrasps(Skill):
         InputPort("scene_cloud", object, required=False, description="(points, normals) around it, for collisions"),
         InputPort("top_k", int, default=10, description="candidates kept (GPD: 10)"),
         InputPort("num_samples", int, default=200, description="sample points on the target"),
-        InputPort("scorer", str, default="antipodal", description="grasp scorer (entry point of capermoma_bt.grasp_scorers)"),
+        InputPort(
+            "scorer", str, default="antipodal", description="grasp scorer (entry point of capermoma_bt.grasp_scorers)"
+        ),
         InputPort("friction", float, default=0.8, description="friction coefficient of the antipodal test"),
-        InputPort("complete_symmetric", bool, default=True,
-                  description="mirror the seen surface about the plane behind it (unseen backs of symmetric objects)"),
+        InputPort(
+            "complete_symmetric",
+            bool,
+            default=True,
+            description="mirror the seen surface about the plane behind it (unseen backs of symmetric objects)",
+        ),
         OutputPort("grasps", object, description="list of GraspCandidate, best first"),
         OutputPort("support_height", float, description="height of the surface the target stands on (m)"),
     )
@@ -45,15 +51,24 @@ class SynthesizeGrasps(Skill):
         # the scene's voxels are 2 cm: its copies of the target's own surface lie up to a voxel off the
         # target's 5 mm surface and must not count as obstacles beside it
         params = SynthesisParameters(friction_coefficient=self.read("friction"), object_exclusion=0.02)
-        result = synthesize_grasps_detailed(points, normals, scene_pts, rng=self.rng,
-                                            num_samples=self.read("num_samples"), top_k=self.read("top_k"),
-                                            scorer=load_scorer(self.read("scorer")),
-                                            approach_constraints=[AboveSurface(height)], params=params)
+        result = synthesize_grasps_detailed(
+            points,
+            normals,
+            scene_pts,
+            rng=self.rng,
+            num_samples=self.read("num_samples"),
+            top_k=self.read("top_k"),
+            scorer=load_scorer(self.read("scorer")),
+            approach_constraints=[AboveSurface(height)],
+            params=params,
+        )
         if not result.candidates:
             return self.fail(f"no_candidates: {result.reason} ({dict(result.stats)})")
         self.write("grasps", list(result.candidates))
         self.write("support_height", height)
         best = result.candidates[0]
-        self.log(f"{len(result.candidates)} grasps, best score {best.score:.2f} approach "
-                 f"{np.round(best.approach, 2).tolist()} width {best.width:.3f} m (support at {height:.3f} m)")
+        self.log(
+            f"{len(result.candidates)} grasps, best score {best.score:.2f} approach "
+            f"{np.round(best.approach, 2).tolist()} width {best.width:.3f} m (support at {height:.3f} m)"
+        )
         return Status.SUCCESS

@@ -28,8 +28,9 @@ PLACE_TREE = ROOT / "trees" / "place.xml"
 def run(tmp_path: Path, body: str, values: dict, max_sim_time: float = 120.0):
     """Run ``body`` on the stand-in robot with ``values`` on the blackboard; the result and the blackboard."""
     path = tmp_path / "t.xml"
-    path.write_text(f'<root BTCPP_format="4" main_tree_to_execute="Main"><BehaviorTree ID="Main">{body}'
-                    f'</BehaviorTree></root>')
+    path.write_text(
+        f'<root BTCPP_format="4" main_tree_to_execute="Main"><BehaviorTree ID="Main">{body}</BehaviorTree></root>'
+    )
     context, robot = standin_context(seed=0)
     context.params.update({"target_label": "apple", "detector": "oracle"})
     plugins = load_plugins()
@@ -63,16 +64,20 @@ def test_no_grasps_fails_placement(tmp_path):
 
 def test_unreachable_grasp_fails_placement_with_reason(tmp_path):
     # 2.5 m above the floor: no cell of the reachability map is that high
-    result, _ = run(tmp_path, '<PlanBasePlacement grasps="{g}" base_goal="{b}" grasp="{x}"/>',
-                    {"g": [top_grasp([1.0, 0.0, 2.5])]})
+    result, _ = run(
+        tmp_path, '<PlanBasePlacement grasps="{g}" base_goal="{b}" grasp="{x}"/>', {"g": [top_grasp([1.0, 0.0, 2.5])]}
+    )
     assert result.outcome == "FAILURE"
     assert result.failures[0]["reason"].startswith("no_placement: no_reachable_base_pose")
 
 
 def test_reachable_grasp_gets_a_base_pose_within_reach(tmp_path):
     target = np.array([1.0, 0.5, 0.6])
-    result, bb = run(tmp_path, '<PlanBasePlacement grasps="{g}" base_goal="{b}" grasp="{x}" grasp_index="{i}"/>',
-                     {"g": [top_grasp(target)]})
+    result, bb = run(
+        tmp_path,
+        '<PlanBasePlacement grasps="{g}" base_goal="{b}" grasp="{x}" grasp_index="{i}"/>',
+        {"g": [top_grasp(target)]},
+    )
     assert result.outcome == "SUCCESS"
     base = bb.get("/b")
     assert 0.25 <= np.hypot(base.x - target[0], base.y - target[1]) <= 1.0
@@ -81,8 +86,9 @@ def test_reachable_grasp_gets_a_base_pose_within_reach(tmp_path):
 
 def test_grasp_out_of_reach_fails_with_ik_failed(tmp_path):
     # 3 m in front of a base that may move 5 cm: no IK
-    result, bb = run(tmp_path, '<GraspObject grasp="{g}" base_motion="0.05" failure="{f}"/>',
-                     {"g": top_grasp([3.0, 0.0, 0.6])})
+    result, bb = run(
+        tmp_path, '<GraspObject grasp="{g}" base_motion="0.05" failure="{f}"/>', {"g": top_grasp([3.0, 0.0, 0.6])}
+    )
     assert result.outcome == "FAILURE"
     assert bb.get("/f") == "ik_failed"
     assert result.failures[-1]["reason"].startswith("ik_failed: no pre-grasp IK")
@@ -90,10 +96,14 @@ def test_grasp_out_of_reach_fails_with_ik_failed(tmp_path):
 
 def test_failures_exclude_grasps_and_base_poses():
     base = Pose2D(1.0, 2.0, 0.0)
-    drop, bases = excluded([{"reason": "missed", "grasp_index": 3, "base": base},
-                            {"reason": "ik_failed", "grasp_index": 1, "base": base},
-                            {"reason": "collision", "grasp_index": 2, "base": base},
-                            {"reason": "plan_failed", "grasp_index": 2, "base": Pose2D(0.0, 0.0, 0.0)}])
+    drop, bases = excluded(
+        [
+            {"reason": "missed", "grasp_index": 3, "base": base},
+            {"reason": "ik_failed", "grasp_index": 1, "base": base},
+            {"reason": "collision", "grasp_index": 2, "base": base},
+            {"reason": "plan_failed", "grasp_index": 2, "base": Pose2D(0.0, 0.0, 0.0)},
+        ]
+    )
     assert drop == {3, 2}  # missed once, or its placement failed twice
     assert [g for g, _ in bases] == [1, 2, 2]
 
@@ -105,8 +115,10 @@ def test_failure_is_branches_on_the_reason(tmp_path):
 
 
 def test_note_and_clear_failures(tmp_path):
-    body = ('<Sequence><NoteGraspFailure failure="{f}" grasp_index="{i}" failures="{fl}"/>'
-            '<NoteGraspFailure failure="{f}" grasp_index="{i}" failures="{fl}"/></Sequence>')
+    body = (
+        '<Sequence><NoteGraspFailure failure="{f}" grasp_index="{i}" failures="{fl}"/>'
+        '<NoteGraspFailure failure="{f}" grasp_index="{i}" failures="{fl}"/></Sequence>'
+    )
     result, bb = run(tmp_path, body, {"f": "missed", "i": 4})
     assert result.outcome == "SUCCESS"
     assert [e["grasp_index"] for e in bb.get("/fl")] == [4, 4]
@@ -118,15 +130,23 @@ def test_note_and_clear_failures(tmp_path):
 def test_grasps_carries_and_places_the_apple_in_scenario1_pose0():
     from capermoma_bt.experiments.trial import run_trial
 
-    trial = run_trial(ROOT / "trees" / "capermoma.xml", "scenario1", pose=0, seed=0, max_sim_time=240.0,
-                      oracle_bound=False, write_csv=False)
+    trial = run_trial(
+        ROOT / "trees" / "capermoma.xml",
+        "scenario1",
+        pose=0,
+        seed=0,
+        max_sim_time=240.0,
+        oracle_bound=False,
+        write_csv=False,
+    )
     assert trial.outcome == "success", trial.failure_reason
-    assert trial.metrics["grasped"] and trial.metrics["placed"]          # ground truth: lifted, then at rest
-    assert trial.stage("place").sim_s < 60.0                             # in the region, off the hand
+    assert trial.metrics["grasped"] and trial.metrics["placed"]  # ground truth: lifted, then at rest
+    assert trial.stage("place").sim_s < 60.0  # in the region, off the hand
     assert not [c for c in trial.metrics.get("base_contacts", []) if "table" in str(c)]
 
 
 # ------------------------------------------------------------------------------------ holding and placing
+
 
 class HoldingStandin(StandinRobot):
     """The stand-in robot with an object in the hand until it opens, or until ``drop_at`` (sim s)."""
@@ -151,16 +171,22 @@ class HoldingStandin(StandinRobot):
 def run_place(robot, place_target, max_sim_time: float = 150.0, log=None):
     """The PlaceObject subtree (trees/place.xml) alone on ``robot``, holding the apple as grasped from above
     at (0.8, 0, 0.54)."""
-    context = SkillContext(robot=robot, clock=robot, rng=np.random.default_rng(0),
-                           params={"seed": 0, "target_label": "apple", "detector": "oracle",
-                                   "place_target": place_target}, **({"log": log} if log else {}))
+    context = SkillContext(
+        robot=robot,
+        clock=robot,
+        rng=np.random.default_rng(0),
+        params={"seed": 0, "target_label": "apple", "detector": "oracle", "place_target": place_target},
+        **({"log": log} if log else {}),
+    )
     plugins = load_plugins()
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "place_alone.xml"
         shutil.copy(PLACE_TREE, Path(tmp) / "place.xml")  # includes stay inside the including file's folder
-        path.write_text('<root BTCPP_format="4" main_tree_to_execute="Main"><include path="place.xml"/>'
-                        '<BehaviorTree ID="Main"><SubTree ID="PlaceObject" grasp="{g}" support_height="{h}" '
-                        'placed_at="{p}"/></BehaviorTree></root>')
+        path.write_text(
+            '<root BTCPP_format="4" main_tree_to_execute="Main"><include path="place.xml"/>'
+            '<BehaviorTree ID="Main"><SubTree ID="PlaceObject" grasp="{g}" support_height="{h}" '
+            'placed_at="{p}"/></BehaviorTree></root>'
+        )
         doc = load_tree(path)
     built = build_tree(doc, plugins.catalog(), plugins.skill_classes(), context, validate=False)
     grasp = centred_on_pads(top_grasp([0.8, 0.0, 0.5375]))
@@ -256,6 +282,7 @@ def test_when_every_base_pose_fails_the_place_fails_place_unreachable():
     robot = BlockedPutDownStandin(blocked_checkers=100)
     result = run_place(robot, PLACE)
     assert result.outcome == "FAILURE"
-    assert result.failures[-1]["reason"] == ("place_unreachable: every base pose for the place target failed "
-                                             "(the pre-place configuration collides)")
+    assert result.failures[-1]["reason"] == (
+        "place_unreachable: every base pose for the place target failed (the pre-place configuration collides)"
+    )
     assert robot.holding  # it never let go

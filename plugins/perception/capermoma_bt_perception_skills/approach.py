@@ -13,13 +13,13 @@ from capermoma_bt.planning.navigator import Navigator, NavStatus
 from capermoma_bt.robot.interface import Pose2D
 from capermoma_bt.skilllib import drive, sense, world_model
 
-
 #: How much farther out than ``clearance`` a goal may go when the nearer one is blocked or cut off (m).
 GOAL_STEPS_OUT = (0.0, 0.1, 0.2, 0.35, 0.5)
 
 
-def approach_goals(center: np.ndarray, edge_distance: np.ndarray, directions: np.ndarray,
-                   clearance: float) -> np.ndarray:
+def approach_goals(
+    center: np.ndarray, edge_distance: np.ndarray, directions: np.ndarray, clearance: float
+) -> np.ndarray:
     """Goals ``(N, 3)``: beyond the furniture's edge along each direction, each facing the centre."""
     radius = edge_distance + clearance
     pts = center[None, :2] + radius[:, None] * directions
@@ -33,16 +33,32 @@ class Approach(Skill):
     stage = "mapping"
 
     ports = (
-        InputPort("target_point", object, required=False,
-                  description="the target's 3-D point (map frame); default: the tracker's estimate"),
+        InputPort(
+            "target_point",
+            object,
+            required=False,
+            description="the target's 3-D point (map frame); default: the tracker's estimate",
+        ),
         InputPort("num_goals", int, default=10, description="goals sampled on the circle (thesis: N = 10)"),
-        InputPort("clearance", float, default=0.42,
-                  description="distance kept from the table's edge, metres (robot radius 0.30 + inflation 0.10 + margin)"),
+        InputPort(
+            "clearance",
+            float,
+            default=0.42,
+            description="distance kept from the table's edge, metres (robot radius 0.30 + inflation 0.10 + margin)",
+        ),
         InputPort("radius", float, default=0.0, description="fixed circle radius, metres (0: from the table's extent)"),
-        InputPort("new_view", bool, default=False,
-                  description="skip goals within 0.4 m of earlier approach poses (a re-map wants another view)"),
-        InputPort("face_target", bool, default=True,
-                  description="keep the base turned to the target while driving (false: face the way, turn at the goal)"),
+        InputPort(
+            "new_view",
+            bool,
+            default=False,
+            description="skip goals within 0.4 m of earlier approach poses (a re-map wants another view)",
+        ),
+        InputPort(
+            "face_target",
+            bool,
+            default=True,
+            description="keep the base turned to the target while driving (false: face the way, turn at the goal)",
+        ),
         OutputPort("approach_pose", Pose2D, description="the goal reached"),
     )
     budget_s = 240.0
@@ -78,8 +94,9 @@ class Approach(Skill):
         blocked = model.blocked()
         pose = self.robot.base_pose()
         robot_cell = model.grid.world_to_cell(np.array([pose.x, pose.y]))
-        rings = [approach_goals(target, edge, dirs, clearance + extra) for extra in ((0.0,) if fixed > 0 else
-                                                                                     GOAL_STEPS_OUT)]
+        rings = [
+            approach_goals(target, edge, dirs, clearance + extra) for extra in ((0.0,) if fixed > 0 else GOAL_STEPS_OUT)
+        ]
         self.goals = rings[0].copy()
         self.why: dict[str, int] = {}
         # first the circle at the clearance, with paths on the navigation grid; when no goal there is
@@ -129,15 +146,18 @@ class Approach(Skill):
             choice = self._choose()
             if choice is None:
                 why = ", ".join(f"{v} {k}" for k, v in self.why.items() if v)
-                return self.fail(f"unreachable: none of the {self.read('num_goals')} approach goals is reachable "
-                                 f"({why}; each tried up to {GOAL_STEPS_OUT[-1]:.2f} m farther out)")
+                return self.fail(
+                    f"unreachable: none of the {self.read('num_goals')} approach goals is reachable "
+                    f"({why}; each tried up to {GOAL_STEPS_OUT[-1]:.2f} m farther out)"
+                )
             self.current = choice
             self.tried.add(choice)
             goal = self.goals[choice]
             target = self._target()
             face = target[:2] if self.read("face_target") else None
-            self.driver = BaseDriver(self.robot, Navigator(Pose2D(*goal), face_point=face,
-                                                 seed=int(self.rng.integers(1 << 30))))
+            self.driver = BaseDriver(
+                self.robot, Navigator(Pose2D(*goal), face_point=face, seed=int(self.rng.integers(1 << 30)))
+            )
         step = drive(self, self.driver, model)
         if step.status is NavStatus.ARRIVED:
             pose = self.robot.base_pose()
@@ -151,4 +171,3 @@ class Approach(Skill):
 
     def stop(self, new_status: Status) -> None:
         self.robot.stop_base()
-

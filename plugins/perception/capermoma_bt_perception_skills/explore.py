@@ -18,7 +18,9 @@ class Explore(Skill):
     stage = "exploration"
 
     ports = (
-        InputPort("target_label", str, default="", description="label of the object to find (default: the run's target)"),
+        InputPort(
+            "target_label", str, default="", description="label of the object to find (default: the run's target)"
+        ),
         InputPort("min_score", float, default=0.3, description="lowest detection score that counts"),
         InputPort("confirmations", int, default=3, description="consecutive frames the target must be seen on"),
         InputPort("path_cost_weight", float, default=0.25, description="lambda of gain * exp(-lambda * cost), 1/m"),
@@ -62,9 +64,17 @@ class Explore(Skill):
             return Status.RUNNING
         if self.driver is None:
             diag: dict = {}
-            nbv = next_best_view(model.grid, self.robot.base_pose(), self.rng, lam=self.read("path_cost_weight"),
-                                 unseen=model.search_unseen(), sensor_range=model.search_range,
-                                 robot_radius=model.robot_radius, inflation=0.02, diagnostics=diag)
+            nbv = next_best_view(
+                model.grid,
+                self.robot.base_pose(),
+                self.rng,
+                lam=self.read("path_cost_weight"),
+                unseen=model.search_unseen(),
+                sensor_range=model.search_range,
+                robot_radius=model.robot_radius,
+                inflation=0.02,
+                diagnostics=diag,
+            )
             if nbv is None:
                 self.robot.stop_base()
                 return self.fail(f"no_frontier: the target was not found ({diag.get('reason', 'map complete')})")

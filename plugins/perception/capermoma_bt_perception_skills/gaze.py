@@ -17,8 +17,12 @@ class Gaze(Skill):
     stage = "mapping"
 
     ports = (
-        InputPort("target_point", object, required=False,
-                  description="3-D point to start from (map frame) until the tracker has its own estimate"),
+        InputPort(
+            "target_point",
+            object,
+            required=False,
+            description="3-D point to start from (map frame) until the tracker has its own estimate",
+        ),
         InputPort("tolerance_px", float, default=8.0, description="pixel error within which the head holds still"),
         OutputPort("gaze_error_px", float, description="distance of the target from the image centre, pixels"),
     )
@@ -50,8 +54,9 @@ class Gaze(Skill):
             self.write("gaze_error_px", err)
             if err <= self.read("tolerance_px"):
                 return Status.RUNNING
-        pan, tilt = solve_head(np.asarray(target, float), self.robot.base_pose(), q["arm_lift_joint"], current,
-                               kin=self.kin)
+        pan, tilt = solve_head(
+            np.asarray(target, float), self.robot.base_pose(), q["arm_lift_joint"], current, kin=self.kin
+        )
         self.robot.command_joints({"head_pan_joint": pan, "head_tilt_joint": tilt})
         return Status.RUNNING
 

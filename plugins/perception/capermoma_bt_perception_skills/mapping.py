@@ -17,16 +17,36 @@ class MapObject(Skill):
         InputPort("min_points", int, default=250, description="surface points the target's map needs"),
         InputPort("min_views", int, default=3, description="frames that must have seen the target"),
         InputPort("min_spread_deg", float, default=12.0, description="angle between the most different views, degrees"),
-        InputPort("settle_s", float, default=3.0,
-                  description="once the base stands still this long, the view-spread requirement is waived"),
-        InputPort("stall_s", float, default=2.0,
-                  description="once settled, a map that has not grown for this long is taken as all there is to see"),
-        InputPort("min_points_stalled", int, default=60,
-                  description="surface points a stalled map needs (an object seen from one side only)"),
-        InputPort("reset", bool, default=False,
-                  description="forget the target's map and lock first, and find it again nearby (it may have moved)"),
-        InputPort("lost_s", float, default=10.0,
-                  description="fail with target_lost when no frame has shown the target for this long (sim s)"),
+        InputPort(
+            "settle_s",
+            float,
+            default=3.0,
+            description="once the base stands still this long, the view-spread requirement is waived",
+        ),
+        InputPort(
+            "stall_s",
+            float,
+            default=2.0,
+            description="once settled, a map that has not grown for this long is taken as all there is to see",
+        ),
+        InputPort(
+            "min_points_stalled",
+            int,
+            default=60,
+            description="surface points a stalled map needs (an object seen from one side only)",
+        ),
+        InputPort(
+            "reset",
+            bool,
+            default=False,
+            description="forget the target's map and lock first, and find it again nearby (it may have moved)",
+        ),
+        InputPort(
+            "lost_s",
+            float,
+            default=10.0,
+            description="fail with target_lost when no frame has shown the target for this long (sim s)",
+        ),
         OutputPort("target_cloud", object, description="(points (N,3), normals (N,3)) of the target, map frame"),
         OutputPort("scene_cloud", object, description="(points, normals) of the scene around it, for collision checks"),
         OutputPort("surface_points", int, description="surface points of the target's map so far (every tick)"),
@@ -65,8 +85,9 @@ class MapObject(Skill):
         settled = self.still_since is not None and now - self.still_since >= self.read("settle_s")
         self.write("surface_points", int(model.mapper.observed_surface().points))
         spread = 0.0 if settled else self.read("min_spread_deg")
-        if model.mapper.sufficient(min_points=self.read("min_points"), min_views=self.read("min_views"),
-                                   min_view_angle_spread_deg=spread):
+        if model.mapper.sufficient(
+            min_points=self.read("min_points"), min_views=self.read("min_views"), min_view_angle_spread_deg=spread
+        ):
             self._publish()
             return Status.SUCCESS
         if settled and self._stalled(now):
@@ -100,8 +121,10 @@ class MapObject(Skill):
         self.write("target_cloud", (pts, nrm))
         self.write("scene_cloud", mapper.scene_cloud())
         stats = mapper.observed_surface()
-        self.log(f"target mapped: {stats.points} surface points from {stats.views} views "
-                 f"(spread {stats.view_spread_deg:.0f} deg){'; ' + note if note else ''}")
+        self.log(
+            f"target mapped: {stats.points} surface points from {stats.views} views "
+            f"(spread {stats.view_spread_deg:.0f} deg){'; ' + note if note else ''}"
+        )
 
     def stop(self, new_status: Status) -> None:
         self.model.mapping = False

@@ -35,9 +35,16 @@ class NavigateTo(Skill):
         face = None
         if self.read("face_target") and self.model.target_estimate is not None:
             face = np.asarray(self.model.target_estimate)[:2]
-        self.driver = BaseDriver(self.robot, Navigator(goal, face_point=face, seed=int(self.rng.integers(1 << 30)),
-                                             position_tolerance=self.read("position_tolerance"),
-                                             heading_tolerance=self.read("heading_tolerance")))
+        self.driver = BaseDriver(
+            self.robot,
+            Navigator(
+                goal,
+                face_point=face,
+                seed=int(self.rng.integers(1 << 30)),
+                position_tolerance=self.read("position_tolerance"),
+                heading_tolerance=self.read("heading_tolerance"),
+            ),
+        )
 
     def step(self) -> Status:
         model = sense(self, self.model)

@@ -9,8 +9,9 @@ from capermoma_bt.experiments.trial import run_trial
 
 @pytest.mark.slow
 def test_perceive_maps_the_apple_in_scenario1(tmp_path):
-    result = run_trial("perceive", "scenario1", pose=0, seed=0, out_dir=tmp_path, max_sim_time=120.0,
-                       oracle_bound=False)
+    result = run_trial(
+        "perceive", "scenario1", pose=0, seed=0, out_dir=tmp_path, max_sim_time=120.0, oracle_bound=False
+    )
     assert result.outcome == "success", result.failure_reason
     assert result.metrics["mapped_object"] == "apple"
     assert result.metrics["mapped_offset_m"] < 0.05
@@ -26,7 +27,16 @@ def test_perceive_maps_the_apple_in_scenario1(tmp_path):
 
 @pytest.mark.slow
 def test_false_positives_misses_and_the_decoy_table_do_not_fool_it(tmp_path):
-    result = run_trial("perceive", "scenario4", pose=0, seed=3, out_dir=tmp_path, max_sim_time=300.0,
-                       detector="oracle", detector_params={"false_positive_rate": 0.3, "miss_rate": 0.2}, oracle_bound=False)
+    result = run_trial(
+        "perceive",
+        "scenario4",
+        pose=0,
+        seed=3,
+        out_dir=tmp_path,
+        max_sim_time=300.0,
+        detector="oracle",
+        detector_params={"false_positive_rate": 0.3, "miss_rate": 0.2},
+        oracle_bound=False,
+    )
     assert result.outcome == "success", result.failure_reason
     assert result.metrics["mapped_object"] == "apple"

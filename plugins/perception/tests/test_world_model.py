@@ -36,8 +36,9 @@ def test_detects_tracks_and_maps_the_target():
     model = WorldModel("apple", OracleDetector(labels=["apple"], rng=np.random.default_rng(0)))
     eyes = [(0.6, -0.4, 1.0), (0.7, 0.0, 1.0), (0.6, 0.4, 1.0), (0.8, 0.2, 1.0)]
     for i, eye in enumerate(eyes):
-        assert model.update(frame_at(sc, eye, APPLE.center, 0.1 * (i + 1)), scan_at(sc, eye, 0.1 * i),
-                            Pose2D(eye[0], eye[1], 0.0))
+        assert model.update(
+            frame_at(sc, eye, APPLE.center, 0.1 * (i + 1)), scan_at(sc, eye, 0.1 * i), Pose2D(eye[0], eye[1], 0.0)
+        )
         if i == 0:
             assert model.tracker.confirmed(1, 0.3)
             model.tracker.lock()
