@@ -10,7 +10,7 @@ from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.registry import load_plugins
 from capermoma_bt.framework.runner import run_built
 from capermoma_bt.framework.treefile import load_tree
-from capermoma_bt.robot.standin import standin_context
+from capermoma_bt.testing import standin_context
 
 
 def built_demo():
