@@ -13,39 +13,5 @@
 
 from capermoma_bt.faults.registry import FAULTS, FaultType, Param
 from capermoma_bt.faults.spec import NO_FAULTS, FaultSpec, canonical, parse_faults
-from capermoma_bt.lazy_modules import lazy_module
 
-#: The injection machinery needs the simulator: named here, imported on first use.
-_inject = lazy_module("capermoma_bt.faults.inject")
-
-__all__ = [
-    "FAULTS",
-    "FaultType",
-    "Param",
-    "NO_FAULTS",
-    "FaultSpec",
-    "canonical",
-    "parse_faults",
-    "install_faults",
-    "planner_fails",
-    "wrap_detector",
-]
-
-
-def install_faults(*args, **kwargs):
-    """See :func:`capermoma_bt.faults.inject.install_faults` (imported on use: it needs the simulator)."""
-    return _inject.install_faults(*args, **kwargs)
-
-
-def wrap_detector(context, detector):
-    """See :func:`capermoma_bt.faults.inject.wrap_detector`."""
-    services = getattr(context, "services", None) or {}
-    if "faults" not in services:
-        return detector
-    return _inject.wrap_detector(context, detector)
-
-
-def planner_fails(services, planner: str = "arm") -> bool:
-    """See :func:`capermoma_bt.faults.inject.planner_fails`."""
-    injector = (services or {}).get("faults")
-    return bool(injector is not None and injector.planner_fails(planner))
+__all__ = ["FAULTS", "NO_FAULTS", "FaultSpec", "FaultType", "Param", "canonical", "parse_faults"]

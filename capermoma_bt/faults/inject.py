@@ -27,9 +27,10 @@ from capermoma_bt.faults.detector import DETECTOR_ORDER, DetectorFalsePositive, 
 from capermoma_bt.faults.program import PlannerFail, SkillRaise, WheelSlip
 from capermoma_bt.faults.spec import FaultSpec, canonical, parse_faults
 from capermoma_bt.faults.world import GripFriction, TargetNudge
+from capermoma_bt.skilllib.services import FAULTS_SERVICE
 
 #: The key of the injector in ``context.services``.
-SERVICE = "faults"
+SERVICE = FAULTS_SERVICE  # the skills find the injector under this service key
 
 #: Fault name -> its class.
 FAULT_CLASSES: Mapping[str, type[Fault]] = {

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from capermoma_bt.faults import wrap_detector
 from capermoma_bt.framework.registry import load_group
 from capermoma_bt.perception.detection import Detector
 from capermoma_bt.perception.world_model import WorldModel
@@ -22,6 +21,24 @@ class SkillSetupError(RuntimeError):
     """A run-wide setting a skill needs is missing or wrong."""
 
 
+#: The service under which a trial's fault injector (:mod:`capermoma_bt.faults`, docs/faults.md) offers
+#: itself to the skills; a run without faults has none. Skills reach it only through the two helpers
+#: below, so no plugin imports the injection machinery (or the simulator behind it).
+FAULTS_SERVICE = "faults"
+
+
+def behind_faults(context: Any, detector: Detector) -> Detector:
+    """The run's detector as the skills get it: behind the injected detector faults, if the trial has any."""
+    injector = context.services.get(FAULTS_SERVICE)
+    return injector.wrap_detector(detector) if injector is not None else detector
+
+
+def planner_fails(services: Any, planner: str = "arm") -> bool:
+    """Whether an injected ``planner_fail`` fault makes this call of ``planner`` fail (False without faults)."""
+    injector = (services or {}).get(FAULTS_SERVICE)
+    return bool(injector is not None and injector.planner_fails(planner))
+
+
 def make_detector(context: Any, labels: list[str] | None = None) -> Detector:
     """The detector named by ``context.params['detector']`` (default ``oracle``) from the plugin group."""
     name = context.params.get("detector", "oracle")
@@ -30,7 +47,7 @@ def make_detector(context: Any, labels: list[str] | None = None) -> Detector:
         raise SkillSetupError(f"detector '{name}' is not installed (installed: {', '.join(entries) or 'none'})")
     params = dict(context.params.get("detector_params", {}))
     # a trial with detector faults gets the detector behind them (docs/faults.md); else it as it is
-    return wrap_detector(context, entries[name].obj(labels=labels, rng=context.rng, **params))
+    return behind_faults(context, entries[name].obj(labels=labels, rng=context.rng, **params))
 
 
 def world_model(skill: Any, target_label: str | None = None) -> WorldModel:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from capermoma_bt.faults import parse_faults, planner_fails, wrap_detector
+from capermoma_bt.faults import parse_faults
 from capermoma_bt.faults.base import fault_rng
 from capermoma_bt.faults.camera import CameraChannel, DepthNoise, FrameDelay, FrameDrop, depth_sigma
 from capermoma_bt.faults.detector import DetectorFalsePositive, DetectorMiss, FaultyDetector
@@ -14,6 +14,8 @@ from capermoma_bt.faults.program import PlannerFail
 from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.perception.detection import Detection, Detector
 from capermoma_bt.robot.interface import CameraFrame, CameraIntrinsics
+from capermoma_bt.skilllib.services import behind_faults as wrap_detector
+from capermoma_bt.skilllib.services import planner_fails
 
 INTR = CameraIntrinsics(64, 48, 50.0, 50.0, 31.5, 23.5, 0.2, 5.0)
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from capermoma_bt.faults import planner_fails
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.grasping import GraspCandidate
 from capermoma_bt.grasping.pads import centred_on_pads, pad_center_depth
@@ -14,6 +13,7 @@ from capermoma_bt.planning.grasp_motion import MotionFailure, plan_grasp_motion
 from capermoma_bt.planning.postures import STOW_POSE
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.skilllib import holding, kinematics, sense, world_model
+from capermoma_bt.skilllib.services import planner_fails
 
 #: How far the tracked target may be from the planned grasp before the grasp is called off (m).
 MOVED_DISTANCE = 0.06
