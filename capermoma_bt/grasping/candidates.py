@@ -24,7 +24,7 @@ from typing import Protocol
 
 import numpy as np
 
-from capermoma_bt.grasping.hand import HandGeometry
+from capermoma_bt.grasping.hand import HSR_HAND, HandGeometry
 from capermoma_bt.grasping.local_frames import estimate_normals, hand_base_rotations, local_frames, rot_x, rot_z
 from capermoma_bt.grasping.scoring import AntipodalScorer, GraspScorer
 from capermoma_bt.lazy_modules import lazy_module
@@ -387,7 +387,7 @@ def synthesize_grasps_detailed(
     rng: np.random.Generator,
     num_samples: int = 200,
     top_k: int = 10,
-    hand: HandGeometry = HandGeometry(),
+    hand: HandGeometry = HSR_HAND,
     scorer: GraspScorer | None = None,
     approach_constraints: Sequence[ApproachConstraint] | None = None,
     params: SynthesisParameters = SynthesisParameters(),
@@ -463,7 +463,7 @@ def synthesize_grasps_detailed(
         n_hands += rots.shape[0] * len(offsets)
         n_free += found.num_free
         n_antipodal += found.num_antipodal
-        for pose, width, feat in zip(found.poses, found.widths, found.features):
+        for pose, width, feat in zip(found.poses, found.widths, found.features, strict=True):
             feat["sample_index"] = float(sidx)
             poses.append(pose)
             widths.append(width)
@@ -483,7 +483,7 @@ def synthesize_grasps_detailed(
     kept = np.flatnonzero(keep)
     scores = scorer.score_many([feats[i] for i in kept])
     order = kept[np.argsort(-scores, kind="stable")]
-    score_of = dict(zip(kept.tolist(), scores.tolist()))
+    score_of = dict(zip(kept.tolist(), scores.tolist(), strict=False))
     chosen: list[int] = []
     cos_dedup = np.cos(params.dedup_angle)
     for i in order:
@@ -525,7 +525,7 @@ def synthesize_grasps(
     rng: np.random.Generator,
     num_samples: int = 200,
     top_k: int = 10,
-    hand: HandGeometry = HandGeometry(),
+    hand: HandGeometry = HSR_HAND,
     scorer: GraspScorer | None = None,
     approach_constraints: Sequence[ApproachConstraint] | None = None,
     params: SynthesisParameters = SynthesisParameters(),

@@ -8,14 +8,19 @@ functions work on whole batches at once.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from capermoma_bt.lazy_modules import lazy_module
 
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
+
 spatial = lazy_module("scipy.spatial")  # cKDTree; scipy.spatial is slow to import
 
 
-def estimate_normals(points: np.ndarray, *, k: int = 15, tree: spatial.cKDTree | None = None) -> np.ndarray:
+def estimate_normals(points: np.ndarray, *, k: int = 15, tree: cKDTree | None = None) -> np.ndarray:
     """Unit normals ``(N, 3)`` by PCA of the ``k`` nearest neighbours, pointing away from the centroid.
 
     Pointing away from the cloud's centroid is right for convex objects (fruit, boxes,
@@ -40,7 +45,7 @@ def estimate_normals(points: np.ndarray, *, k: int = 15, tree: spatial.cKDTree |
 
 
 def local_frames(
-    points: np.ndarray, normals: np.ndarray, sample_idx: np.ndarray, *, k: int = 20, tree: spatial.cKDTree | None = None
+    points: np.ndarray, normals: np.ndarray, sample_idx: np.ndarray, *, k: int = 20, tree: cKDTree | None = None
 ) -> np.ndarray:
     """Local frames at ``points[sample_idx]`` as rotation matrices ``(S, 3, 3)``.
 

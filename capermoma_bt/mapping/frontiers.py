@@ -57,7 +57,7 @@ def find_frontiers(
     splits = np.flatnonzero(np.diff(ids)) + 1
     origin = np.asarray(origin, float)
     out = []
-    for r, c in zip(np.split(rows, splits), np.split(cols, splits)):
+    for r, c in zip(np.split(rows, splits), np.split(cols, splits), strict=True):
         if r.size < min_size:
             continue
         cells = np.stack([r, c], axis=1)

@@ -228,10 +228,10 @@ def next_best_view(
     if not utility[best] > 0:
         diag["reason"] = "no candidate view sees anything unknown"
         return None
-    fi = owner.get(int(idx[best]))
-    if fi is None:
+    owner_fi = owner.get(int(idx[best]))
+    if owner_fi is None:
         fdist = [float(np.min(np.hypot(*(grid.cell_to_world(f.cells) - pos[best]).T))) for f in frontiers]
-        fi = int(np.argmin(fdist))
+        owner_fi = int(np.argmin(fdist))
     goal = Pose2D(float(pos[best, 0]), float(pos[best, 1]), float(heading[best]))
     diag["reason"] = ""
     return NBVResult(
@@ -239,7 +239,7 @@ def next_best_view(
         float(gain[best]),
         float(path_cost[best]),
         float(utility[best]),
-        frontiers[fi],
+        frontiers[owner_fi],
         frontiers,
         np.column_stack([pos, heading]),
         utility,

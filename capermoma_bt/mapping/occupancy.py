@@ -243,7 +243,7 @@ class OccupancyGrid:
         c0, c1 = max(rc[1] - r, 0), min(rc[1] + r + 1, cols)
         if r0 >= r1 or c0 >= c1:
             return
-        centres = self.cell_to_world(np.stack(np.mgrid[r0:r1, c0:c1], axis=-1))
+        centres = self.cell_to_world(np.stack(list(np.mgrid[r0:r1, c0:c1]), axis=-1))
         inside = np.hypot(centres[..., 0] - x, centres[..., 1] - y) <= radius
         for layer in (self._laser, self._depth):
             sub = layer[r0:r1, c0:c1]

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -38,6 +39,9 @@ from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.robot.interface import CameraFrame
 
 cv2 = lazy_module("cv2")
+if TYPE_CHECKING:
+    from open3d.t.geometry import VoxelBlockGrid
+
 o3d = lazy_module("open3d")  # ~1 s to import: only when a map is built (see capermoma_bt.lazy_modules)
 o3c = lazy_module("open3d.core")
 
@@ -83,7 +87,7 @@ class SurfaceStats:
     center: np.ndarray
 
 
-def _new_grid(voxel: float, block_count: int) -> o3d.t.geometry.VoxelBlockGrid:
+def _new_grid(voxel: float, block_count: int) -> VoxelBlockGrid:
     return o3d.t.geometry.VoxelBlockGrid(
         attr_names=("tsdf", "weight", "color"),
         attr_dtypes=(o3c.float32, o3c.float32, o3c.float32),
@@ -96,7 +100,7 @@ def _new_grid(voxel: float, block_count: int) -> o3d.t.geometry.VoxelBlockGrid:
 
 
 def _integrate(
-    grid: o3d.t.geometry.VoxelBlockGrid,
+    grid: VoxelBlockGrid,
     depth: np.ndarray,
     rgb: np.ndarray,
     K: np.ndarray,
@@ -122,7 +126,7 @@ def _integrate(
     return True
 
 
-def _extract(grid: o3d.t.geometry.VoxelBlockGrid, weight_threshold: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _extract(grid: VoxelBlockGrid, weight_threshold: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     try:
         pcd = grid.extract_point_cloud(weight_threshold=weight_threshold)
     except RuntimeError:  # an empty grid

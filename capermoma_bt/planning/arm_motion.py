@@ -28,10 +28,12 @@ ValidityFn = Callable[[Mapping[str, float]], bool]
 BASE_PLANNING_MARGIN = (0.5, 0.5, math.pi / 2)
 
 
-def _full(kin: HsrKinematics, base: Mapping[str, float], joints: Sequence[str], values: Sequence[float]) -> Config:
+def _full(
+    kin: HsrKinematics, base: Mapping[str, float], joints: Sequence[str], values: Sequence[float] | np.ndarray
+) -> Config:
     """A whole-body dict: ``base`` with ``joints`` replaced, torso following the arm lift."""
     out = dict(base)
-    for name, value in zip(joints, values):
+    for name, value in zip(joints, values, strict=False):
         out[name] = float(value)
     if "arm_lift_joint" in out:
         out["torso_lift_joint"] = hsrb_model.TORSO_RATIO * out["arm_lift_joint"]
@@ -156,9 +158,10 @@ def plan_joint_path(
     if _segment_valid(start, goal, resolution, check):
         raw = np.array([start, goal])
     else:
-        raw = _ompl_joint_plan(joints, start, goal, lo, hi, check, time_limit, seed, resolution)
-        if raw is None:
+        planned = _ompl_joint_plan(joints, start, goal, lo, hi, check, time_limit, seed, resolution)
+        if planned is None:
             return None
+        raw = planned
         raw[0], raw[-1] = start, goal
     pts = raw
     if simplify and len(pts) > 2:
@@ -181,9 +184,9 @@ def _ompl_joint_plan(
     seed: int,
     resolution: float,
 ) -> np.ndarray | None:
-    from ompl import base as ob
-    from ompl import geometric as og
-    from ompl import util as ou
+    from ompl import base as ob  # noqa: PLC0415 - OMPL is imported on first plan; tree tooling never loads it
+    from ompl import geometric as og  # noqa: PLC0415 - OMPL is imported on first plan; tree tooling never loads it
+    from ompl import util as ou  # noqa: PLC0415 - OMPL is imported on first plan; tree tooling never loads it
 
     ou.setLogLevel(ou.LOG_WARN)
     seed_ompl(seed)
@@ -252,7 +255,7 @@ def time_parameterize(
         return []
     out = [(0.0, dict(path[0]))]
     t = 0.0
-    for prev, cur in zip(path[:-1], path[1:]):
+    for prev, cur in zip(path[:-1], path[1:], strict=True):
         leg = 0.0
         for name, value in cur.items():
             if name not in prev:
@@ -282,7 +285,7 @@ def sample_trajectory(timed: Sequence[tuple[float, Mapping[str, float]]], t: flo
         raise ValueError("empty trajectory")
     if t <= timed[0][0]:
         return dict(timed[0][1])
-    for (t0, q0), (t1, q1) in zip(timed[:-1], timed[1:]):
+    for (t0, q0), (t1, q1) in zip(timed[:-1], timed[1:], strict=True):
         if t <= t1:
             u = 0.0 if t1 <= t0 else (t - t0) / (t1 - t0)
             return {n: float(q0[n]) + u * (float(q1.get(n, q0[n])) - float(q0[n])) for n in q0}

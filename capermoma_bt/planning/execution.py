@@ -56,7 +56,7 @@ def whole_body_q(robot: Any) -> dict[str, float]:
     out = {n: float(q[n]) for n in (*BASE, "torso_lift_joint", *ARM, *hsrb_model.HEAD_JOINTS) if n in q}
     if any(n not in out for n in BASE):  # a robot that reports its base only as a pose
         pose = robot.base_pose()
-        out.update(zip(BASE, (float(pose.x), float(pose.y), float(pose.theta))))
+        out.update(zip(BASE, (float(pose.x), float(pose.y), float(pose.theta)), strict=True))
     for n in (*ARM, *hsrb_model.HEAD_JOINTS, "torso_lift_joint"):
         if n in out:
             lo, hi = hsrb_model.joint_limits(n)

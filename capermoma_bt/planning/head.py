@@ -184,7 +184,7 @@ def head_tracking_step(
     """
     max_step = max(vel_limit, 0.0) * max(dt, 0.0)
     out = []
-    for value, goal, (lo, hi) in zip(current, desired, (PAN_LIMITS, TILT_LIMITS)):
+    for value, goal, (lo, hi) in zip(current, desired, (PAN_LIMITS, TILT_LIMITS), strict=False):
         goal = float(np.clip(goal, lo, hi))
         out.append(float(np.clip(value + np.clip(goal - value, -max_step, max_step), lo, hi)))
     return out[0], out[1]

@@ -15,12 +15,16 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.robot.interface import Pose2D
+
+if TYPE_CHECKING:
+    import pinocchio
 
 pin = lazy_module("pinocchio")  # imported when a kinematic model is built (see capermoma_bt.lazy_modules)
 
@@ -41,8 +45,8 @@ class HsrKinematics:
     def __init__(self, urdf_path: str | Path | None = None) -> None:
         path = Path(urdf_path) if urdf_path is not None else hsrb_model.kinematic_urdf_path()
         self.urdf_path = path
-        self.model: pin.Model = pin.buildModelFromUrdf(str(path))
-        self.data: pin.Data = self.model.createData()
+        self.model: pinocchio.Model = pin.buildModelFromUrdf(str(path))
+        self.data: pinocchio.Data = self.model.createData()
         names = list(self.model.names)[1:]  # drop "universe"
         for jid in range(1, self.model.njoints):
             if self.model.joints[jid].nq != 1 or self.model.joints[jid].nv != 1:
@@ -160,7 +164,7 @@ class HsrKinematics:
         q: ConfigLike,
         frame: str,
         joints: Sequence[str] | None = None,
-        reference: pin.ReferenceFrame | None = None,
+        reference: pinocchio.ReferenceFrame | None = None,
     ) -> np.ndarray:
         """Frame Jacobian (6 x n: linear rows first, then angular), mimic folded in.
 
@@ -186,7 +190,7 @@ class HsrKinematics:
         q: np.ndarray,
         frame: str,
         columns: np.ndarray,
-        reference: pin.ReferenceFrame | None = None,
+        reference: pinocchio.ReferenceFrame | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Pose and selected Jacobian columns in one pass; ``q`` must already obey the mimic.
 

@@ -65,9 +65,9 @@ def _ompl_plan(
     time_limit: float,
     seed: int,
 ) -> np.ndarray | None:
-    from ompl import base as ob
-    from ompl import geometric as og
-    from ompl import util as ou
+    from ompl import base as ob  # noqa: PLC0415 - OMPL is imported on first plan; tree tooling never loads it
+    from ompl import geometric as og  # noqa: PLC0415 - OMPL is imported on first plan; tree tooling never loads it
+    from ompl import util as ou  # noqa: PLC0415 - OMPL is imported on first plan; tree tooling never loads it
 
     ou.setLogLevel(ou.LOG_WARN)
     seed_ompl(seed)
@@ -109,8 +109,8 @@ def plan_path_result(
     blocked: np.ndarray,
     resolution: float,
     origin_xy: Sequence[float],
-    start_xy: Sequence[float],
-    goal_xy: Sequence[float],
+    start_xy: Sequence[float] | np.ndarray,
+    goal_xy: Sequence[float] | np.ndarray,
     *,
     time_limit: float = 0.2,
     seed: int = 0,
@@ -160,9 +160,10 @@ def plan_path_result(
     if grid.segment_free(plan_start, goal):
         raw = np.array([plan_start, goal])
     else:
-        raw = _ompl_plan(grid, plan_start, goal, time_limit, seed)
-        if raw is None:
+        planned = _ompl_plan(grid, plan_start, goal, time_limit, seed)
+        if planned is None:
             return fail(PlanFailure.NO_PATH, plan_start)
+        raw = planned
     pts = raw
     if simplify and len(pts) > 2:
         rng = np.random.default_rng(seed)
@@ -179,8 +180,8 @@ def plan_path(
     blocked: np.ndarray,
     resolution: float,
     origin_xy: Sequence[float],
-    start_xy: Sequence[float],
-    goal_xy: Sequence[float],
+    start_xy: Sequence[float] | np.ndarray,
+    goal_xy: Sequence[float] | np.ndarray,
     *,
     time_limit: float = 0.2,
     seed: int = 0,

@@ -121,18 +121,19 @@ class Navigator:
                 time_limit=self.config.plan_time_limit,
                 seed=self.seed + self.plans,
             )
-            if result.ok:
-                break
+            if result.path is not None:  # result.ok
+                self.on_hard_grid = hard
+                self.path = result.path
+                self.follower = PathFollower(
+                    result.path,
+                    final_heading=self.final_heading,
+                    face_point=self.face_point,
+                    config=self.config.follower,
+                )
+                return None
             reason = result.failure.value if result.failure else PlanFailure.NO_PATH.value
-        else:
-            self.path = self.follower = None
-            return reason
-        self.on_hard_grid = hard
-        self.path = result.path
-        self.follower = PathFollower(
-            result.path, final_heading=self.final_heading, face_point=self.face_point, config=self.config.follower
-        )
-        return None
+        self.path = self.follower = None
+        return reason
 
     @property
     def remaining(self) -> float:

@@ -54,7 +54,7 @@ class PathFollower:
         path: Path2D,
         *,
         final_heading: float | None = None,
-        face_point: Sequence[float] | None = None,
+        face_point: Sequence[float] | np.ndarray | None = None,
         config: FollowerConfig = FollowerConfig(),
     ) -> None:
         self.path = path

@@ -8,6 +8,10 @@ base planner (:mod:`~capermoma_bt.planning.navigation`) and the arm planner
 
 from __future__ import annotations
 
+import time
+
+from capermoma_bt.errors import WallClockGuard
+
 
 def _ompl_seed(seed: int) -> int:
     # OMPL ignores a seed of 0; any fixed, positive mapping keeps runs reproducible
@@ -20,7 +24,7 @@ def seed_ompl(seed: int) -> None:
     OMPL re-seeds its seed sequence even after sampling has begun, so instances created after
     this call (planner, samplers, simplifier) draw the same numbers for the same seed.
     """
-    from ompl import util as ou
+    from ompl import util as ou  # noqa: PLC0415 - OMPL is imported on first plan; tree tooling never loads it
 
     level = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)
@@ -59,9 +63,7 @@ class WorkBudget:
     """
 
     def __init__(self, time_limit: float, checks_per_second: float, what: str = "planning") -> None:
-        import time
-
-        from ompl import base as ob
+        from ompl import base as ob  # noqa: PLC0415 - OMPL is imported on first plan; tree tooling never loads it
 
         self.counter = [0]
         self.what = what
@@ -91,8 +93,6 @@ class WorkBudget:
     def check(self) -> None:
         """Raise :class:`~capermoma_bt.errors.WallClockGuard` if the wall-clock guard stopped the planner."""
         if self.tripped:
-            from capermoma_bt.errors import WallClockGuard
-
             raise WallClockGuard(
                 f"{self.what} ran past {self.wall_cap_s:g} s of wall time (its budget: "
                 f"{self.time_limit:g} s) after {self.counter[0]} of {self.max_checks} validity "

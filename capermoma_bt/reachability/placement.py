@@ -128,7 +128,7 @@ def footprint_free(
     hit[sel] = blocked[rr[sel], cc[sel]]
     if outside_is_blocked:
         hit |= ~inside & touches
-    return ~hit.any(axis=1)
+    return np.asarray(~hit.any(axis=1))  # (N,): hit is (N, stencil)
 
 
 def place_base(
@@ -236,7 +236,7 @@ def place_base(
         seen.add(key)
         gi, g = variants[var[k]]
         q = inverse_map.best_q[cell[k]].astype(float)
-        seed = dict(zip(SAMPLED_JOINTS, q.tolist()))
+        seed = dict(zip(SAMPLED_JOINTS, q.tolist(), strict=False))
         seed["torso_lift_joint"] = 0.5 * seed["arm_lift_joint"]
         ranked.append(
             PlacementChoice(

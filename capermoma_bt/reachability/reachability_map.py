@@ -25,10 +25,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from capermoma_bt.geometry import wrap_angle
+from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.reachability.binning import MapGrid, palm_rpy
 from capermoma_bt.robot.hsrb_model import kinematic_urdf_path
+
+pin = lazy_module("pinocchio")  # imported when the arm is sampled (see capermoma_bt.lazy_modules)
 
 #: Arm joints sampled, in order (= capermoma_bt.robot.hsrb_model.ARM_JOINTS).
 SAMPLED_JOINTS = ("arm_lift_joint", "arm_flex_joint", "arm_roll_joint", "wrist_flex_joint", "wrist_roll_joint")
@@ -82,7 +86,7 @@ class ReachabilityMap:
         """``(C, 6)`` (ix, iy, iz, roll, pitch, yaw) indices of the cells."""
         return self._indices
 
-    def inverse_key(self, iz: np.ndarray, roll: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+    def inverse_key(self, iz: int | np.ndarray, roll: int | np.ndarray, pitch: int | np.ndarray) -> np.ndarray:
         g = self.grid
         return (np.asarray(iz) * g.roll_bins + np.asarray(roll)) * g.pitch_bins + np.asarray(pitch)
 
@@ -179,15 +183,17 @@ class ReachabilityMap:
             if "version" not in data or int(data["version"]) != FORMAT_VERSION:
                 raise ValueError(f"{path}: not a capermoma reachability map (format {FORMAT_VERSION})")
             bins = data["angle_bins"]
+            ox, oy, oz = (float(v) for v in data["origin"])
+            nx, ny, nz = (int(v) for v in data["shape_xyz"])
             grid = MapGrid(
-                tuple(float(v) for v in data["origin"]),
-                tuple(int(v) for v in data["shape_xyz"]),
+                (ox, oy, oz),
+                (nx, ny, nz),
                 float(data["resolution"]),
                 int(bins[0]),
                 int(bins[1]),
                 int(bins[2]),
             )
-            meta = dict(zip(data["meta_keys"].tolist(), data["meta_values"].tolist()))
+            meta = dict(zip(data["meta_keys"].tolist(), data["meta_values"].tolist(), strict=False))
             return cls(
                 grid,
                 data["keys"],
@@ -203,8 +209,6 @@ class ReachabilityMap:
 
 
 def _arm_model():
-    import pinocchio as pin
-
     model = pin.buildModelFromUrdf(str(kinematic_urdf_path()))
     return pin, model
 
@@ -267,8 +271,6 @@ def build_reachability_map(
     t0 = time.perf_counter()
     bar = None
     if show_progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=num_samples, unit="sample", desc="reachability", unit_scale=True)
     try:
         q, poses, manip = sample_arm(num_samples, rng, progress=bar.update if bar else None)
@@ -279,8 +281,10 @@ def build_reachability_map(
     rpy = palm_rpy(poses[:, :3, :3])
     lo = np.floor(xyz.min(axis=0) / resolution) * resolution
     hi = np.ceil(xyz.max(axis=0) / resolution) * resolution
-    shape = tuple(int(v) for v in np.maximum(np.rint((hi - lo) / resolution).astype(int), 1))
-    grid = MapGrid(tuple(float(v) for v in lo), shape, resolution)
+    nx, ny, nz = (int(v) for v in np.maximum(np.rint((hi - lo) / resolution).astype(int), 1))
+    shape = (nx, ny, nz)
+    ox, oy, oz = (float(v) for v in lo)
+    grid = MapGrid((ox, oy, oz), shape, resolution)
     ijk = np.clip(grid.position_index(xyz), 0, np.asarray(shape) - 1)
     keys = grid.cell_key(ijk, grid.angle_index(rpy))
     # group by key; within a key, the last entry after sorting by manipulability is the best sample

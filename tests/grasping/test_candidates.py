@@ -95,7 +95,7 @@ def test_deterministic_with_seed(table):
     a = _run(sphere_cloud(), table, seed=3).candidates
     b = _run(sphere_cloud(), table, seed=3).candidates
     assert len(a) == len(b)
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         np.testing.assert_array_equal(x.pose, y.pose)
         assert x.score == y.score
 

@@ -32,7 +32,7 @@ def test_plan_around_a_box_is_valid_densely(kin: HsrKinematics) -> None:
     assert path is not None and len(path) >= 3
     assert path[0] == pytest.approx({**path[0], **START})
     assert {j: path[-1][j] for j in GOAL} == pytest.approx(GOAL)
-    for a, b in zip(path[:-1], path[1:]):
+    for a, b in zip(path[:-1], path[1:], strict=True):
         for u in np.linspace(0.0, 1.0, 60):
             q = {n: a[n] + u * (b[n] - a[n]) for n in a}
             assert is_valid(q)
@@ -63,7 +63,7 @@ def test_time_parameterize_at_velocity_limits() -> None:
     assert [t for t, _ in timed] == pytest.approx([0.0, 2.0, 3.0])
     # never faster than any joint's limit
     limits = {j.name: j.velocity for j in hsrb_model.JOINTS}
-    for (t0, a), (t1, b) in zip(timed[:-1], timed[1:]):
+    for (t0, a), (t1, b) in zip(timed[:-1], timed[1:], strict=True):
         for n in a:
             assert abs(b[n] - a[n]) <= limits[n] * (t1 - t0) + 1e-12
     with_acc = time_parameterize(path, acceleration_limits={"arm_lift_joint": 1.0, "arm_flex_joint": 2.0})

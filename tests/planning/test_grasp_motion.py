@@ -83,7 +83,7 @@ def test_a_put_down_goes_straight_down_to_the_place_pose(kin: HsrKinematics) -> 
     assert heights[0] == pytest.approx(palm[2, 3] + 0.06, abs=0.01) and heights[-1] == pytest.approx(
         palm[2, 3], abs=0.01
     )
-    assert all(a >= b - 1e-6 for a, b in zip(heights, heights[1:]))
+    assert all(a >= b - 1e-6 for a, b in zip(heights, heights[1:], strict=False))
     out = plan_place_motion(kin, Q0, BASE, top_grasp([3.0, 0.0, 0.5]).pose, free, np.random.default_rng(0))
     assert isinstance(out, MotionFailure) and (out.reason, out.detail) == ("place_motion", "no pre-place IK")
 
