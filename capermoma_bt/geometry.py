@@ -29,7 +29,7 @@ def wrap_angle(angle: Angle) -> Angle:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def rect_corners(center: Sequence[float], size: Sequence[float], yaw: float) -> np.ndarray:
+def rect_corners(center: Sequence[float] | np.ndarray, size: Sequence[float] | np.ndarray, yaw: float) -> np.ndarray:
     """Corners (4, 2) of an oriented rectangle, counter-clockwise."""
     c, s = math.cos(yaw), math.sin(yaw)
     hx, hy = size[0] / 2.0, size[1] / 2.0

@@ -19,6 +19,7 @@ import os
 import re
 from collections.abc import Iterator
 from pathlib import Path
+from typing import cast
 
 import yaml
 from yaml.events import (
@@ -36,8 +37,11 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from capermoma_bt.errors import InputError
 
+_CParser: type[_LibyamlParser] | None
 try:  # libyaml's parser: about ten times faster than the pure-Python one
-    from yaml._yaml import CParser as _CParser
+    from yaml._yaml import CParser as _LibyamlParser
+
+    _CParser = _LibyamlParser
 except ImportError:  # pragma: no cover - PyYAML built without libyaml
     _CParser = None
 
@@ -268,6 +272,12 @@ def compose_yaml(text: str, name: str, *, max_depth: int, what: str = "file") ->
             dispose()
 
 
+def _mark(mark: yaml.error.Mark | yaml._yaml.Mark | None) -> yaml.error.Mark | None:
+    """An event's mark, typed as a node's: PyYAML's stubs admit only the pure-Python ``Mark`` on a node, but
+    libyaml's parser puts its own ``Mark`` (the same fields: name, index, line, column) there."""
+    return cast("yaml.error.Mark | None", mark)
+
+
 def _where(name: str, event) -> tuple[str, int, int]:
     mark = event.start_mark
     return name, mark.line + 1, mark.column + 1
@@ -288,7 +298,7 @@ def _compose(parser, resolver: yaml.resolver.Resolver, name: str, max_depth: int
             tag = event.tag
             if tag is None or tag == "!":
                 tag = resolver.resolve(ScalarNode, event.value, event.implicit)
-            node: Node = ScalarNode(tag, event.value, event.start_mark, event.end_mark, style=event.style)
+            node: Node = ScalarNode(tag, event.value, _mark(event.start_mark), _mark(event.end_mark), style=event.style)
         elif isinstance(event, (SequenceStartEvent, MappingStartEvent)):
             if len(stack) >= max_depth:
                 raise InputError(
@@ -300,7 +310,7 @@ def _compose(parser, resolver: yaml.resolver.Resolver, name: str, max_depth: int
             tag = event.tag
             if tag is None or tag == "!":
                 tag = resolver.resolve(kind, None, event.implicit)
-            stack.append(kind(tag, [], event.start_mark, None, flow_style=event.flow_style))
+            stack.append(kind(tag, [], _mark(event.start_mark), None, flow_style=event.flow_style))
             pending.append(None)
             continue
         elif isinstance(event, (SequenceEndEvent, MappingEndEvent)):

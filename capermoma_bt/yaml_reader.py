@@ -28,7 +28,7 @@ from capermoma_bt.errors import InputError, close_match, did_you_mean
 TAG = "tag:yaml.org,2002:"
 #: The tags of plain scalars (what YAML resolves unquoted text to); every other scalar tag is refused.
 PLAIN_SCALAR_TAGS = frozenset(f"{TAG}{t}" for t in ("str", "int", "float", "bool", "null", "timestamp"))
-_COLLECTION_TAGS = {MappingNode: f"{TAG}map", SequenceNode: f"{TAG}seq"}
+_COLLECTION_TAGS: dict[type[Node], str] = {MappingNode: f"{TAG}map", SequenceNode: f"{TAG}seq"}
 #: Digits a number may have: a longer one is a typo or an attack (int() of 10^6 digits takes seconds).
 MAX_NUMBER_CHARS = 40
 _TRUE = {"yes", "true", "on", "y"}
@@ -40,7 +40,7 @@ _CONSTRUCTOR = yaml.constructor.SafeConstructor()  # builds plain scalars only (
 BAD = object()
 
 
-def is_null(node: Node) -> bool:
+def is_null(node: Node | None) -> bool:
     """Whether ``node`` is YAML's null (``~``, ``null`` or nothing)."""
     return isinstance(node, ScalarNode) and node.tag == f"{TAG}null"
 

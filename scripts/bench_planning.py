@@ -67,7 +67,7 @@ def main() -> int:
     # ---- plan_path on a 20 x 20 m grid (400 x 400 cells)
     res = 0.05
     blocked = _room_grid(rng, res=res)
-    times, ok, lengths, ratio = [], 0, [], []
+    times, ok, lengths = [], 0, []
     for i in range(args.repeats):
         start, goal = _free_point(rng, blocked, res), _free_point(rng, blocked, res)
         t0 = time.perf_counter()

@@ -19,6 +19,7 @@ import sys
 import tempfile
 import time
 from collections import Counter
+from functools import partial
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "inputs"))
@@ -50,7 +51,8 @@ def main(argv: list[str] | None = None) -> int:
         path.write_bytes(mutant.data)
         counts[f"{kind} mutants"] += 1
         try:
-            check = (lambda: trees.check_file(path, work)) if kind == "tree" else (lambda: worlds.check_file(path))
+            # bound now: the check runs in this iteration, with this mutant's path
+            check = partial(trees.check_file, path, work) if kind == "tree" else partial(worlds.check_file, path)
             verdict, seconds = fuzzing.timed(check)
             counts[f"{kind} {verdict}"] += 1
             if seconds > slowest[0]:

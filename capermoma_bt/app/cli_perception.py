@@ -13,6 +13,8 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
 from capermoma_bt.errors import UserError
 from capermoma_bt.framework.registry import load_group
 from capermoma_bt.lazy_modules import lazy_module
@@ -199,15 +201,6 @@ class _Bar:
     def __init__(self, what: str, total: int, enabled: bool) -> None:
         self.enabled = enabled
         if enabled:
-            from rich.progress import (
-                BarColumn,
-                MofNCompleteColumn,
-                Progress,
-                TextColumn,
-                TimeElapsedColumn,
-                TimeRemainingColumn,
-            )
-
             self._progress = Progress(
                 TextColumn(what), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn()
             )

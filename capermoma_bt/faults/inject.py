@@ -19,11 +19,17 @@ trajectory is the one it had before faults existed.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
-from typing import Any
+from typing import Any, cast
 
 from capermoma_bt.faults.base import Fault, fault_rng
-from capermoma_bt.faults.camera import CAMERA_ORDER, CameraChannel, DepthNoise, FrameDelay, FrameDrop
-from capermoma_bt.faults.detector import DETECTOR_ORDER, DetectorFalsePositive, DetectorMiss, FaultyDetector
+from capermoma_bt.faults.camera import CAMERA_ORDER, CameraChannel, CameraFault, DepthNoise, FrameDelay, FrameDrop
+from capermoma_bt.faults.detector import (
+    DETECTOR_ORDER,
+    DetectorFalsePositive,
+    DetectorFault,
+    DetectorMiss,
+    FaultyDetector,
+)
 from capermoma_bt.faults.program import PlannerFail, SkillRaise, WheelSlip
 from capermoma_bt.faults.spec import FaultSpec, canonical, parse_faults
 from capermoma_bt.faults.world import GripFriction, TargetNudge
@@ -72,8 +78,9 @@ class FaultInjector:
         self.faults: dict[str, Fault] = {
             s.name: FAULT_CLASSES[s.name](s, fault_rng(seed, s.name), self._recorder(s.name)) for s in specs
         }
-        self.camera_stages = [self.faults[n] for n in CAMERA_ORDER if n in self.faults]
-        self.detector_stages = [self.faults[n] for n in DETECTOR_ORDER if n in self.faults]
+        # FAULT_CLASSES builds a CameraFault for each name in CAMERA_ORDER, a DetectorFault for DETECTOR_ORDER's
+        self.camera_stages = [cast(CameraFault, self.faults[n]) for n in CAMERA_ORDER if n in self.faults]
+        self.detector_stages = [cast(DetectorFault, self.faults[n]) for n in DETECTOR_ORDER if n in self.faults]
         self.channel: CameraChannel | None = None
         self.session: Any = None
 

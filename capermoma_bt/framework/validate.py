@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 
-from capermoma_bt.errors import ValidationError
+from capermoma_bt.errors import ValidationError, close_match
 from capermoma_bt.framework.catalog import NodeCatalog, NodeSpec, PortSpec, blackboard_ref, convert_literal
 from capermoma_bt.framework.control_specs import SUBTREE_RESERVED_ATTRS
 from capermoma_bt.framework.dataflow import (
@@ -30,7 +30,6 @@ from capermoma_bt.framework.dataflow import (
     _Read,
     _what,
     _Write,
-    close_match,
 )
 from capermoma_bt.framework.model import NodeModel, SourceLocation, TreeDefinition, TreeDocument
 from capermoma_bt.framework.nodes import BUILTIN_NODES

@@ -31,7 +31,8 @@ from __future__ import annotations
 import json
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from typing import cast
 
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
@@ -264,7 +265,8 @@ class _Reader(YamlReader):
                 "a list where one node belongs",
                 "a tree's root is one node: wrap the list in a control node, e.g. Sequence: [...]",
             )
-        entries = list(self.pairs(node, "a node"))
+        # neither a scalar nor a list: PyYAML's third kind of node, a mapping
+        entries = list(self.pairs(cast(MappingNode, node), "a node"))
         if len(entries) != 1:
             keys = [k for k, _, _ in entries]
             first_value = entries[0][2] if entries else None
@@ -351,7 +353,8 @@ def load_yaml(path_or_text: str | os.PathLike[str], source: str | None = None, *
 # --------------------------------------------------------------------------------------------- dumping
 
 _PLAIN = re.compile(r"^(?:[A-Za-z0-9_./]|-[0-9.])[A-Za-z0-9_./@+\- ;]*$")
-_RESOLVER = yaml.resolver.Resolver()
+# PyYAML's stub leaves Resolver.resolve unannotated: (node kind, scalar text, (implicit, quoted implicit)) -> tag
+_RESOLVE = cast("Callable[[type[Node], str, tuple[bool, bool]], str]", yaml.resolver.Resolver().resolve)
 _MAX_FLOW = 120  # longest line written with a flow mapping {port: value, ...}
 # Characters a YAML reader refuses or reads as line breaks, written as \u escapes inside quotes.
 _ESCAPE = re.compile("[\x7f-\x9f\u2028\u2029\ufeff\ufffe\uffff\ud800-\udfff]")
@@ -360,7 +363,7 @@ _ESCAPE = re.compile("[\x7f-\x9f\u2028\u2029\ufeff\ufffe\uffff\ud800-\udfff]")
 def _scalar(text: str) -> str:
     """``text`` as a YAML scalar that loads back as exactly ``text``: plain where that is safe, else quoted."""
     if _PLAIN.match(text) and not text.endswith(" "):
-        tag = _RESOLVER.resolve(ScalarNode, text, (True, False))
+        tag = _RESOLVE(ScalarNode, text, (True, False))
         if tag in (f"{_TAG}str", f"{_TAG}int", f"{_TAG}float") or (tag == f"{_TAG}bool" and text in ("true", "false")):
             return text
     return _ESCAPE.sub(lambda m: f"\\u{ord(m.group()):04x}", json.dumps(text, ensure_ascii=False))

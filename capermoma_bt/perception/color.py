@@ -130,6 +130,8 @@ class ColorDetector(Detector):
         for lo, hi in entry["hsv"]:
             m = cv2.inRange(hsv, np.asarray(lo, np.uint8), np.asarray(hi, np.uint8))
             mask = m if mask is None else cv2.bitwise_or(mask, m)
+        if mask is None:  # an empty list of ranges: no pixel is in range
+            mask = np.zeros(hsv.shape[:2], np.uint8)
         # Close first: an opening would widen a highlight's notch in a small blob beyond repair.
         if self._close is not None:
             mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)

@@ -35,6 +35,7 @@ centre cell's (what the head already looks at) by ``min_gain_bits``: otherwise t
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -139,7 +140,9 @@ class EntropyHeadPolicy:
         if mode not in ("absolute", "relative"):
             raise ValueError(f"mode must be 'absolute' or 'relative', not {mode!r}")
         self.grid, self.mode = grid, mode
-        self.pan_range, self.tilt_range = tuple(pan_range), tuple(tilt_range)
+        # tuple() copies a caller's list or tuple; mypy's tuple() forgets that a (min, max) pair has two items
+        self.pan_range = cast("tuple[float, float]", tuple(pan_range))
+        self.tilt_range = cast("tuple[float, float]", tuple(tilt_range))
         self.hfov, self.vfov = hfov, vfov
         self.reach_tolerance, self.dwell_calls = reach_tolerance, dwell_calls
         self.max_wait_calls, self.min_gain_bits = max_wait_calls, min_gain_bits

@@ -23,8 +23,12 @@ from typing import Any, ClassVar
 import numpy as np
 
 from capermoma_bt.errors import UserError
+from capermoma_bt.lazy_modules import lazy_module
 from capermoma_bt.perception.detection import Detection, Detector, box_from_mask
 from capermoma_bt.robot.interface import CameraFrame
+
+# the network's module stands on torch: imported when the detector is made (tree tooling never makes one)
+segnet = lazy_module("capermoma_bt.perception.segnet")
 
 
 class LearnedDetector(Detector):
@@ -48,11 +52,9 @@ class LearnedDetector(Detector):
     def __init__(self, labels=None, rng=None, **params: Any) -> None:
         super().__init__(labels, rng, **params)
         try:
-            import torch  # noqa: F401 - only to give a clear message when it is missing
+            import torch  # noqa: F401, PLC0415 - torch is imported when the detector is made; here only to give a clear message when it is missing
         except ImportError:  # pragma: no cover - torch is a dependency
             raise UserError("the learned detector needs torch: pip install torch==2.13.0") from None
-        from capermoma_bt.perception import segnet
-
         path = self.params["weights"]
         try:
             self.model = segnet.load_weights(Path(path) if path else None, fuse=True)
@@ -88,7 +90,7 @@ class LearnedDetector(Detector):
 
     def logits(self, frame: CameraFrame) -> np.ndarray:
         """``(C, H/s, W/s)`` class logits of a frame (RGB and depth only), ``s`` the weights' output stride."""
-        import torch
+        import torch  # noqa: PLC0415 - torch is imported on first use; tree tooling never loads it
 
         threads = torch.get_num_threads()
         torch.set_num_threads(int(self.params["threads"]))
@@ -100,7 +102,7 @@ class LearnedDetector(Detector):
 
     def probabilities(self, frame: CameraFrame) -> np.ndarray:
         """``(C, H, W)`` class probabilities of a frame (RGB and depth only)."""
-        import torch
+        import torch  # noqa: PLC0415 - torch is imported on first use; tree tooling never loads it
 
         logits = torch.from_numpy(self.logits(frame))[None]
         return self._segnet.full_res_probs(logits, frame.rgb.shape[:2])[0].numpy()
@@ -112,7 +114,10 @@ class LearnedDetector(Detector):
         for cls, prob, mask, count in self._segnet.instances_from_logits(
             logits, frame.rgb.shape[:2], self._wanted, min_pixels=int(self.params["min_pixels"])
         ):
+            box = box_from_mask(mask)
+            if box is None:  # an empty instance (min_pixels 0): nothing to box
+                continue
             score = prob * (1.0 - math.exp(-count / scale)) if scale > 0 else prob
-            out.append(Detection(self.classes[cls], float(score), box_from_mask(mask), mask))
+            out.append(Detection(self.classes[cls], float(score), box, mask))
         out.sort(key=lambda d: -d.score)
         return out

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
@@ -385,7 +386,7 @@ def match_frame(
     """
     ids, counts = np.unique(instances[instances > 0], return_counts=True)
     gt_by_label: dict[str, list[tuple[int, int]]] = {}
-    for i, n in zip(ids.tolist(), counts.tolist()):
+    for i, n in zip(ids.tolist(), counts.tolist(), strict=True):
         c = int(inst_class[i])
         if c > 0:
             gt_by_label.setdefault(classes[c], []).append((i, n))
@@ -530,8 +531,6 @@ def evaluate(
     ms = np.asarray(times) * 1000.0
     ms1 = np.asarray(one_label) * 1000.0
     try:
-        import os
-
         load = round(os.getloadavg()[0], 1)
     except (OSError, AttributeError):  # pragma: no cover - no load average on this platform
         load = None

@@ -56,7 +56,10 @@ class OracleDetector(Detector):
                 continue
             if self.rng.random() < p["miss_rate"]:
                 continue
-            box = self._noisy_box(box_from_mask(mask), w, h)
+            tight = box_from_mask(mask)
+            if tight is None:  # an empty mask (min_pixels 0, an instance out of view): nothing to box
+                continue
+            box = self._noisy_box(tight, w, h)
             score = float(1.0 - np.exp(-n / p["score_scale_pixels"]))
             out.append(Detection(label, score, box, mask))
         if p["false_positive_rate"] > 0.0:
@@ -102,4 +105,7 @@ class OracleDetector(Detector):
             mask[v0 : v0 + bh, u0 : u0 + bw] = True
         lo, hi = self.params["false_positive_score"]
         score = float(self.rng.uniform(lo, hi))
-        return Detection(label, score, box_from_mask(mask), mask)
+        box = box_from_mask(mask)
+        if box is None:  # an empty object mask (min_pixels 0): no false positive
+            return None
+        return Detection(label, score, box, mask)

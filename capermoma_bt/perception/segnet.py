@@ -20,13 +20,16 @@ import hashlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
 
+from capermoma_bt.lazy_modules import lazy_module
+
+cv2 = lazy_module("cv2")  # connected components, imported when instances are first extracted
 #: The shipped weights, inside the package.
 DEFAULT_WEIGHTS = Path(__file__).resolve().parent.parent / "data" / "segnet.pt"
 #: The format tag stored in the metadata.
@@ -101,7 +104,8 @@ class SegNet(nn.Module):
             self.refine = nn.Sequential(
                 _ConvBN(w0 + wf, w0, 1), _ConvBN(w0, w0, 3, groups=w0), _ConvBN(w0, w0, 1, act=False)
             )
-            nn.init.zeros_(self.refine[-1][1].weight)
+            # the refine block's last _ConvBN: its batch norm starts at zero, so the block starts as a no-op
+            nn.init.zeros_(cast(nn.BatchNorm2d, cast(_ConvBN, self.refine[-1])[1]).weight)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         s0 = self.stem(x)
@@ -203,23 +207,30 @@ def fuse_batch_norms(net: nn.Module) -> nn.Module:
     The network can only be used for inference afterwards.
     """
     for module in net.modules():
-        if isinstance(module, _ConvBN) and isinstance(module[1], nn.BatchNorm2d):
-            conv, bn = module[0], module[1]
-            scale = bn.weight.detach() / torch.sqrt(bn.running_var + bn.eps)
+        if not isinstance(module, _ConvBN):
+            continue
+        # a _ConvBN is a Conv2d then a BatchNorm2d (an Identity once folded)
+        conv, bn = module[0], module[1]
+        if isinstance(conv, nn.Conv2d) and isinstance(bn, nn.BatchNorm2d):
+            running_mean, running_var = bn.running_mean, bn.running_var
+            if running_mean is None or running_var is None:  # no running statistics: nothing to fold
+                continue
+            scale = bn.weight.detach() / torch.sqrt(running_var + bn.eps)
+            # a Conv2d holds pairs; torch's stub types its attributes as tuple[int, ...]
             fused = nn.Conv2d(
                 conv.in_channels,
                 conv.out_channels,
-                conv.kernel_size,
-                conv.stride,
-                conv.padding,
-                conv.dilation,
+                cast("tuple[int, int]", conv.kernel_size),
+                cast("tuple[int, int]", conv.stride),
+                cast("str | tuple[int, int]", conv.padding),
+                cast("tuple[int, int]", conv.dilation),
                 conv.groups,
                 bias=True,
             )
             with torch.no_grad():
                 fused.weight.copy_(conv.weight * scale[:, None, None, None])
                 bias = conv.bias.detach() if conv.bias is not None else torch.zeros_like(scale)
-                fused.bias.copy_(bn.bias.detach() + (bias - bn.running_mean) * scale)
+                cast(torch.Tensor, fused.bias).copy_(bn.bias.detach() + (bias - running_mean) * scale)  # bias=True
             module[0] = fused
             module[1] = nn.Identity()
     net.eval()
@@ -259,8 +270,6 @@ def instances_from_logits(
         wanted: class indices to extract.
         min_pixels: smaller components are dropped.
     """
-    import cv2
-
     h, w = size
     if logits.shape[1:] == (h, w):
         return _full_res_instances(logits, wanted, min_pixels)
@@ -314,8 +323,6 @@ def _full_res_instances(
 
 
 def _components(items, min_pixels: int) -> list[tuple[int, float, np.ndarray, int]]:
-    import cv2
-
     out = []
     for c, binary, prob in items:
         if not binary.any():

@@ -44,7 +44,8 @@ class SyntheticScene:
     room_color: tuple[float, float, float] = (0.6, 0.6, 0.6)
 
     def labels(self) -> dict[int, str]:
-        return {p.ident: p.label for p in [*self.spheres, *self.boxes] if p.label}
+        parts: list[Sphere | Box] = [*self.spheres, *self.boxes]
+        return {p.ident: p.label for p in parts if p.label}
 
 
 def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:

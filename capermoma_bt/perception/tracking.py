@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -176,7 +177,8 @@ class TargetTracker:
 
     def expected_visible(self, position: np.ndarray, frame: CameraFrame) -> bool:
         """Whether a point should appear in ``frame``: in view, in range and not occluded."""
-        u, v, z = project(position, frame)
+        # one (3,) point: project returns floats
+        u, v, z = cast("tuple[float, float, float]", project(position, frame))
         intr = frame.intrinsics
         if not (intr.near <= z <= intr.far) or not in_image(u, v, frame, self.visibility_margin_px):
             return False

@@ -122,11 +122,12 @@ class WorldModel:
             self.stats.detector_errors += 1
             self.stats.last_detector_error = f"{type(exc).__name__}: {exc}"
         self.track = self.tracker.update(frame, self.detections)
-        seen = self.track.detection is not None
+        detection = self.track.detection
+        seen = detection is not None
         self.stats.target_seen_frames += int(seen)
         self.stats.history.append((frame.stamp, seen))
-        if self.mapping and self.tracker.locked and seen and not self.held_object:
-            report = self.mapper.integrate(frame, self.track.detection.mask)
+        if self.mapping and self.tracker.locked and detection is not None and not self.held_object:
+            report = self.mapper.integrate(frame, detection.mask)
             self.stats.mapped_frames += int(getattr(report, "target_pixels", 1) > 0)
         return True
 

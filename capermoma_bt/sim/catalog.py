@@ -51,7 +51,7 @@ class ObjectKind:
         vols = np.array([part_volume(p.shape, p.dims) for p in self.parts])
         centres = np.array([p.offset for p in self.parts])
         com = (vols[:, None] * centres).sum(0) / vols.sum()
-        return tuple(replace(p, offset=tuple(float(v) for v in (np.array(p.offset) - com))) for p in self.parts)
+        return tuple(replace(p, offset=_xyz(np.array(p.offset) - com)) for p in self.parts)
 
     def bottom_below_com(self) -> float:
         """Distance from the centre of mass down to the lowest point (upright)."""
@@ -65,6 +65,11 @@ class ObjectKind:
         prims = self.primitives()
         top = max(o.offset[2] + part_half_height(o.shape, o.dims) for o in prims)
         return top + self.bottom_below_com()
+
+
+def _xyz(v: np.ndarray) -> tuple[float, float, float]:
+    """A 3-vector as a tuple of Python floats."""
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 def part_volume(shape: str, dims: Sequence[float]) -> float:

@@ -104,8 +104,8 @@ class SceneCollisionChecker:
             self._set(q)
             for pair in self._self_pairs(ROBOT_TOLERANCE):
                 counts[pair] = counts.get(pair, 0) + 1
-        for pair, n in counts.items():
-            if n >= 0.95 * samples:
+        for pair, hits in counts.items():
+            if hits >= 0.95 * samples:
                 self.allowed_pairs.add(pair)
                 self.allowed_pairs.add((pair[1], pair[0]))
         self._set({"odom_x_joint": 0.0, "odom_y_joint": 0.0})

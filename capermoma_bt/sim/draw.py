@@ -93,10 +93,14 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
         t = spec.table(pt.on)
         hx, hy = pt.size[0] / 2.0, pt.size[1] / 2.0
         cx, cy = pt.center
-        corners = [t.to_world((cx + dx, cy + dy)) for dx, dy in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
-        ax.add_patch(patches.Polygon(corners, closed=True, fill=False, edgecolor="#6a4c93", lw=1.5, ls="--", zorder=6))
-        c = t.to_world(pt.center)
-        ax.text(c[0], c[1], "place", ha="center", va="center", fontsize=7, color="#6a4c93", zorder=7)
+        place_corners = [t.to_world((cx + dx, cy + dy)) for dx, dy in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
+        ax.add_patch(
+            patches.Polygon(place_corners, closed=True, fill=False, edgecolor="#6a4c93", lw=1.5, ls="--", zorder=6)
+        )
+        place_centre = t.to_world(pt.center)
+        ax.text(
+            place_centre[0], place_centre[1], "place", ha="center", va="center", fontsize=7, color="#6a4c93", zorder=7
+        )
     # target poses (numbered as --pose K)
     target_table = spec.table(spec.target.on)
     for k, (x, y, _) in enumerate(spec.target.poses):
@@ -138,8 +142,8 @@ def draw_world(resolved: ResolvedWorld, out: str | Path, dpi: int = 110) -> Path
                 ax.text(pl.xyz[0], pl.xyz[1] - 0.1, pl.spec.name, fontsize=7, ha="center", zorder=9)
             continue
         t = spec.table(table_name)
-        corners = t.corners()
-        x0, y0 = corners[:, 0].max() + 0.12, corners[:, 1].max()
+        top_corners = t.corners()
+        x0, y0 = top_corners[:, 0].max() + 0.12, top_corners[:, 1].max()
         for i, pl in enumerate(sorted(items, key=lambda q: -q.xyz[1])):
             role = {"target": " (target)", "decoy": " (decoy)"}.get(pl.spec.role, "")
             ax.text(

@@ -338,7 +338,7 @@ class SceneRenderer:
             height=height,
             yaw=yaw,
             legs=bool(rng.random() < 0.5),
-            rgba=tuple(rgba),
+            rgba=rgba,
         )
         body = table_body(p, self.client, spec)
         scene.bodies.append(body)
@@ -569,7 +569,9 @@ def generate(
         if not buf["rgb"]:
             return
         name = f"shard_{len(shards):04d}.npz"
-        np.savez_compressed(out / name, **{k: np.stack(v) for k, v in buf.items()})
+        # numpy's stub lets a ** mapping fill savez_compressed's allow_pickle: the keys here are array names only
+        arrays: dict[str, Any] = {k: np.stack(v) for k, v in buf.items()}
+        np.savez_compressed(out / name, **arrays)
         shards.append(name)
         for v in buf.values():
             v.clear()

@@ -213,7 +213,7 @@ class SimRobot:
         self._frame_cache: CameraFrame | None = None
         self._laser = BaseLaser(client, laser_rays)
         self._scan_cache: LaserScan | None = None
-        self._checker = None
+        self._checker: SceneCollisionChecker | None = None
 
     # ------------------------------------------------------------------ time
     @property

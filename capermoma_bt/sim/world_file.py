@@ -16,7 +16,7 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import yaml
 
@@ -200,7 +200,8 @@ def _read_parts(r: WorldReader, node: yaml.Node | None, what: str, parent: yaml.
         rgba = r.rgba(m["color"], f"{pw}.color") if "color" in m else None
         if dims is None or offset is None:
             return None
-        parts.append(PartSpec(shape, dims, offset, rgba))
+        # vector(..., 3) holds exactly three numbers
+        parts.append(PartSpec(shape, dims, cast("tuple[float, float, float]", offset), rgba))
     return tuple(parts)
 
 
@@ -355,7 +356,7 @@ def _read_world(r: WorldReader, root: yaml.Node, path: Path) -> WorldSpec | None
             return None
         return n
 
-    objects = []
+    objects: list[ObjectSpec] = []
     counts: dict[str, int] = {}
     for i, node in enumerate(r.sequence(top["objects"], "objects") or [] if "objects" in top else []):
         what = f"objects[{i}]"
@@ -428,7 +429,7 @@ def _read_wall(r: WorldReader, node: yaml.Node, what: str) -> WallSpec | None:
     if length < 1e-6:
         r.report(node, f"{what} has zero length", "'from' and 'to' must differ")
         return None
-    doors = []
+    doors: list[Doorway] = []
     for j, dn in enumerate(r.sequence(m["doorways"], f"{what}.doorways") or [] if "doorways" in m else []):
         dm = r.fields(dn, f"{what}.doorways[{j}]", ("at", "width"), ())
         if not dm or "at" not in dm or "width" not in dm:

@@ -190,8 +190,8 @@ def _draw(rng: np.random.Generator, options: GenOptions) -> tuple[str, dict[str,
     order = [supports[int(k)] for k in rng.permutation(len(supports))]
     target_table = order[0]
     if n_rooms > 1:
-        others = [i for i in range(n_rooms) if i != target_table.room]
-        start_room = rooms[others[int(rng.integers(len(others)))]]
+        other_rooms = [i for i in range(n_rooms) if i != target_table.room]
+        start_room = rooms[other_rooms[int(rng.integers(len(other_rooms)))]]
         cells = [c for c in free_cells if start_room.contains((grid.px[tuple(c)], grid.py[tuple(c)]))]
     else:
         tc = np.asarray(target_table.center)

@@ -35,7 +35,7 @@ def test_grip_friction_lowers_the_finger_links_friction(session):
     fault.install(session)
     after = [p.getDynamicsInfo(robot.body, link, physicsClientId=robot.client)[1] for link in links]
     assert after == pytest.approx([0.2 * b for b in before]) and log
-    for link, b in zip(links, before):  # as it was, for the next test on this session
+    for link, b in zip(links, before, strict=True):  # as it was, for the next test on this session
         p.changeDynamics(robot.body, link, lateralFriction=b, physicsClientId=robot.client)
 
 

@@ -76,7 +76,7 @@ def test_save_load_round_trip(small_map, tmp_path):
     ):
         np.testing.assert_array_equal(getattr(loaded, name), getattr(small_map, name))
     (tmp_path / "bad.npz").write_bytes(b"not a map")
-    with pytest.raises(Exception):
+    with pytest.raises(ValueError):  # numpy refuses bytes that are no .npz archive (no pickles allowed)
         ReachabilityMap.load(tmp_path / "bad.npz")
 
 
