@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from capermoma_bt.experiments.report import group_key
 from capermoma_bt.experiments.results import TrialResult, TrialSpec
+from capermoma_bt.experiments.stats import group_key
 from capermoma_bt.faults.report import fault_label, fault_lines
 
 

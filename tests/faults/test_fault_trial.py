@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import pytest
 
+from capermoma_bt.app.sessions import standin_context
 from capermoma_bt.errors import UserError
 from capermoma_bt.faults.inject import FaultInjector
 from capermoma_bt.framework.builder import build_tree
 from capermoma_bt.framework.registry import load_plugins
 from capermoma_bt.framework.runner import run_built
 from capermoma_bt.framework.treefile import load_tree
-from capermoma_bt.robot.standin import standin_context
 
 
 def built_demo():
