@@ -368,6 +368,7 @@ def test_campaigns_are_a_registry_with_help_texts():
         "perceive_gaze",
         "utility",
         "generated",
+        "faults",
     )
     assert cmp.CAMPAIGNS == campaigns.campaign_names()
     help_text = campaigns.campaign_help()
