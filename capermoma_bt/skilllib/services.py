@@ -10,6 +10,8 @@ from typing import Any
 from capermoma_bt.framework.registry import load_group
 from capermoma_bt.perception.detection import Detector
 from capermoma_bt.perception.world_model import WorldModel
+from capermoma_bt.planning.kinematics import HsrKinematics
+from capermoma_bt.reachability import default_map
 
 WORLD_MODEL = "world_model"
 KINEMATICS = "kinematics"
@@ -80,8 +82,6 @@ def kinematics(skill: Any):
     """The run's pinocchio model of the HSR (loaded once)."""
     kin = skill.services.get(KINEMATICS)
     if kin is None:
-        from capermoma_bt.planning.kinematics import HsrKinematics  # noqa: PLC0415 - pinocchio loads on first use
-
         kin = HsrKinematics(skill.robot.urdf_path() if hasattr(skill.robot, "urdf_path") else None)
         skill.services[KINEMATICS] = kin
     return kin
@@ -91,8 +91,6 @@ def reachability_map(skill: Any):
     """The run's inverse reachability map (shipped, cached, or built once and cached), loaded once."""
     rmap = skill.services.get(REACHABILITY_MAP)
     if rmap is None:
-        from capermoma_bt.reachability import default_map  # noqa: PLC0415 - a large file, loaded on first use
-
         rmap = default_map()
         skill.services[REACHABILITY_MAP] = rmap
     return rmap
