@@ -2,17 +2,20 @@
 
 A kind is a :class:`ObjectKind`: one primitive (sphere, box, cylinder) or a composite of
 :class:`PartSpec` primitives, with its mass and friction. :data:`CATALOG` holds the built-in kinds
-(everyday objects after the YCB set); a world file's ``catalog:`` section adds its own
-(:mod:`capermoma_bt.sim.world_file`). Plain numpy: no simulator here.
+(everyday objects after the YCB set), read once from the table ``catalog.yaml`` beside this module;
+a world file's ``catalog:`` section adds its own (:mod:`capermoma_bt.sim.world_file`). Plain numpy: no simulator here.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
 
 import numpy as np
+import yaml
 
 
 @dataclass(frozen=True)
@@ -93,50 +96,27 @@ def part_half_width(shape: str, dims: Sequence[float]) -> float:
     return dims[0]
 
 
-RED = (0.85, 0.10, 0.10, 1.0)
-YELLOW = (0.95, 0.80, 0.08, 1.0)
-DARK_BLUE = (0.10, 0.15, 0.55, 1.0)
-BANANA_YELLOW = (0.93, 0.82, 0.22, 1.0)
-BANANA_TIP = (0.35, 0.26, 0.10, 1.0)
-SOUP_RED = (0.72, 0.08, 0.08, 1.0)
-CAN_WHITE = (0.90, 0.88, 0.84, 1.0)
-CRACKER_RED = (0.80, 0.20, 0.10, 1.0)
-SUGAR_WHITE = (0.93, 0.92, 0.86, 1.0)
-TIN_SILVER = (0.70, 0.72, 0.75, 1.0)
-TUNA_BLUE = (0.20, 0.35, 0.70, 1.0)
-PITCHER_BLUE = (0.20, 0.45, 0.78, 1.0)
-MUG_RED = (0.78, 0.14, 0.14, 1.0)
-MARKER_BLACK = (0.08, 0.08, 0.09, 1.0)
-MARKER_GREY = (0.75, 0.75, 0.78, 1.0)
-MEAT_BLUE = (0.15, 0.25, 0.60, 1.0)
-GELATIN_RED = (0.86, 0.30, 0.35, 1.0)
-PUDDING_BROWN = (0.45, 0.28, 0.15, 1.0)
-CHEF_BLUE = (0.12, 0.30, 0.65, 1.0)
-TENNIS_YELLOW = (0.82, 0.92, 0.20, 1.0)
-FOAM_RED = (0.85, 0.25, 0.20, 1.0)
-WOOD = (0.80, 0.65, 0.45, 1.0)
-CHIPS_RED = (0.75, 0.15, 0.10, 1.0)
-PLATE_WHITE = (0.95, 0.94, 0.92, 1.0)
-BLEACH_WHITE = (0.94, 0.94, 0.96, 1.0)
-BLEACH_CAP = (0.85, 0.55, 0.10, 1.0)
-
-
 def _banana_parts(
-    n: int = 7, length: float = 0.19, radius: float = 0.018, sagitta: float = 0.025
+    *,
+    tip_rgba: tuple[float, float, float, float],
+    n: int = 7,
+    length: float = 0.19,
+    radius: float = 0.018,
+    sagitta: float = 0.025,
 ) -> tuple[PartSpec, ...]:
-    """A curved banana as ``n`` upright discs along a parabola in the x-y plane (tips dark)."""
+    """A curved banana as ``n`` upright discs along a parabola in the x-y plane (tips ``tip_rgba``)."""
     span = length / 2.0 - radius
     parts = []
     for k in range(n):
         x = -span + 2.0 * span * k / (n - 1)
         y = sagitta * (1.0 - (x / span) ** 2)
         tip = k in (0, n - 1)
-        parts.append(PartSpec("cylinder", (radius, 2.0 * radius), (x, y, radius), BANANA_TIP if tip else None))
+        parts.append(PartSpec("cylinder", (radius, 2.0 * radius), (x, y, radius), tip_rgba if tip else None))
     return tuple(parts)
 
 
 def _bowl_parts(
-    outer_r: float = 0.0795, height: float = 0.053, rod_r: float = 0.0095, n: int = 12
+    *, outer_r: float = 0.0795, height: float = 0.053, rod_r: float = 0.0095, n: int = 12
 ) -> tuple[PartSpec, ...]:
     """An open bowl: a foot disc and a wall of ``n`` upright rods (a rim a hand can pinch).
 
@@ -152,7 +132,7 @@ def _bowl_parts(
 
 
 def _c_handle(
-    x0: float, z_lo: float, z_hi: float, reach: float = 0.028, bar: float = 0.01, width: float = 0.012
+    *, x0: float, z_lo: float, z_hi: float, reach: float = 0.028, bar: float = 0.01, width: float = 0.012
 ) -> tuple[PartSpec, ...]:
     """A C-shaped handle on the +x side from ``x0`` (the body's surface): two arms and a bar."""
     arm_x = x0 + reach / 2.0
@@ -163,191 +143,57 @@ def _c_handle(
     )
 
 
-#: Built-in kinds. YCB sizes/masses: 006_mustard_bottle 95 x 58 x 190 mm, 0.603 kg;
-#: 025_mug 117 x 81 x 81 mm (with handle), 0.118 kg. The everyday kinds after the YCB object set
-#: (Calli et al., "Benchmarking in manipulation research: the YCB object and model set", IEEE RAM
-#: 22(3), 2015, Table I: outer dimensions and masses) are our own primitives or composites of
+#: The generators a catalogue part may name (``{make: c_handle, x0: ...}``): keyword arguments to parts.
+_PART_MAKERS: dict[str, Callable[..., tuple[PartSpec, ...]]] = {
+    "banana": _banana_parts,
+    "bowl": _bowl_parts,
+    "c_handle": _c_handle,
+}
+
+
+def _colour(value: str | Sequence[float], palette: Mapping[str, Sequence[float]]) -> tuple[float, float, float, float]:
+    """An RGBA colour: a palette name or the four numbers."""
+    r, g, b, a = palette[value] if isinstance(value, str) else value
+    return (r, g, b, a)
+
+
+def _parts(items: Sequence[Mapping[str, Any]], palette: Mapping[str, Sequence[float]]) -> tuple[PartSpec, ...]:
+    """A composite's parts from the table: primitives, or the parts a named generator makes."""
+    parts: list[PartSpec] = []
+    for item in items:
+        fields: dict[str, Any] = {key: _colour(v, palette) if key.endswith("rgba") else v for key, v in item.items()}
+        if "make" in fields:
+            parts.extend(_PART_MAKERS[fields.pop("make")](**fields))
+        else:
+            offset = tuple(fields.pop("offset", (0.0, 0.0, 0.0)))
+            parts.append(PartSpec(fields.pop("shape"), tuple(fields.pop("dims")), offset, **fields))
+    return tuple(parts)
+
+
+def _read_catalog(path: Path) -> tuple[dict[str, ObjectKind], dict[str, str]]:
+    """The kinds of the table file ``path`` (``catalog.yaml`` beside this module), in its order, and the
+    ungraspable ones (kind -> why)."""
+    table = yaml.safe_load(path.read_text(encoding="utf-8"))
+    palette = table["palette"]
+    kinds = {}
+    for name, entry in table["kinds"].items():
+        fields = dict(entry)
+        if "dims" in fields:
+            fields["dims"] = tuple(fields["dims"])
+        if "parts" in fields:
+            fields["parts"] = _parts(fields["parts"], palette)
+        kinds[name] = ObjectKind(name, rgba=_colour(fields.pop("rgba"), palette), **fields)
+    return kinds, dict(table["ungraspable"])
+
+
+#: Built-in kinds, read once from ``catalog.yaml`` beside this module (their sizes, masses, colours
+#: and sources are there): the first ones the thesis' experiments use, then everyday objects after
+#: the YCB object set (Calli et al., IEEE RAM 22(3), 2015), our own primitives or composites of
 #: PartSpecs (no meshes); their friction coefficients are modelling assumptions by material (YCB
 #: gives none), see the table in ``docs/simulator.md``.
-CATALOG: dict[str, ObjectKind] = {
-    "apple": ObjectKind(
-        "apple",
-        "sphere",
-        (0.0375,),
-        mass=0.15,
-        friction=0.9,
-        rolling_friction=0.0005,
-        spinning_friction=0.002,
-        rgba=RED,
-    ),
-    "mustard_bottle": ObjectKind(
-        "mustard_bottle",
-        "composite",
-        parts=(
-            PartSpec("box", (0.058, 0.095, 0.150), (0.0, 0.0, 0.075)),
-            PartSpec("cylinder", (0.017, 0.040), (0.0, 0.012, 0.170)),
-        ),
-        mass=0.603,
-        friction=0.9,
-        rgba=YELLOW,
-    ),
-    "coffee_cup": ObjectKind(
-        "coffee_cup",
-        "composite",
-        parts=(
-            PartSpec("cylinder", (0.0405, 0.081), (0.0, 0.0, 0.0405)),
-            PartSpec("box", (0.036, 0.012, 0.050), (0.058, 0.0, 0.042)),
-        ),
-        mass=0.118,
-        friction=0.9,
-        rgba=DARK_BLUE,
-    ),
-    "green_box": ObjectKind("green_box", "box", (0.06, 0.16, 0.21), mass=0.41, rgba=(0.15, 0.60, 0.20, 1.0)),
-    "white_cup": ObjectKind("white_cup", "cylinder", (0.035, 0.09), mass=0.08, rgba=(0.95, 0.95, 0.95, 1.0)),
-    "grey_can": ObjectKind("grey_can", "cylinder", (0.033, 0.12), mass=0.35, rgba=(0.55, 0.56, 0.60, 1.0)),
-    "orange_box": ObjectKind("orange_box", "box", (0.07, 0.07, 0.10), mass=0.2, rgba=(0.80, 0.45, 0.15, 1.0)),
-    "green_ball": ObjectKind(
-        "green_ball",
-        "sphere",
-        (0.035,),
-        mass=0.06,
-        friction=0.9,
-        rolling_friction=0.0005,
-        spinning_friction=0.002,
-        rgba=(0.30, 0.75, 0.25, 1.0),
-    ),
-    "white_bowl": ObjectKind("white_bowl", "cylinder", (0.07, 0.05), mass=0.15, rgba=(0.92, 0.92, 0.88, 1.0)),
-    "red_block": ObjectKind("red_block", "box", (0.06, 0.06, 0.06), mass=0.1, rgba=RED),
-    # --- everyday kinds after YCB (number, Table I size, mass) ---
-    # 011 banana, 36 x 190 mm, 66 g: a curved row of discs lying flat; grasped across its middle
-    "banana": ObjectKind(
-        "banana",
-        "composite",
-        parts=_banana_parts(),
-        mass=0.066,
-        friction=0.7,
-        spinning_friction=0.002,
-        rgba=BANANA_YELLOW,
-    ),
-    # 024 bowl, d 159 x 53 mm, 147 g: an open bowl (foot + 12 rods); too wide to hold across, the rim is pinched
-    "bowl": ObjectKind(
-        "bowl", "composite", parts=_bowl_parts(), mass=0.147, friction=0.6, rgba=(0.85, 0.20, 0.15, 1.0)
-    ),
-    # 005 tomato soup can, d 66 x 101 mm, 349 g: red top half, white bottom half
-    "tomato_soup_can": ObjectKind(
-        "tomato_soup_can",
-        "composite",
-        parts=(
-            PartSpec("cylinder", (0.033, 0.0505), (0.0, 0.0, 0.02525), CAN_WHITE),
-            PartSpec("cylinder", (0.033, 0.0505), (0.0, 0.0, 0.07575), SOUP_RED),
-        ),
-        mass=0.349,
-        friction=0.5,
-        rgba=SOUP_RED,
-    ),
-    # 003 cracker box, 60 x 158 x 210 mm, 411 g: held across its 60 mm side
-    "cracker_box": ObjectKind("cracker_box", "box", (0.060, 0.158, 0.210), mass=0.411, friction=0.6, rgba=CRACKER_RED),
-    # 004 sugar box, 38 x 89 x 175 mm, 514 g
-    "sugar_box": ObjectKind("sugar_box", "box", (0.038, 0.089, 0.175), mass=0.514, friction=0.6, rgba=SUGAR_WHITE),
-    # 007 tuna fish can, d 85 x 33 mm, 171 g: low and wide, held from above across its diameter
-    "tuna_can": ObjectKind(
-        "tuna_can",
-        "composite",
-        parts=(
-            PartSpec("cylinder", (0.0425, 0.027), (0.0, 0.0, 0.0135), TUNA_BLUE),
-            PartSpec("cylinder", (0.0425, 0.006), (0.0, 0.0, 0.030), TIN_SILVER),
-        ),
-        mass=0.171,
-        friction=0.5,
-        rgba=TUNA_BLUE,
-    ),
-    # 019 pitcher base, d 108 x 235 mm, 178 g: a plastic jug with a C handle; held around its body
-    "pitcher": ObjectKind(
-        "pitcher",
-        "composite",
-        parts=(
-            PartSpec("cylinder", (0.054, 0.235), (0.0, 0.0, 0.1175)),
-            *_c_handle(0.054, 0.07, 0.20, reach=0.04, bar=0.012, width=0.02),
-        ),
-        mass=0.178,
-        friction=0.6,
-        rgba=PITCHER_BLUE,
-    ),
-    # 025 mug, d 80 x 82 mm, 118 g (red, as the YCB mug is), with an open C handle
-    "mug": ObjectKind(
-        "mug",
-        "composite",
-        parts=(
-            PartSpec("cylinder", (0.040, 0.082), (0.0, 0.0, 0.041)),
-            *_c_handle(0.040, 0.015, 0.070, reach=0.026, bar=0.008, width=0.012),
-        ),
-        mass=0.118,
-        friction=0.7,
-        rgba=MUG_RED,
-    ),
-    # 040 large marker, d 18 x 121 mm, 15.8 g: lying flat (a square rod with a grey cap), held from above
-    "marker": ObjectKind(
-        "marker",
-        "composite",
-        parts=(
-            PartSpec("box", (0.100, 0.018, 0.018), (-0.0105, 0.0, 0.009)),
-            PartSpec("box", (0.021, 0.019, 0.019), (0.0500, 0.0, 0.0095), MARKER_GREY),
-        ),
-        mass=0.0158,
-        friction=0.6,
-        rgba=MARKER_BLACK,
-    ),
-    # 010 potted meat can, 50 x 97 x 82 mm, 370 g
-    "potted_meat_can": ObjectKind(
-        "potted_meat_can", "box", (0.050, 0.097, 0.082), mass=0.370, friction=0.5, rgba=MEAT_BLUE
-    ),
-    # 009 gelatin box, 28 x 85 x 73 mm, 97 g
-    "gelatin_box": ObjectKind("gelatin_box", "box", (0.028, 0.085, 0.073), mass=0.097, friction=0.6, rgba=GELATIN_RED),
-    # 008 pudding box, 35 x 110 x 89 mm, 187 g
-    "pudding_box": ObjectKind(
-        "pudding_box", "box", (0.035, 0.110, 0.089), mass=0.187, friction=0.6, rgba=PUDDING_BROWN
-    ),
-    # 002 master chef (coffee) can, d 102 x 139 mm, 414 g
-    "master_chef_can": ObjectKind(
-        "master_chef_can", "cylinder", (0.051, 0.139), mass=0.414, friction=0.5, rgba=CHEF_BLUE
-    ),
-    # 001 chips can, d 75 x 250 mm, 205 g
-    "chips_can": ObjectKind("chips_can", "cylinder", (0.0375, 0.250), mass=0.205, friction=0.6, rgba=CHIPS_RED),
-    # 056 tennis ball, d 64.7 mm, 58 g: felt (high friction), rolls
-    "tennis_ball": ObjectKind(
-        "tennis_ball",
-        "sphere",
-        (0.03235,),
-        mass=0.058,
-        friction=0.9,
-        rolling_friction=0.001,
-        spinning_friction=0.002,
-        rgba=TENNIS_YELLOW,
-    ),
-    # 061 foam brick, 50 x 75 x 50 mm, 28 g
-    "foam_brick": ObjectKind("foam_brick", "box", (0.050, 0.075, 0.050), mass=0.028, friction=0.9, rgba=FOAM_RED),
-    # 036 wood block, 85 x 85 x 200 mm, 729 g
-    "wood_block": ObjectKind("wood_block", "box", (0.085, 0.085, 0.200), mass=0.729, friction=0.6, rgba=WOOD),
-    # 021 bleach cleanser, 250 x 98 x 65 mm, 1131 g (near the HSR's 1.2 kg payload): held across 65 mm
-    "bleach_cleanser": ObjectKind(
-        "bleach_cleanser",
-        "composite",
-        parts=(
-            PartSpec("box", (0.065, 0.098, 0.225), (0.0, 0.0, 0.1125)),
-            PartSpec("cylinder", (0.016, 0.025), (0.0, 0.025, 0.2375), BLEACH_CAP),
-        ),
-        mass=1.131,
-        friction=0.6,
-        rgba=BLEACH_WHITE,
-    ),
-    # 029 plate, d 258 x 24 mm, 279 g: NOT graspable by the HSR's hand (wider than the 135 mm opening
-    # and too thin to hold at its edge from above or from the side); a distractor or a support only
-    "plate": ObjectKind("plate", "cylinder", (0.129, 0.024), mass=0.279, friction=0.5, rgba=PLATE_WHITE),
-}
+CATALOG: dict[str, ObjectKind]
 
 #: Catalog kinds the HSR's hand cannot pick up (kind -> why); every other kind has a scripted grasp in
 #: ``tests/sim/test_catalog_grasps.py``. A world may still name them as objects (distractors, decoys).
-UNGRASPABLE_KINDS: dict[str, str] = {
-    "plate": "258 mm across (the hand opens 135 mm) and 24 mm thin: no finger reaches under its edge",
-    "white_bowl": "a solid disc 140 mm across and 50 mm high: wider than the 135 mm opening, no rim to pinch",
-}
+UNGRASPABLE_KINDS: dict[str, str]
+CATALOG, UNGRASPABLE_KINDS = _read_catalog(Path(__file__).with_name("catalog.yaml"))
