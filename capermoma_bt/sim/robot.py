@@ -33,6 +33,7 @@ import numpy as np
 import pybullet as p
 
 from capermoma_bt.geometry import wrap_angle
+from capermoma_bt.planning.postures import STOW_POSE
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.robot.interface import (
     HELD_OBJECT,
@@ -55,13 +56,9 @@ from capermoma_bt.sim.wrist_sensor import SENSOR_FRAME, SENSOR_JOINT, WristSenso
 
 log = logging.getLogger(__name__)
 
-#: The robot's neutral pose at start (arm folded, hand forward and down; the HSR's "go" pose).
+#: The robot's neutral pose at start: the arm stowed (the HSR's "go" pose), the head straight ahead.
 NEUTRAL_JOINTS: dict[str, float] = {
-    "arm_lift_joint": 0.0,
-    "arm_flex_joint": 0.0,
-    "arm_roll_joint": -math.pi / 2,
-    "wrist_flex_joint": -math.pi / 2,
-    "wrist_roll_joint": 0.0,
+    **STOW_POSE,
     "head_pan_joint": 0.0,
     "head_tilt_joint": 0.0,
 }
