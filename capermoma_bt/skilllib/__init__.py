@@ -9,7 +9,7 @@ A plugin imports this module, never another plugin.
 - :mod:`~capermoma_bt.skilllib.services`: :func:`world_model`, :func:`sense`, :func:`make_detector`,
   :func:`kinematics`, :func:`reachability_map`.
 - :mod:`~capermoma_bt.skilllib.robot_state`: :func:`holding`, :func:`look_at`, :func:`drive`,
-  :func:`base_path_field`, and the footprint a base placement is checked with.
+  :func:`base_path_field`, :func:`rank_base_placements`, and the footprint a base placement is checked with.
 - :mod:`~capermoma_bt.skilllib.ports`: the ports several skills share (``TARGET_POINT``, ``GRASPS``,
   ``GOAL`` ...), declared once so that a port means the same in every skill.
 - :mod:`~capermoma_bt.skilllib.grasp_sensing`: held, missed, slipped and released, by contact ids or
@@ -31,7 +31,15 @@ from capermoma_bt.skilllib.grasp_sensing import (
     still_holding,
     tare_wrist,
 )
-from capermoma_bt.skilllib.robot_state import EMPTY_WIDTH, PLACEMENT_FOOTPRINT, base_path_field, drive, holding, look_at
+from capermoma_bt.skilllib.robot_state import (
+    EMPTY_WIDTH,
+    PLACEMENT_FOOTPRINT,
+    base_path_field,
+    drive,
+    holding,
+    look_at,
+    rank_base_placements,
+)
 from capermoma_bt.skilllib.services import (
     DETECTOR_GROUP,
     KINEMATICS,
@@ -68,6 +76,7 @@ __all__ = [
     "look_at",
     "make_detector",
     "reachability_map",
+    "rank_base_placements",
     "ready_to_tare",
     "sense",
     "still_holding",

@@ -12,10 +12,19 @@ from capermoma_bt.mapping.costfield import distance_field
 from capermoma_bt.planning.execution import TIGHT_CLEARANCE, BaseDriver
 from capermoma_bt.planning.head import solve_head
 from capermoma_bt.planning.navigator import NavStep
+from capermoma_bt.reachability import PlacementResult, place_base
 from capermoma_bt.robot import hsrb_model
-from capermoma_bt.skilllib.services import kinematics
+from capermoma_bt.skilllib.services import kinematics, reachability_map
 
-__all__ = ["EMPTY_WIDTH", "PLACEMENT_FOOTPRINT", "base_path_field", "drive", "holding", "look_at"]
+__all__ = [
+    "EMPTY_WIDTH",
+    "PLACEMENT_FOOTPRINT",
+    "base_path_field",
+    "drive",
+    "holding",
+    "look_at",
+    "rank_base_placements",
+]
 
 #: Radius of the footprint checked for a base placement (body radius + margin, m): larger than the
 #: tight grid's, so that a chosen placement is always free on it.
@@ -54,6 +63,37 @@ def base_path_field(model: Any, robot_xy: Sequence[float]) -> np.ndarray:
     passable = ~model.grid.plan_blocked(hsrb_model.BASE_RADIUS + TIGHT_CLEARANCE, 0.0, False)
     return distance_field(
         passable, model.grid.world_to_cell(np.asarray(robot_xy, float)[:2]), model.resolution, start_search_m=0.8
+    )
+
+
+def rank_base_placements(
+    skill: Any, model: Any, candidates: Sequence[Any], *, target_xyz: Any, **limits: Any
+) -> PlacementResult:
+    """Base poses from which the arm reaches ``candidates`` (grasps or palm poses), best first.
+
+    The run's reachability map on the world model's occupied grid, from where the robot stands, with
+    the placement footprint and the path field (every ranked pose can be driven to).
+
+    Args:
+        skill: the skill asking (its robot and services).
+        model: the world model (its occupancy grid).
+        candidates: the hand poses to reach (:class:`~capermoma_bt.grasping.GraspCandidate`).
+        target_xyz: the point the placements are around (map frame).
+        limits: further options of :func:`~capermoma_bt.reachability.place_base` (``max_dist``,
+            ``max_ranked`` ...).
+    """
+    pose = skill.robot.base_pose()
+    return place_base(
+        candidates,
+        reachability_map(skill),
+        model.grid.occupied(),
+        model.resolution,
+        model.origin,
+        (pose.x, pose.y),
+        target_xyz=target_xyz,
+        footprint_radius=PLACEMENT_FOOTPRINT,
+        distance_field=base_path_field(model, (pose.x, pose.y)),
+        **limits,
     )
 
 

@@ -18,9 +18,8 @@ from capermoma_bt.perception.projection import depth_to_points
 from capermoma_bt.planning.execution import CARRY_FOLLOWER, BaseMover, scene_checker, whole_body_q
 from capermoma_bt.planning.grasp_motion import MotionFailure, plan_place_motion
 from capermoma_bt.planning.navigator import NavStatus
-from capermoma_bt.reachability import place_base
 from capermoma_bt.reachability.place_spots import free_spots, region_spots
-from capermoma_bt.skilllib import PLACEMENT_FOOTPRINT, base_path_field, kinematics, look_at, reachability_map
+from capermoma_bt.skilllib import kinematics, look_at, rank_base_placements
 from capermoma_bt.skilllib.ports import FAILURE, HELD_BODY, SUPPORT_HEIGHT
 from capermoma_bt_manipulation_skills.carry import CarryStep
 
@@ -66,18 +65,12 @@ class PlanPlaceBase(CarryStep):
                         details=dict(grasp.details),
                     )
                 )
-        pose = self.robot.base_pose()
-        result = place_base(
+        result = rank_base_placements(
+            self,
+            model,
             cands,
-            reachability_map(self),
-            model.grid.occupied(),
-            model.resolution,
-            model.origin,
-            (pose.x, pose.y),
             target_xyz=centre,
-            footprint_radius=PLACEMENT_FOOTPRINT,
             max_dist=1.0 + 0.5 * float(np.hypot(*np.asarray(target["size"], float)[:2])),
-            distance_field=base_path_field(model, (pose.x, pose.y)),
             consider_flipped=False,
             max_ranked=10,
         )

@@ -12,9 +12,8 @@ from capermoma_bt.framework.skill import InputPort, Skill, Status
 from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.planning.execution import BaseMover
 from capermoma_bt.planning.navigator import NavStatus
-from capermoma_bt.reachability import place_base
 from capermoma_bt.robot.interface import Pose2D
-from capermoma_bt.skilllib import PLACEMENT_FOOTPRINT, base_path_field, reachability_map, sense, world_model
+from capermoma_bt.skilllib import rank_base_placements, sense, world_model
 from capermoma_bt.skilllib.ports import ARM_SEED, BASE_GOAL, FAILURES, FINAL_POSE, GOAL, GRASP, GRASP_INDEX, GRASPS
 
 #: Failures that say "this base pose was wrong for this grasp" (re-plan the placement).
@@ -87,21 +86,14 @@ class PlanBasePlacement(Skill):
             return self.fail(f"mode must be 'reachability' or 'none', not {mode!r}")
         model = world_model(self)
         sense(self, model)
-        pose = self.robot.base_pose()
-        target = np.mean([g.center for g in grasps], axis=0)
-        result = place_base(
+        result = rank_base_placements(
+            self,
+            model,
             [grasps[i] for i in open_idx],
-            reachability_map(self),
-            model.grid.occupied(),
-            model.resolution,
-            model.origin,
-            (pose.x, pose.y),
-            target_xyz=target,
+            target_xyz=np.mean([g.center for g in grasps], axis=0),
             min_dist=self.read("min_dist"),
             max_dist=self.read("max_dist"),
-            footprint_radius=PLACEMENT_FOOTPRINT,
             max_ranked=80,
-            distance_field=base_path_field(model, (pose.x, pose.y)),
         )
         if result.best is None:
             return self.fail(f"no_placement: {result.reason} ({result.stats})")
