@@ -7,6 +7,7 @@ lives here, created on first use and kept in ``context.services`` (one per run);
 A plugin imports this module, never another plugin.
 
 - :mod:`~capermoma_bt.skilllib.services`: :func:`world_model`, :func:`sense`, :func:`make_detector`,
+  :class:`PerceivingSkill` (a skill whose world model starts with the run),
   :func:`kinematics`, :func:`reachability_map`.
 - :mod:`~capermoma_bt.skilllib.robot_state`: :func:`holding`, :func:`look_at`, :func:`drive`,
   :func:`base_path_field`, :func:`rank_base_placements`, and the footprint a base placement is checked with.
@@ -45,6 +46,7 @@ from capermoma_bt.skilllib.services import (
     KINEMATICS,
     REACHABILITY_MAP,
     WORLD_MODEL,
+    PerceivingSkill,
     SkillSetupError,
     kinematics,
     make_detector,
@@ -61,6 +63,7 @@ __all__ = [
     "PLACEMENT_FOOTPRINT",
     "REACHABILITY_MAP",
     "WORLD_MODEL",
+    "PerceivingSkill",
     "SkillSetupError",
     "base_path_field",
     "closed_on_object",

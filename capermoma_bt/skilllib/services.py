@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from capermoma_bt.framework.registry import load_group
+from capermoma_bt.framework.skill import Skill
 from capermoma_bt.perception.detection import Detector
 from capermoma_bt.perception.world_model import WorldModel
 from capermoma_bt.planning.kinematics import HsrKinematics
@@ -66,6 +67,17 @@ def world_model(skill: Any, target_label: str | None = None) -> WorldModel:
         model = WorldModel(label, make_detector(context, [label]), self_filter=self_filter)
         services[WORLD_MODEL] = model
     return model
+
+
+class PerceivingSkill(Skill):
+    """A skill that works on the run's world model: it starts the model when the tree is built.
+
+    The perception stack (the world model and its detector) starts with the run, as on a real robot,
+    not inside the time of the first stage that uses it.
+    """
+
+    def setup(self, context: Any) -> None:
+        world_model(self)
 
 
 def sense(skill: Any, model: WorldModel | None = None) -> WorldModel:

@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.framework.skill import InputPort, OutputPort, Status
 from capermoma_bt.mapping.costfield import distance_field
 from capermoma_bt.planning.execution import BaseDriver
 from capermoma_bt.planning.navigator import Navigator, NavStatus
 from capermoma_bt.robot.interface import Pose2D
-from capermoma_bt.skilllib import drive, sense, world_model
+from capermoma_bt.skilllib import PerceivingSkill, drive, sense, world_model
 from capermoma_bt.skilllib.ports import FACE_TARGET, TARGET_POINT
 
 #: How much farther out than ``clearance`` a goal may go when the nearer one is blocked or cut off (m).
@@ -28,7 +28,7 @@ def approach_goals(
     return np.column_stack([pts, heading])
 
 
-class Approach(Skill):
+class Approach(PerceivingSkill):
     """Sample N goals around the target (radius from the table's extent), drive to the closest reachable one."""
 
     stage = "mapping"
@@ -53,10 +53,6 @@ class Approach(Skill):
         OutputPort("approach_pose", Pose2D, description="the goal reached"),
     )
     budget_s = 240.0
-
-    def setup(self, context) -> None:
-        # the perception stack starts with the run, as on a real robot: not inside a stage's time
-        world_model(self)
 
     def utility(self) -> float:
         """Worth approaching as much as the target is believed found (the world model's confidence)."""

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.framework.skill import InputPort, OutputPort, Status
 from capermoma_bt.perception.entropy import EntropyHeadPolicy, to_gray
 from capermoma_bt.perception.projection import project
 from capermoma_bt.planning.head import solve_head
-from capermoma_bt.skilllib import kinematics, sense, world_model
+from capermoma_bt.skilllib import PerceivingSkill, kinematics, sense, world_model
 from capermoma_bt.skilllib.ports import TARGET_POINT
 
 
-class Gaze(Skill):
+class Gaze(PerceivingSkill):
     """Keep the head camera centred on the target while the base moves (runs until halted)."""
 
     stage = "mapping"
@@ -24,8 +24,7 @@ class Gaze(Skill):
     )
 
     def setup(self, context) -> None:
-        # the perception stack starts with the run, as on a real robot: not inside a stage's time
-        world_model(self)
+        super().setup(context)
         kinematics(self)
 
     def start(self) -> None:
@@ -57,16 +56,12 @@ class Gaze(Skill):
         return Status.RUNNING
 
 
-class LookAround(Skill):
+class LookAround(PerceivingSkill):
     """Move the head by image entropy (thesis §4.2.1) until halted: the no-gaze ablation's head."""
 
     stage = "mapping"
 
     ports = ()
-
-    def setup(self, context) -> None:
-        # the perception stack starts with the run, as on a real robot: not inside a stage's time
-        world_model(self)
 
     def start(self) -> None:
         self.model = world_model(self)
@@ -81,7 +76,7 @@ class LookAround(Skill):
         return Status.RUNNING
 
 
-class HoldHead(Skill):
+class HoldHead(PerceivingSkill):
     """Hold the head at fixed pan and tilt until halted (keeps sensing): a no-gaze ablation's head."""
 
     stage = "mapping"
@@ -90,10 +85,6 @@ class HoldHead(Skill):
         InputPort("pan", float, default=0.0, description="head pan, radians"),
         InputPort("tilt", float, default=-0.3, description="head tilt, radians (negative looks down)"),
     )
-
-    def setup(self, context) -> None:
-        # the perception stack starts with the run, as on a real robot: not inside a stage's time
-        world_model(self)
 
     def start(self) -> None:
         self.model = world_model(self)

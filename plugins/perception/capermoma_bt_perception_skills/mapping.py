@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
-from capermoma_bt.skilllib import sense, world_model
+from capermoma_bt.skilllib import PerceivingSkill, sense, world_model
 from capermoma_bt.skilllib.ports import SCENE_CLOUD, TARGET_CLOUD
 
 
-class MapObject(Skill):
+class MapObject(PerceivingSkill):
     """Integrate the target's masked depth into its TSDF until enough of its surface is seen."""
 
     stage = "mapping"
@@ -53,10 +53,6 @@ class MapObject(Skill):
         OutputPort("surface_points", int, description="surface points of the target's map so far (every tick)"),
     )
     budget_s = 120.0
-
-    def setup(self, context) -> None:
-        # the perception stack starts with the run, as on a real robot: not inside a stage's time
-        world_model(self)
 
     def start(self) -> None:
         self.model = world_model(self)

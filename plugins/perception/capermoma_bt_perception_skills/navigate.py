@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, Skill, Status
+from capermoma_bt.framework.skill import InputPort, Status
 from capermoma_bt.planning.execution import BaseDriver
 from capermoma_bt.planning.navigator import Navigator, NavStatus
 from capermoma_bt.robot.interface import Pose2D
-from capermoma_bt.skilllib import drive, sense, world_model
+from capermoma_bt.skilllib import PerceivingSkill, drive, sense, world_model
 from capermoma_bt.skilllib.ports import FACE_TARGET, FINAL_POSE, GOAL
 
 
-class NavigateTo(Skill):
+class NavigateTo(PerceivingSkill):
     """Drive to a base pose on the map, replanning when the map changes; fails with a reason."""
 
     stage = "navigation"
@@ -25,10 +25,6 @@ class NavigateTo(Skill):
         FINAL_POSE.output(),
     )
     budget_s = 240.0
-
-    def setup(self, context) -> None:
-        # the perception stack starts with the run, as on a real robot: not inside a stage's time
-        world_model(self)
 
     def start(self) -> None:
         self.model = world_model(self)

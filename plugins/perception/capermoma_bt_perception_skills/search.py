@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.framework.skill import InputPort, OutputPort, Status
 from capermoma_bt.robot import hsrb_model
-from capermoma_bt.skilllib import sense, world_model
+from capermoma_bt.skilllib import PerceivingSkill, sense, world_model
 
 
 def sweep_poses(pans: list[float], tilts: list[float]) -> list[tuple[float, float]]:
@@ -44,7 +44,7 @@ def parse_angles(text: str, joint: str) -> list[float]:
     return [float(np.clip(v, lo, hi)) for v in values]
 
 
-class SearchTarget(Skill):
+class SearchTarget(PerceivingSkill):
     """Sweep the head over the room and the floor near the robot until the lost target is seen again."""
 
     stage = "mapping"
@@ -79,10 +79,6 @@ class SearchTarget(Skill):
         OutputPort("target_point", object, description="where the target was found (map frame, metres)"),
     )
     budget_s = 90.0
-
-    def setup(self, context) -> None:
-        # the perception stack starts with the run, as on a real robot: not inside a stage's time
-        world_model(self)
 
     def start(self) -> None:
         self.model = world_model(self)
