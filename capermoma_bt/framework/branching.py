@@ -22,10 +22,8 @@ class IfThenElse(Control):
     """Child 1 is the condition: on SUCCESS run child 2, on FAILURE child 3 (or fail without one); not reactive."""
 
     min_children, max_children = 2, 3
-
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
-        super().__init__(name, children)
-        self.branch = 0
+    #: the child running after the condition (1 or 2); 0 while the condition decides
+    branch: int = 0
 
     def initialise(self) -> None:
         self.branch = 0
@@ -75,11 +73,9 @@ class TryCatch(Control):
             description="also run the catch child when the node is halted during the try block",
         ),
     )
-
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
-        super().__init__(name, children)
-        self.index = 0
-        self.in_catch = False
+    #: the try child to tick, and whether the catch child runs
+    index: int = 0
+    in_catch: bool = False
 
     def initialise(self) -> None:
         self.index = 0
@@ -135,10 +131,8 @@ class _Switch(Control):
     """Base of SwitchN: run the child whose case_K equals variable, else the last (default) child; reactive."""
 
     cases = 0
-
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
-        super().__init__(name, children)
-        self.running: int | None = None
+    #: the child that was RUNNING on the last tick (halted when another case is chosen)
+    running: int | None = None
 
     def decide(self) -> ChildTicks:
         index = self.cases  # the default

@@ -69,9 +69,8 @@ class ReactiveFallback(_PyTreesComposite, py_trees.composites.Selector):
 class SequenceWithMemory(Control):
     """Like Sequence, but after a FAILURE it resumes at the failed child instead of the first."""
 
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
-        super().__init__(name, children)
-        self.index = 0
+    #: the child to tick (kept after a FAILURE)
+    index: int = 0
 
     def decide(self) -> ChildTicks:
         while self.index < len(self.children):
@@ -91,10 +90,8 @@ class _OneChildPerTick(Control):
     AsyncSequence (advance on SUCCESS) and AsyncFallback (advance on FAILURE) are the two cases."""
 
     advance_on: ClassVar[Status]
-
-    def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
-        super().__init__(name, children)
-        self.index = 0
+    #: the child to tick
+    index: int = 0
 
     def initialise(self) -> None:
         self.index = 0
