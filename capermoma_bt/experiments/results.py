@@ -18,7 +18,7 @@ import math
 import os
 import tempfile
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -123,17 +123,8 @@ class TrialSpec:
         return Path(self.world).stem if self.world.endswith((".yaml", ".yml")) else self.world
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "campaign": self.campaign,
-            "trial_id": self.trial_id,
-            "tree": self.tree,
-            "world": self.world,
-            "pose": self.pose,
-            "object_label": self.object_label,
-            "seed": self.seed,
-            "variant": self.variant,
-            "options": dict(self.options),
-        }
+        """Every field by name, in declaration order (``options`` a copy): what :meth:`from_dict` reads."""
+        return asdict(self)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> TrialSpec:
