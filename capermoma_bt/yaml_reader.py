@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import KW_ONLY, dataclass, field
 from typing import Any, cast
 
 import yaml
@@ -52,27 +53,27 @@ def shown(node: Node) -> str:
     return "a list" if isinstance(node, SequenceNode) else "a mapping"
 
 
+@dataclass(eq=False)
 class YamlReader:
     """Turns the nodes of one YAML file into values; every problem an :class:`InputError` at its node.
 
-    Args:
+    Attributes:
         source: the file's name in messages.
         kind: what the file is, in hints (``"tree file"``, ``"world file"``).
         collect: collect problems in :attr:`problems` and go on (the methods then return ``None``
             or :data:`BAD` for what they reported); otherwise raise the first.
         fix: put before every hint (``"fix: "`` in world files).
         max_magnitude: the largest absolute value :meth:`number` accepts (a bigger one is a typo).
+        problems: the problems collected so far.
     """
 
-    def __init__(
-        self, source: str, *, kind: str, collect: bool = False, fix: str = "", max_magnitude: float = math.inf
-    ) -> None:
-        self.source = source
-        self.kind = kind
-        self.collect = collect
-        self.fix = fix
-        self.max_magnitude = max_magnitude
-        self.problems: list[InputError] = []
+    source: str
+    _: KW_ONLY
+    kind: str
+    collect: bool = False
+    fix: str = ""
+    max_magnitude: float = math.inf
+    problems: list[InputError] = field(default_factory=list, init=False)
 
     # ------------------------------------------------------------------------------ problems
     def where(self, node: Node) -> str:
