@@ -14,6 +14,7 @@ import os
 import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from capermoma_bt.errors import UserError
 
@@ -154,3 +155,30 @@ def add_object_option(parser: argparse.ArgumentParser, *, text: str) -> None:
         text: the option's help.
     """
     parser.add_argument("--object", metavar="NAME", default=None, help=text)
+
+
+def add_command_group(
+    subparsers: argparse._SubParsersAction, name: str, *, metavar: str, **options: Any
+) -> argparse._SubParsersAction:
+    """Add the command ``name`` that has subcommands of its own (``capermoma world check``).
+
+    Without a subcommand it prints its help and exits 2. The subcommand given is the parsed
+    arguments' ``<name>_command``.
+
+    Args:
+        subparsers: the command's subcommands (``add_subparsers``).
+        name: the group's name.
+        metavar: how the help names the subcommand (``ACTION``).
+        options: further keywords of ``add_parser`` (``help``, ``description``).
+
+    Returns:
+        The group's subcommands, to add them to.
+    """
+    parser = subparsers.add_parser(name, **options)
+    parser.set_defaults(func=lambda args: _print_help(parser))
+    return parser.add_subparsers(dest=f"{name}_command", metavar=metavar)
+
+
+def _print_help(parser: argparse.ArgumentParser) -> int:
+    parser.print_help()
+    return 2

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+from capermoma_bt import cli_args
 from capermoma_bt.errors import UserError
 from capermoma_bt.framework.registry import load_group
 from capermoma_bt.lazy_modules import lazy_module
@@ -51,14 +52,15 @@ def _positive_int(text: str) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``perception`` (dataset, train, eval) to the ``capermoma`` command."""
-    perception = subparsers.add_parser(
+    sub = cli_args.add_command_group(
+        subparsers,
         "perception",
+        metavar="STEP",
         help="the learned detector: render training data, train, evaluate",
         description="Render labelled RGB-D frames of procedural scenes in the simulator, train the learned "
         "detector's network on them (CPU) and evaluate it on frames rendered with other seeds and "
         "settings. See docs/perception-model.md.",
     )
-    sub = perception.add_subparsers(dest="perception_command", metavar="STEP")
 
     ds = sub.add_parser(
         "dataset",
@@ -190,12 +192,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ev.add_argument("--limit", type=_positive_int, default=None, metavar="N", help="use only the first N frames")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.set_defaults(func=eval_command)
-    perception.set_defaults(func=lambda args: _missing_step(perception))
-
-
-def _missing_step(parser: argparse.ArgumentParser) -> int:
-    parser.print_help()
-    return 2
 
 
 class _Bar:

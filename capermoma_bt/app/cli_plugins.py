@@ -8,6 +8,7 @@ import sys
 import warnings
 from typing import Any
 
+from capermoma_bt import cli_args
 from capermoma_bt.framework.catalog_cache import tool_catalog
 from capermoma_bt.framework.entry_points import (
     DETECTORS_GROUP,
@@ -27,8 +28,9 @@ rich_table = lazy_module("rich.table")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("plugins", help="the installed plugins (node types, hooks, detectors, ...)")
-    sub = parser.add_subparsers(dest="plugins_command", metavar="ACTION")
+    sub = cli_args.add_command_group(
+        subparsers, "plugins", metavar="ACTION", help="the installed plugins (node types, hooks, detectors, ...)"
+    )
     lister = sub.add_parser("list", help="list installed plugins with distribution, version and ports")
     lister.add_argument("--json", action="store_true", help="machine-readable output")
     lister.add_argument(
@@ -44,7 +46,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="with the node types: also list the framework's own (BehaviorTree.CPP's built-in set)",
     )
     lister.set_defaults(func=cmd_list)
-    parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
 
 
 def print_plugin_warnings(caught: list[warnings.WarningMessage]) -> None:

@@ -18,8 +18,9 @@ reachability_map = lazy_module("capermoma_bt.reachability.reachability_map", cac
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``reachability`` command group."""
-    parser = subparsers.add_parser("reachability", help="build or inspect the arm's reachability map")
-    sub = parser.add_subparsers(dest="reachability_command", metavar="SUBCOMMAND")
+    sub = cli_args.add_command_group(
+        subparsers, "reachability", metavar="SUBCOMMAND", help="build or inspect the arm's reachability map"
+    )
     build = sub.add_parser("build", help="sample the arm with pinocchio and save the (inverse) reachability map")
     build.add_argument(
         "--samples",
@@ -38,7 +39,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     info = sub.add_parser("info", help="print a map's size and build information")
     info.add_argument("path", type=Path, nargs="?", default=None, help="map .npz (default: the default map)")
     info.set_defaults(func=_info)
-    parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
 
 
 def _build(args: argparse.Namespace) -> int:

@@ -33,13 +33,13 @@ def _catalog() -> NodeCatalog:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``capermoma tree`` and its subcommands."""
-    tree = subparsers.add_parser(
+    sub = cli_args.add_command_group(
+        subparsers,
         "tree",
+        metavar="SUBCOMMAND",
         help="validate, convert, show and export tree files",
         description="Tree files: BehaviorTree.CPP v4 XML or YAML (docs/tree-files.md).",
     )
-    sub = tree.add_subparsers(dest="tree_command", metavar="SUBCOMMAND")
-    tree.set_defaults(func=lambda args: (tree.print_help(), 2)[1])
 
     p = sub.add_parser("validate", help="check a tree file against the installed nodes (exit 0 sound, 2 not)")
     p.add_argument("file", metavar="FILE", help="a .xml or .yaml tree file")

@@ -15,8 +15,9 @@ from capermoma_bt.sim.worldgen import GenOptions, generate, parse_rooms
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    world = subparsers.add_parser("world", help="check, draw and list simulation worlds")
-    wsub = world.add_subparsers(dest="world_command", metavar="ACTION")
+    wsub = cli_args.add_command_group(
+        subparsers, "world", metavar="ACTION", help="check, draw and list simulation worlds"
+    )
     check = wsub.add_parser("check", help="validate a world file (exit 0: fine, 2: errors, one line each)")
     check.add_argument("file", help="a world YAML file or a shipped name (scenario2)")
     check.set_defaults(func=_check)
@@ -59,18 +60,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     gen.set_defaults(func=_generate)
     lst = wsub.add_parser("list", help="list the shipped worlds (sim_worlds/)")
     lst.set_defaults(func=_list)
-    world.set_defaults(func=lambda args: _usage(world))
 
-    robot = subparsers.add_parser("robot", help="the simulated robot's model")
-    rsub = robot.add_subparsers(dest="robot_command", metavar="ACTION")
+    rsub = cli_args.add_command_group(subparsers, "robot", metavar="ACTION", help="the simulated robot's model")
     urdf = rsub.add_parser("urdf", help="print the path of the URDF the simulator loads")
     urdf.set_defaults(func=_urdf)
-    robot.set_defaults(func=lambda args: _usage(robot))
-
-
-def _usage(parser: argparse.ArgumentParser) -> int:
-    parser.print_help()
-    return 2
 
 
 def _check(args: argparse.Namespace) -> int:
