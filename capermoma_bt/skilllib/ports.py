@@ -71,6 +71,7 @@ TARGET_POINT = SharedPort("target_point", object, "the target's 3-D point (map f
 TARGET_CLOUD = SharedPort("target_cloud", object, "(points (N,3), normals (N,3)) of the target, map frame")
 SCENE_CLOUD = SharedPort("scene_cloud", object, "(points, normals) around the target, map frame, for collision checks")
 SUPPORT_HEIGHT = SharedPort("support_height", float, "height of the surface the target stands on (m)")
+CONFIRMATIONS = SharedPort("confirmations", int, "consecutive frames the target must be seen on")
 
 # --- grasps: synthesis, the base placement for one, recovery from a failed one ---
 GRASPS = SharedPort("grasps", object, "list of GraspCandidate, best first")

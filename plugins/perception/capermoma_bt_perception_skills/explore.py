@@ -10,7 +10,7 @@ from capermoma_bt.perception.entropy import EntropyHeadPolicy, to_gray
 from capermoma_bt.planning.execution import BaseDriver
 from capermoma_bt.planning.navigator import Navigator, NavStatus
 from capermoma_bt.skilllib import drive, sense, world_model
-from capermoma_bt.skilllib.ports import TARGET_POINT
+from capermoma_bt.skilllib.ports import CONFIRMATIONS, TARGET_POINT
 
 
 class Explore(Skill):
@@ -23,7 +23,7 @@ class Explore(Skill):
             "target_label", str, default="", description="label of the object to find (default: the run's target)"
         ),
         InputPort("min_score", float, default=0.3, description="lowest detection score that counts"),
-        InputPort("confirmations", int, default=3, description="consecutive frames the target must be seen on"),
+        CONFIRMATIONS.input(default=3),
         InputPort("path_cost_weight", float, default=0.25, description="lambda of gain * exp(-lambda * cost), 1/m"),
         InputPort("entropy_head", bool, default=True, description="turn the head toward the highest-entropy cell"),
         TARGET_POINT.output("the first estimate"),

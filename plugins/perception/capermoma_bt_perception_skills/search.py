@@ -15,6 +15,7 @@ import numpy as np
 from capermoma_bt.framework.skill import InputPort, OutputPort, Status
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.skilllib import PerceivingSkill, sense, world_model
+from capermoma_bt.skilllib.ports import CONFIRMATIONS
 
 
 def sweep_poses(pans: list[float], tilts: list[float]) -> list[tuple[float, float]]:
@@ -56,7 +57,7 @@ class SearchTarget(PerceivingSkill):
             default=2.5,
             description="detections within this distance of the last estimate (floor plane, m) may be the target",
         ),
-        InputPort("confirmations", int, default=3, description="consecutive frames the target must be seen on"),
+        CONFIRMATIONS.input(default=3),
         InputPort(
             "pans",
             str,
