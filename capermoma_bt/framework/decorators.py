@@ -70,10 +70,9 @@ class _CountedLoop(Decorator):
     repeat_on: Status
     count_port = ""
 
-    def __init__(self, name: str, child: Behaviour, **values: Any) -> None:
-        super().__init__(name, child, **values)
-        self.limit = 0
-        self.done = 0
+    #: the run's count (read when it starts) and how many child runs it has counted
+    limit: int = 0
+    done: int = 0
 
     def initialise(self) -> None:
         self.limit = int(self.read(self.count_port))
@@ -125,10 +124,9 @@ class Timeout(Decorator):
 
     ports = (InputPort("msec", int, required=True, description="time limit in milliseconds of simulated time"),)
 
-    def __init__(self, name: str, child: Behaviour, **values: Any) -> None:
-        super().__init__(name, child, **values)
-        self.msec = 0
-        self.started_at = 0.0
+    #: the run's limit (read when it starts) and when it started (sim time)
+    msec: int = 0
+    started_at: float = 0.0
 
     def initialise(self) -> None:
         self.msec = int(self.read("msec"))
@@ -139,8 +137,7 @@ class Timeout(Decorator):
         if self.now() - self.started_at >= self.msec / 1000.0 - TIME_EPS:
             halt(self.decorated)
             return self.fail_reason(f"timeout: child still running after {self.msec / 1000.0:g} s of sim time")
-        status = yield from self.tick_child()
-        return status
+        return (yield from self.tick_child())
 
 
 class Delay(Decorator):
@@ -155,11 +152,10 @@ class Delay(Decorator):
         ),
     )
 
-    def __init__(self, name: str, child: Behaviour, **values: Any) -> None:
-        super().__init__(name, child, **values)
-        self.delay_msec = 0
-        self.started_at = 0.0
-        self.delay_done = False
+    #: the run's delay (read when it starts), when it started (sim time) and whether the delay is over
+    delay_msec: int = 0
+    started_at: float = 0.0
+    delay_done: bool = False
 
     def initialise(self) -> None:
         self.delay_msec = int(self.read("delay_msec"))
@@ -171,8 +167,7 @@ class Delay(Decorator):
             if self.now() - self.started_at < self.delay_msec / 1000.0 - TIME_EPS:
                 return Status.RUNNING
             self.delay_done = True
-        status = yield from self.tick_child()
-        return status
+        return (yield from self.tick_child())
 
 
 class RunOnce(Decorator):
@@ -187,9 +182,8 @@ class RunOnce(Decorator):
         ),
     )
 
-    def __init__(self, name: str, child: Behaviour) -> None:
-        super().__init__(name, child)
-        self.result: Status | None = None
+    #: the status the first run finished with (None until then)
+    result: Status | None = None
 
     def decide(self) -> ChildTicks:
         if self.result is not None:
@@ -290,10 +284,9 @@ class _EntryUpdated(Decorator):
     ports = (InputPort("entry", BlackboardKey, required=True, description="the blackboard entry to watch"),)
     not_updated = "SKIPPED"
 
-    def __init__(self, name: str, child: Behaviour) -> None:
-        super().__init__(name, child)
-        self.seen: int | None = None
-        self.running = False
+    #: the entry's version when last looked at, and whether the child is running
+    seen: int | None = None
+    running: bool = False
 
     def decide(self) -> ChildTicks:
         if not self.running:
@@ -338,5 +331,4 @@ class SubTreeNode(Decorator):
         raise TypeError("a SubTree is expanded by the builder")
 
     def decide(self) -> ChildTicks:
-        status = yield from self.tick_child()
-        return status
+        return (yield from self.tick_child())

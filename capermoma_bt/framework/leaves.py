@@ -132,9 +132,8 @@ class Sleep(Leaf):
 
     ports = (InputPort("msec", int, required=True, description="how long to sleep, milliseconds of sim time"),)
 
-    def __init__(self, name: str) -> None:
-        super().__init__(name)
-        self.until = 0.0
+    #: when the wait ends (sim time)
+    until: float = 0.0
 
     def initialise(self) -> None:
         self.until = self.now() + int(self.read("msec")) / 1000.0
@@ -149,9 +148,8 @@ class WasEntryUpdated(Leaf):
     kind = "Condition"
     ports = (InputPort("entry", BlackboardKey, required=True, description="the blackboard entry to watch"),)
 
-    def __init__(self, name: str) -> None:
-        super().__init__(name)
-        self.seen: int | None = None
+    #: the entry's version when last looked at
+    seen: int | None = None
 
     def update(self) -> Status:
         version = self.bound.blackboard.version(str(self.read("entry")))
