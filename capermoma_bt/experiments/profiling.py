@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 #: Where ``bench speed`` writes, under its ``--out`` root (no ``trials/`` folder: the report's
 #: campaigns never count these trials twice).
 SPEED_DIR = "speed"
@@ -53,95 +55,15 @@ class Component:
     targets: tuple[str, ...]
 
 
-#: The components, outermost first. Each call is timed once, for the innermost component running.
-COMPONENTS: tuple[Component, ...] = (
-    Component(
-        SETUP,
-        "trial setup and judging (world, tree build, oracle bound, map picture)",
-        ("capermoma_bt.experiments.trial:run_spec",),
-    ),
-    Component(
-        "runner",
-        "runner loop (tick records, blackboard writes, bookkeeping)",
-        ("capermoma_bt.framework.runner:run_built",),
-    ),
-    Component("tree", "tree tick: control nodes, decorators, blackboard", ("py_trees.trees:BehaviourTree.tick",)),
-    Component("skills", "skills' own code (start, step, stop)", ("capermoma_bt.framework.skill:SkillNode._call",)),
-    Component("tick_log", "tick-log writing (JSON lines)", ("capermoma_bt.framework.ticklog:TickLogWriter.write",)),
-    Component(
-        "observer",
-        "ground truth sampling and trajectory digest",
-        ("capermoma_bt.experiments.observer:TrialObserver.step",),
-    ),
-    Component("physics", "physics step (PyBullet)", ("capermoma_bt.sim.session:SimSession.step",)),
-    Component(
-        "controllers",
-        "robot controllers (base, joints, gripper)",
-        (
-            "capermoma_bt.sim.robot:SimRobot.control_step",
-            "capermoma_bt.sim.robot:SimRobot.after_physics_step",
-        ),
-    ),
-    Component("render", "head camera render (RGB-D)", ("capermoma_bt.sim.rendering:HeadCamera.frame",)),
-    Component("laser", "base laser scan", ("capermoma_bt.sim.rendering:BaseLaser.scan",)),
-    Component(
-        "detector",
-        "object detector",
-        (
-            "capermoma_bt.perception.oracle:OracleDetector.detect",
-            "capermoma_bt.perception.color:ColorDetector.detect",
-            "capermoma_bt.perception.learned:LearnedDetector.detect",
-        ),
-    ),
-    Component(
-        "world_model",
-        "world model update (occupancy, tracking)",
-        ("capermoma_bt.perception.world_model:WorldModel.update",),
-    ),
-    Component(
-        "tsdf",
-        "TSDF integration and clouds",
-        (
-            "capermoma_bt.mapping.tsdf:TargetMapper.integrate",
-            "capermoma_bt.mapping.tsdf:TargetMapper.integrate_scene",
-            "capermoma_bt.mapping.tsdf:TargetMapper.target_cloud",
-            "capermoma_bt.mapping.tsdf:TargetMapper.scene_cloud",
-            "capermoma_bt.mapping.tsdf:TargetMapper.observed_surface",
-        ),
-    ),
-    Component("nbv", "next-best-view search", ("capermoma_bt.mapping.nbv:next_best_view",)),
-    Component("grasp_synthesis", "grasp synthesis", ("capermoma_bt.grasping.candidates:synthesize_grasps_detailed",)),
-    Component(
-        "placement",
-        "base placement (reachability map)",
-        (
-            "capermoma_bt.reachability.placement:place_base",
-            "capermoma_bt.reachability.place_spots:region_spots",
-            "capermoma_bt.reachability.place_spots:free_spots",
-            "capermoma_bt.reachability.place_spots:stop_near",
-        ),
-    ),
-    Component(
-        "nav_planner",
-        "path planning (base)",
-        (
-            "capermoma_bt.planning.navigation:plan_path_result",
-            "capermoma_bt.planning.navigation:grid_distance",
-        ),
-    ),
-    Component("nav_follow", "path following (base)", ("capermoma_bt.planning.navigator:Navigator.step",)),
-    Component(
-        "arm_planner",
-        "arm motion planning and IK",
-        (
-            "capermoma_bt.planning.grasp_motion:plan_grasp_motion",
-            "capermoma_bt.planning.grasp_motion:plan_place_motion",
-            "capermoma_bt.planning.grasp_motion:plan_carry_fold",
-            "capermoma_bt.planning.arm_motion:plan_joint_path",
-            "capermoma_bt.planning.ik:solve_ik",
-        ),
-    ),
-)
+def _read_components(path: Path) -> tuple[Component, ...]:
+    """The components of the table file ``path`` (``profiling_components.yaml`` beside this module), in its order."""
+    entries = yaml.safe_load(path.read_text(encoding="utf-8"))
+    return tuple(Component(e["name"], e["label"], tuple(e["targets"])) for e in entries)
+
+
+#: The components, outermost first (the table is ``profiling_components.yaml``; the first is :data:`SETUP`).
+#: Each call is timed once, for the innermost component running.
+COMPONENTS: tuple[Component, ...] = _read_components(Path(__file__).with_name("profiling_components.yaml"))
 
 
 @dataclass
