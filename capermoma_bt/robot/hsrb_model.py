@@ -147,94 +147,57 @@ WHITE = (0.92, 0.92, 0.92, 1.0)
 DARK = (0.15, 0.15, 0.17, 1.0)
 GREY = (0.55, 0.55, 0.58, 1.0)
 
-LINKS: dict[str, LinkSpec] = {
-    "odom": LinkSpec("odom", mass=0.01),  # a mass only to keep URDF loaders quiet
-    "odom_x_link": LinkSpec("odom_x_link", mass=0.01),
-    "odom_y_link": LinkSpec("odom_y_link", mass=0.01),
-    "base_footprint": LinkSpec("base_footprint", mass=0.01),
-    "base_link": LinkSpec(
-        "base_link",
-        mass=28.0,
-        com=(0, 0, 0.15),
-        shapes=[
-            ("cylinder", (0.215, 0.24), (0, 0, 0.135), (0, 0, 0), WHITE, True),
-            ("box", (0.16, 0.24, 0.40), (-0.06, 0, 0.45), (0, 0, 0), WHITE, True),  # body column
-            ("cylinder", (0.03, 0.02), (0.17, 0, 0.26), (0, 0, 0), DARK, False),  # laser window
-        ],
-    ),
-    "torso_lift_link": LinkSpec(
-        "torso_lift_link",
-        mass=3.0,
-        com=(-0.05, 0, -0.1),
-        shapes=[
-            ("box", (0.12, 0.20, 0.30), (-0.06, 0, -0.15), (0, 0, 0), WHITE, True),
-        ],
-    ),
-    "head_pan_link": LinkSpec(
-        "head_pan_link",
-        mass=0.5,
-        shapes=[
-            ("cylinder", (0.04, 0.03), (0, 0, 0.015), (0, 0, 0), DARK, False),
-        ],
-    ),
-    "head_tilt_link": LinkSpec(
-        "head_tilt_link",
-        mass=1.0,
-        com=(-0.03, 0, 0.12),
-        shapes=[
-            # the head's shell sits low and back, and the Xtion's body behind its optical centre, so
-            # that neither shows in the head camera's view (its lower edge looks 24.5 deg down)
-            ("box", (0.12, 0.22, 0.12), (-0.05, 0, 0.11), (0, 0, 0), WHITE, True),
-            ("box", (0.03, 0.18, 0.04), (-0.096, 0.0, 0.215), (0, 0, 0), DARK, False),  # the Xtion
-        ],
-    ),
-    "head_rgbd_sensor_link": LinkSpec("head_rgbd_sensor_link", mass=0.01),
-    "arm_lift_link": LinkSpec(
-        "arm_lift_link",
-        mass=1.0,
-        shapes=[
-            ("box", (0.14, 0.16, 0.10), (0.08, 0.078, 0.0), (0, 0, 0), WHITE, True),
-        ],
-    ),
-    "arm_flex_link": LinkSpec(
-        "arm_flex_link",
-        mass=1.0,
-        com=(0, 0, 0.17),
-        shapes=[
-            ("cylinder", (0.045, 0.09), (0, 0, 0), (PI / 2, 0, 0), DARK, True),
-            ("box", (0.07, 0.08, 0.30), (0.005, 0, 0.17), (0, 0, 0), WHITE, True),
-        ],
-    ),
-    "arm_roll_link": LinkSpec(
-        "arm_roll_link",
-        mass=0.5,
-        shapes=[
-            ("cylinder", (0.04, 0.06), (0, 0, -0.01), (0, 0, 0), WHITE, True),
-        ],
-    ),
-    "wrist_flex_link": LinkSpec(
-        "wrist_flex_link",
-        mass=0.5,
-        shapes=[
-            ("cylinder", (0.035, 0.08), (0, 0, 0), (PI / 2, 0, 0), DARK, True),
-        ],
-    ),
-    "wrist_roll_link": LinkSpec(
-        "wrist_roll_link",
-        mass=0.5,
-        com=(0, 0, 0.07),
-        shapes=[
-            ("cylinder", (0.035, 0.11), (0.0, 0, 0.075), (0, 0, 0), GREY, True),
-        ],
-    ),
-    "hand_palm_link": LinkSpec(
-        "hand_palm_link",
-        mass=0.3,
-        shapes=[
-            ("box", (0.07, 0.10, 0.03), (0.0, 0, -0.015), (0, 0, 0), DARK, True),
-        ],
-    ),
-}
+
+def _by_name(*links: LinkSpec) -> dict[str, LinkSpec]:
+    return {link.name: link for link in links}
+
+
+#: The links' masses, centres of mass and primitives, one row a primitive after its link's row.
+# fmt: off
+LINKS: dict[str, LinkSpec] = _by_name(
+    LinkSpec("odom", mass=0.01),  # a mass only to keep URDF loaders quiet
+    LinkSpec("odom_x_link", mass=0.01),
+    LinkSpec("odom_y_link", mass=0.01),
+    LinkSpec("base_footprint", mass=0.01),
+    LinkSpec("base_link", mass=28.0, com=(0, 0, 0.15), shapes=[
+        ("cylinder", (0.215, 0.24),       (0, 0, 0.135),       (0, 0, 0),        WHITE, True),
+        ("box",      (0.16, 0.24, 0.40),  (-0.06, 0, 0.45),    (0, 0, 0),        WHITE, True),   # body column
+        ("cylinder", (0.03, 0.02),        (0.17, 0, 0.26),     (0, 0, 0),        DARK,  False),  # laser window
+    ]),
+    LinkSpec("torso_lift_link", mass=3.0, com=(-0.05, 0, -0.1), shapes=[
+        ("box",      (0.12, 0.20, 0.30),  (-0.06, 0, -0.15),   (0, 0, 0),        WHITE, True),
+    ]),
+    LinkSpec("head_pan_link", mass=0.5, shapes=[
+        ("cylinder", (0.04, 0.03),        (0, 0, 0.015),       (0, 0, 0),        DARK,  False),
+    ]),
+    # the head's shell sits low and back, and the Xtion's body behind its optical centre, so that
+    # neither shows in the head camera's view (its lower edge looks 24.5 deg down)
+    LinkSpec("head_tilt_link", mass=1.0, com=(-0.03, 0, 0.12), shapes=[
+        ("box",      (0.12, 0.22, 0.12),  (-0.05, 0, 0.11),    (0, 0, 0),        WHITE, True),
+        ("box",      (0.03, 0.18, 0.04),  (-0.096, 0.0, 0.215), (0, 0, 0),       DARK,  False),  # the Xtion
+    ]),
+    LinkSpec("head_rgbd_sensor_link", mass=0.01),
+    LinkSpec("arm_lift_link", mass=1.0, shapes=[
+        ("box",      (0.14, 0.16, 0.10),  (0.08, 0.078, 0.0),  (0, 0, 0),        WHITE, True),
+    ]),
+    LinkSpec("arm_flex_link", mass=1.0, com=(0, 0, 0.17), shapes=[
+        ("cylinder", (0.045, 0.09),       (0, 0, 0),           (PI / 2, 0, 0),   DARK,  True),
+        ("box",      (0.07, 0.08, 0.30),  (0.005, 0, 0.17),    (0, 0, 0),        WHITE, True),
+    ]),
+    LinkSpec("arm_roll_link", mass=0.5, shapes=[
+        ("cylinder", (0.04, 0.06),        (0, 0, -0.01),       (0, 0, 0),        WHITE, True),
+    ]),
+    LinkSpec("wrist_flex_link", mass=0.5, shapes=[
+        ("cylinder", (0.035, 0.08),       (0, 0, 0),           (PI / 2, 0, 0),   DARK,  True),
+    ]),
+    LinkSpec("wrist_roll_link", mass=0.5, com=(0, 0, 0.07), shapes=[
+        ("cylinder", (0.035, 0.11),       (0.0, 0, 0.075),     (0, 0, 0),        GREY,  True),
+    ]),
+    LinkSpec("hand_palm_link", mass=0.3, shapes=[
+        ("box",      (0.07, 0.10, 0.03),  (0.0, 0, -0.015),    (0, 0, 0),        DARK,  True),
+    ]),
+)
+# fmt: on
 
 
 def _fmt(values) -> str:
