@@ -147,6 +147,15 @@ def add_pose_option(parser: argparse.ArgumentParser, *, text: str) -> None:
     parser.add_argument("--pose", type=number(minimum=0, integer=True), default=0, metavar="K", help=text)
 
 
+def add_no_progress_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--no-progress``: no progress bar (for logs and scripts).
+
+    Args:
+        parser: the command's parser.
+    """
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
 def add_object_option(parser: argparse.ArgumentParser, *, text: str) -> None:
     """Add ``--object NAME`` (default None: the world's own target): a catalogue kind to use as the target.
 

@@ -121,7 +121,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="MODULE:FUNCTION",
         help="the function that runs one trial (default %(default)s)",
     )
-    bench.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cli_args.add_no_progress_option(bench)
     bench.add_argument("--no-report", action="store_true", help="do not write REPORT.md at the end")
     bench.set_defaults(func=bench_command)
 

@@ -78,7 +78,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="train",
         help="generator settings: train (default) or val (more clutter and decoys, other lighting mix)",
     )
-    ds.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cli_args.add_no_progress_option(ds)
     ds.set_defaults(func=dataset_command)
 
     tr = sub.add_parser(
@@ -163,7 +163,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--threads", type=_positive_int, default=2, metavar="N", help="torch threads (default 2)")
     tr.add_argument("--seed", type=int, default=0, metavar="S", help="training seed (default 0)")
     tr.add_argument("--limit", type=_positive_int, default=None, metavar="N", help="use only the first N frames")
-    tr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cli_args.add_no_progress_option(tr)
     tr.set_defaults(func=train_command)
 
     ev = sub.add_parser(
@@ -190,7 +190,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="smaller instances are ignore regions (default 20, the oracle's min_pixels)",
     )
     ev.add_argument("--limit", type=_positive_int, default=None, metavar="N", help="use only the first N frames")
-    ev.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cli_args.add_no_progress_option(ev)
     ev.set_defaults(func=eval_command)
 
 
