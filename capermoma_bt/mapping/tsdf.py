@@ -158,7 +158,10 @@ class TargetMapper:
         depth_band_m: Keep mask depths within this of their median (m).
         min_mask_pixels: Fewer valid target pixels than this are not integrated.
         weight_threshold: Surface voxels need at least this weight (0.5: seen once).
-        scene_block_count: Initial block capacity of the scene grid (it grows when needed).
+        scene_block_count: Initial block capacity of the scene grid. open3d grows the hash map when
+            more blocks are touched (same voxels, same clouds), and allocating and clearing the
+            capacity up front costs ~0.2 ms per block (20000 blocks: 1.6 GB, 2-4 s per grid), so it
+            starts small: a room's scene touches a few hundred 0.32 m blocks.
     """
 
     def __init__(
@@ -174,7 +177,7 @@ class TargetMapper:
         depth_band_m: float = 0.15,
         min_mask_pixels: int = 20,
         weight_threshold: float = 0.5,
-        scene_block_count: int = 20000,
+        scene_block_count: int = 1000,
     ) -> None:
         self.target_voxel, self.target_trunc = target_voxel, target_trunc
         self.scene_voxel, self.scene_trunc = scene_voxel, scene_trunc
