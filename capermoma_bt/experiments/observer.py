@@ -40,11 +40,12 @@ class TrialObserver:
 
     def step(self, dt: float) -> float:
         t = self.session.step(dt)
-        # The simulator renders the head camera and casts the laser here, between ticks: on a real
-        # robot the sensors deliver these, so their cost must not count as the skills' compute time.
+        # The simulator renders the head camera and casts the laser here, between ticks, when the
+        # last tick read them: on a real robot the sensors deliver these, so their cost must not
+        # count as the skills' compute time. Faults may move the scene right after (a push): the
+        # frames are rendered before, as the sensors saw it.
         robot = self.session.robot
-        robot.camera_frame()
-        robot.laser_scan()
+        robot.sensors_between_ticks(every_sensor=self.faults is not None)
         if self.faults is not None:
             self.faults.after_step(t)
         gt = self.session.world.ground_truth

@@ -2,8 +2,9 @@
 
 :class:`HeadCamera` renders RGB, depth and segmentation with TinyRenderer (hiding what the camera
 cannot see, drawing the floor by ray casting, adding the depth noise model); :class:`BaseLaser`
-casts the laser's rays. Both are owned by :class:`capermoma_bt.sim.robot.SimRobot`, which caches one
-frame and one scan per sim time; the maths is in :mod:`capermoma_bt.sim.sensors`.
+casts the laser's rays. Both are owned by :class:`capermoma_bt.sim.robot.SimRobot`, whose
+:class:`~capermoma_bt.sim.streams.SensorStreams` render one frame and cast one scan per sim time when
+they are read; the maths is in :mod:`capermoma_bt.sim.sensors`.
 """
 
 from __future__ import annotations
@@ -102,6 +103,15 @@ class HeadCamera:
         ids = np.flatnonzero(np.bincount(segmentation.reshape(-1) + 1)) - 1
         labels = {int(i): self._labels[int(i)] for i in ids if int(i) in self._labels}
         return CameraFrame(stamp, rgb, depth, segmentation, self._intr, T, labels)
+
+    def skip(self, stamp: float) -> None:
+        """Draw the noise of the frame at ``stamp`` without rendering it (nobody reads it).
+
+        The noise generator then stands where rendering the frame would have left it, so the next
+        rendered frame gets the same noise as when every frame was rendered.
+        """
+        if self._depth_noise:
+            sensors.depth_noise_draws((self._intr.height, self._intr.width), self._rng)
 
     def _cull_for_camera(self, T_map_cam: np.ndarray) -> list[tuple[int, list[float]]]:
         """Hide (alpha 0) the floor and the static bodies the camera cannot see; return what to restore.

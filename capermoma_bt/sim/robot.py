@@ -15,11 +15,12 @@ before each ``stepSimulation``):
   opening at 1 rad/s, coupled by a gear constraint so that they stay symmetric (one motor drives
   both on the real hand); closing squeezes with a limited force.
 
-The head camera and the base laser render in :mod:`capermoma_bt.sim.rendering`; this class keeps one
-frame and one scan per sim time. Under ``--sensing odometry`` the robot does not know its true base
-pose: :mod:`capermoma_bt.sim.localisation` estimates it from drifting wheel odometry and laser scan
-matching, and every pose this class reports (base, base joints, links, camera, laser) is the
-estimate's; the truth is for the simulator itself and the metrics (``ground_truth_*``).
+The head camera and the base laser render in :mod:`capermoma_bt.sim.rendering`, one frame and one
+scan per sim time when they are read (:mod:`capermoma_bt.sim.streams`). Under ``--sensing odometry``
+the robot does not know its true base pose: :mod:`capermoma_bt.sim.localisation` estimates it from
+drifting wheel odometry and laser scan matching, and every pose this class reports (base, base
+joints, links, camera, laser) is the estimate's; the truth is for the simulator itself and the
+metrics (``ground_truth_*``).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
@@ -51,6 +52,7 @@ from capermoma_bt.sim.hsr_body import HsrBody
 from capermoma_bt.sim.joint_control import COMMANDABLE, ArmHeadController
 from capermoma_bt.sim.localisation import BaseLocalisation
 from capermoma_bt.sim.rendering import BaseLaser, HeadCamera
+from capermoma_bt.sim.streams import robot_streams
 from capermoma_bt.sim.wrist_sensor import SENSOR_FRAME, SENSOR_JOINT, WristSensor
 
 log = logging.getLogger(__name__)
@@ -173,14 +175,13 @@ class SimRobot:
             depth_noise=depth_noise,
             rng=self._rng,
         )
-        self._frame_cache: CameraFrame | None = None
         self._laser = BaseLaser(client, laser_rays)
-        self._scan_cache: LaserScan | None = None
         self._checker: SceneCollisionChecker | None = None
         # ---- localisation (--sensing odometry); its own generator, so the sensor noise stays as it was
         self._loc: BaseLocalisation | None = None
         if self.sensing.odometry:
             self._loc = BaseLocalisation(start, self._true_base, self._rng.spawn(1)[0])
+        self.streams = robot_streams(self._camera, self._laser, self.ground_truth_link_pose, self._loc)
         self._wrist: WristSensor | None = None
         if self.sensing.grasp_sensing:  # the wrist F/T sensor (docs/robot.md, "Sensing")
             hand = ("hand_palm_link", "hand_motor_dummy_link", *hsrb.FINGER_LINKS, *hsrb.FINGER_TIP_FRAMES)
@@ -408,26 +409,16 @@ class SimRobot:
 
     def camera_frame(self) -> CameraFrame:
         """Rendered from the true camera pose; its ``T_map_camera`` is the pose the robot knows."""
-        stamp = self.now()
-        if self._frame_cache is None or self._frame_cache.stamp != stamp:
-            frame = self._camera.frame(stamp, self.ground_truth_link_pose("head_rgbd_sensor_link"))
-            if self._loc is not None:
-                frame = replace(frame, T_map_camera=self._loc.to_estimate(frame.T_map_camera))
-            self._frame_cache = frame
-        return self._frame_cache
+        return self.streams.frame(self.now())
 
     def laser_scan(self) -> LaserScan:
         """Cast from the true laser pose; under ``odometry`` it first corrects the estimate (scan matching),
         and its ``T_map_laser`` is the pose the robot knows."""
-        stamp = self.now()
-        if self._scan_cache is None or self._scan_cache.stamp != stamp:
-            scan = self._laser.scan(stamp, self.ground_truth_link_pose("base_range_sensor_link"))
-            if self._loc is not None:
-                T_base = self.ground_truth_link_pose("base_link")
-                self._loc.on_scan(scan, np.linalg.inv(T_base) @ scan.T_map_laser)
-                scan = replace(scan, T_map_laser=self._loc.to_estimate(scan.T_map_laser))
-            self._scan_cache = scan
-        return self._scan_cache
+        return self.streams.scan(self.now())
+
+    def sensors_between_ticks(self, *, every_sensor: bool = False) -> None:
+        """After a tick's step: render ahead the sensors read at the last tick (``every_sensor``: all)."""
+        self.streams.between_ticks(self.now(), every_sensor=every_sensor)
 
     # ------------------------------------------------------------------ kinematics
     def link_pose(self, link: str) -> np.ndarray:

@@ -59,12 +59,26 @@ def depth_sigma(z: np.ndarray) -> np.ndarray:
     return 0.0012 + 0.0019 * (z - 0.4) ** 2
 
 
+def depth_noise_draws(
+    shape: tuple[int, ...], rng: np.random.Generator, dropout: float = 0.01
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """What one frame's depth noise draws from ``rng``: standard normals and (with drop-outs) uniforms.
+
+    A frame that is not rendered draws them all the same (:meth:`capermoma_bt.sim.rendering.HeadCamera.skip`),
+    so the frames after it get the same noise whether or not it was rendered.
+    """
+    normal = rng.standard_normal(shape, dtype=np.float32)
+    uniform = rng.random(shape, dtype=np.float32) if dropout > 0.0 else None
+    return normal, uniform
+
+
 def apply_depth_noise(depth: np.ndarray, rng: np.random.Generator, dropout: float = 0.01) -> np.ndarray:
     """Gaussian axial noise growing with z^2, plus random drop-outs (NaN)."""
     z = depth.astype(np.float32)
-    noisy = z + rng.standard_normal(z.shape, dtype=np.float32) * depth_sigma(z)
-    if dropout > 0.0:
-        noisy[rng.random(z.shape, dtype=np.float32) < dropout] = np.nan
+    normal, uniform = depth_noise_draws(z.shape, rng, dropout)
+    noisy = z + normal * depth_sigma(z)
+    if uniform is not None:
+        noisy[uniform < dropout] = np.nan
     return noisy
 
 
