@@ -59,10 +59,15 @@ class HeadCamera:
             .astype(np.float32)
         )
         self._cullable: list[tuple[int, tuple[float, ...]]] = []
+        corners = []  # the corners of each cullable static body's AABB (they never move), homogeneous
         for body in [floor, *static_bodies]:
             shapes = p.getVisualShapeData(body, physicsClientId=client)
             if len(shapes) == 1:  # one visual on the base: alpha can hide it
                 self._cullable.append((body, tuple(shapes[0][7])))
+                lo, hi = p.getAABB(body, physicsClientId=client)
+                corners += [[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+        self._corners = np.array(corners, dtype=np.float64).reshape(-1, 4).T  # (4, 8 x bodies)
+        self._always_hidden = np.array([body == floor for body, _ in self._cullable], dtype=bool)
         self._floor_extent = None
         self._floor_rgb = np.array([150, 150, 146], dtype=np.uint8)
         if floor >= 0:
@@ -124,30 +129,22 @@ class HeadCamera:
         T_cam_map = np.linalg.inv(T_map_cam)
         tx = (self._intr.width / 2.0 + 2.0) / self._intr.fx
         ty = (self._intr.height / 2.0 + 2.0) / self._intr.fy
+        # every body at once: (3, bodies, 8 corners) in the camera frame
+        x, y, z = (T_cam_map @ self._corners)[:3].reshape(3, len(self._cullable), 8)
+        az = np.abs(z)
+        ahead = np.all(z > 0, axis=1)
+        out_of_view = (
+            np.all(z < sensors.RENDER_NEAR, axis=1)
+            | (ahead & np.all(x > tx * az + 1e-9, axis=1))
+            | (ahead & np.all(x < -tx * az, axis=1))
+            | (ahead & np.all(y > ty * az, axis=1))
+            | (ahead & np.all(y < -ty * az, axis=1))
+        )
         hidden = []
-        for body, rgba in self._cullable:
-            if body != self._floor:
-                lo, hi = p.getAABB(body, physicsClientId=self._client)
-                corners = np.array(
-                    [[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-                )
-                c = (T_cam_map @ corners.T)[:3]
-                z = c[2]
-                visible = not (
-                    np.all(z < sensors.RENDER_NEAR)
-                    or np.all(c[0] > tx * np.abs(z) + 1e-9)
-                    and np.all(z > 0)
-                    or np.all(c[0] < -tx * np.abs(z))
-                    and np.all(z > 0)
-                    or np.all(c[1] > ty * np.abs(z))
-                    and np.all(z > 0)
-                    or np.all(c[1] < -ty * np.abs(z))
-                    and np.all(z > 0)
-                )
-                if visible:
-                    continue
-            p.changeVisualShape(body, -1, rgbaColor=[rgba[0], rgba[1], rgba[2], 0.0], physicsClientId=self._client)
-            hidden.append((body, list(rgba)))
+        for (body, rgba), hide in zip(self._cullable, self._always_hidden | out_of_view, strict=True):
+            if hide:
+                p.changeVisualShape(body, -1, rgbaColor=[rgba[0], rgba[1], rgba[2], 0.0], physicsClientId=self._client)
+                hidden.append((body, list(rgba)))
         return hidden
 
     def _floor_pixels(self, T_map_cam: np.ndarray, rgb: np.ndarray, depth: np.ndarray, seg: np.ndarray) -> None:
@@ -156,15 +153,16 @@ class HeadCamera:
             return
         R, o = T_map_cam[:3, :3].astype(np.float32), T_map_cam[:3, 3]
         rays = self._pixel_rays  # (H*W, 3) optical frame, z = 1, float32
-        dz = rays @ R[2]
+        seg_flat = seg.reshape(-1)
+        empty = np.flatnonzero(seg_flat < 0)  # only where nothing was drawn (elementwise maths: same values)
+        dz = (rays @ R[2])[empty]
         with np.errstate(divide="ignore", invalid="ignore"):
             t = np.float32(-o[2]) / dz  # the z-depth, since each ray's optical z is 1
-        hx = o[0] + (rays @ R[0]) * t
-        hy = o[1] + (rays @ R[1]) * t
+        hx = o[0] + (rays @ R[0])[empty] * t
+        hy = o[1] + (rays @ R[1])[empty] * t
         (x0, y0), (x1, y1) = self._floor_extent
         ok = (
-            (seg.reshape(-1) < 0)
-            & (dz < -1e-6)
+            (dz < -1e-6)
             & (t > sensors.RENDER_NEAR)
             & (t < sensors.RENDER_FAR)
             & (hx >= x0)
@@ -172,9 +170,10 @@ class HeadCamera:
             & (hy >= y0)
             & (hy <= y1)
         )
-        rgb.reshape(-1, 3)[ok] = self._floor_rgb
-        depth.reshape(-1)[ok] = t[ok]
-        seg.reshape(-1)[ok] = self._floor
+        hit = empty[ok]
+        rgb.reshape(-1, 3)[hit] = self._floor_rgb
+        depth.reshape(-1)[hit] = t[ok]
+        seg_flat[hit] = self._floor
 
 
 class BaseLaser:
