@@ -42,6 +42,10 @@ class HsrBody:
 
     def __init__(self, client: int) -> None:
         self._client = client
+        # the targets last sent to the base, arm/head and finger motors
+        self._sent_base: tuple[float, ...] | None = None
+        self._sent_arm: list[float] | None = None
+        self._sent_grip: tuple[float, float] | None = None
         self.body = p.loadURDF(
             str(hsrb.urdf_path()),
             useFixedBase=True,
@@ -93,7 +97,15 @@ class HsrBody:
         )
 
     def set_base_motors(self, pose: Sequence[float] | np.ndarray, vel: Sequence[float]) -> None:
-        """Track the base setpoint ``pose`` (x, y, theta) at world-frame velocity ``vel`` on the virtual joints."""
+        """Track the base setpoint ``pose`` (x, y, theta) at world-frame velocity ``vel`` on the virtual joints.
+
+        A motor keeps its targets until they are set again, so the same targets as last time are not
+        sent again (at rest they do not change; the physics is the same either way).
+        """
+        targets = tuple(float(v) for v in pose[:3]) + tuple(float(v) for v in vel[:3])
+        if targets == self._sent_base:
+            return
+        self._sent_base = targets
         for k, name in enumerate(hm.BASE_JOINTS):
             p.setJointMotorControl2(
                 self.body,
@@ -112,27 +124,31 @@ class HsrBody:
         cid = self._client
         names = list(COMMANDABLE) + ["torso_lift_joint"]
         targets = [setpoint[n] for n in COMMANDABLE] + [hm.TORSO_RATIO * setpoint["arm_lift_joint"]]
-        p.setJointMotorControlArray(
-            self.body,
-            [self.joint[n] for n in names],
-            p.POSITION_CONTROL,
-            targetPositions=targets,
-            forces=[self.limits[n][3] for n in names],
-            positionGains=[_POSITION_GAIN] * len(names),
-            velocityGains=[_VELOCITY_GAIN] * len(names),
-            physicsClientId=cid,
-        )
+        if targets != self._sent_arm:  # as for the base: unchanged targets are not sent again
+            self._sent_arm = targets
+            p.setJointMotorControlArray(
+                self.body,
+                [self.joint[n] for n in names],
+                p.POSITION_CONTROL,
+                targetPositions=targets,
+                forces=[self.limits[n][3] for n in names],
+                positionGains=[_POSITION_GAIN] * len(names),
+                velocityGains=[_VELOCITY_GAIN] * len(names),
+                physicsClientId=cid,
+            )
         lj, rj = self.joint["hand_l_proximal_joint"], self.joint["hand_r_proximal_joint"]
-        p.setJointMotorControlArray(
-            self.body,
-            [lj, rj],
-            p.POSITION_CONTROL,
-            targetPositions=[grip_setpoint] * 2,
-            forces=[grip_torque] * 2,
-            positionGains=[_POSITION_GAIN] * 2,
-            velocityGains=[_VELOCITY_GAIN] * 2,
-            physicsClientId=cid,
-        )
+        if (grip_setpoint, grip_torque) != self._sent_grip:
+            self._sent_grip = (grip_setpoint, grip_torque)
+            p.setJointMotorControlArray(
+                self.body,
+                [lj, rj],
+                p.POSITION_CONTROL,
+                targetPositions=[grip_setpoint] * 2,
+                forces=[grip_torque] * 2,
+                positionGains=[_POSITION_GAIN] * 2,
+                velocityGains=[_VELOCITY_GAIN] * 2,
+                physicsClientId=cid,
+            )
         ql, qr = (s[0] for s in p.getJointStates(self.body, [lj, rj], physicsClientId=cid))
         p.setJointMotorControlArray(
             self.body,
