@@ -162,6 +162,8 @@ class TargetMapper:
             more blocks are touched (same voxels, same clouds), and allocating and clearing the
             capacity up front costs ~0.2 ms per block (20000 blocks: 1.6 GB, 2-4 s per grid), so it
             starts small: a room's scene touches a few hundred 0.32 m blocks.
+        target_block_count: Initial block capacity of the target grid (grows the same way; an
+            object touches a few dozen 8 cm blocks).
     """
 
     def __init__(
@@ -178,6 +180,7 @@ class TargetMapper:
         min_mask_pixels: int = 20,
         weight_threshold: float = 0.5,
         scene_block_count: int = 1000,
+        target_block_count: int = 256,
     ) -> None:
         self.target_voxel, self.target_trunc = target_voxel, target_trunc
         self.scene_voxel, self.scene_trunc = scene_voxel, scene_trunc
@@ -185,10 +188,11 @@ class TargetMapper:
         self.scene_downsample, self.mask_erode_px = max(1, int(scene_downsample)), mask_erode_px
         self.depth_band_m, self.min_mask_pixels = depth_band_m, min_mask_pixels
         self.weight_threshold, self.scene_block_count = weight_threshold, scene_block_count
+        self.target_block_count = target_block_count
         self.reset()
 
     def reset(self) -> None:
-        self._target = _new_grid(self.target_voxel, 2000)
+        self._target = _new_grid(self.target_voxel, self.target_block_count)
         self._scene = _new_grid(self.scene_voxel, self.scene_block_count)
         self.view_directions: list[np.ndarray] = []
         self.view_centres: list[np.ndarray] = []

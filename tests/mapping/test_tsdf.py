@@ -134,19 +134,21 @@ def test_the_same_frames_give_the_same_clouds_in_the_same_order():
     assert clouds[0] == clouds[1] == clouds[2]
 
 
-def test_a_scene_grid_that_starts_small_grows_and_gives_the_same_clouds():
-    # the scene grid starts with a small block capacity (allocating 20000 blocks took seconds);
-    # open3d grows it when a frame touches more blocks, and the voxels come out the same
+def test_grids_that_start_small_grow_and_give_the_same_clouds():
+    # the grids start with a small block capacity (allocating 20000 blocks took seconds); open3d
+    # grows them when a frame touches more blocks, and the voxels come out the same
     sc = scene()
     frames = [render_frame(sc, T, stamp=i) for i, T in enumerate(views(5))]
     clouds = []
-    for capacity in (8, 20000):
-        m = TargetMapper(scene_block_count=capacity)
+    for capacity in (2, 20000):
+        m = TargetMapper(scene_block_count=capacity, target_block_count=capacity)
         for f in frames:
             m.integrate(f, f.segmentation == 5)
+        pts, nrm = m.target_cloud()
         spts, snrm = m.scene_cloud()
         coarse, _ = m.scene_cloud(voxel=0.05)
-        clouds.append((spts.tobytes(), snrm.tobytes(), coarse.tobytes()))
-        assert len(spts) > 1000
-        assert m._scene.hashmap().size() > 8  # noqa: SLF001 - the small grid really had to grow
+        clouds.append((pts.tobytes(), nrm.tobytes(), spts.tobytes(), snrm.tobytes(), coarse.tobytes()))
+        assert len(spts) > 1000 and len(pts) > 500
+        # the small grids really had to grow
+        assert m._scene.hashmap().size() > 2 and m._target.hashmap().size() > 2  # noqa: SLF001
     assert clouds[0] == clouds[1]
