@@ -82,7 +82,11 @@ COMPONENTS: tuple[Component, ...] = (
             "capermoma_bt.sim.robot:SimRobot.after_physics_step",
         ),
     ),
-    Component("render", "head camera render (RGB-D)", ("capermoma_bt.sim.rendering:HeadCamera.frame",)),
+    Component(
+        "render",
+        "head camera render (RGB-D; the noise of frames nobody read)",
+        ("capermoma_bt.sim.rendering:HeadCamera.frame", "capermoma_bt.sim.rendering:HeadCamera.skip"),
+    ),
     Component("laser", "base laser scan", ("capermoma_bt.sim.rendering:BaseLaser.scan",)),
     Component(
         "detector",
