@@ -84,7 +84,7 @@ COMPONENTS: tuple[Component, ...] = (
     ),
     Component(
         "render",
-        "head camera render (RGB-D; the noise of frames nobody read)",
+        "head camera render (RGB-D)",
         ("capermoma_bt.sim.rendering:HeadCamera.frame", "capermoma_bt.sim.rendering:HeadCamera.skip"),
     ),
     Component("laser", "base laser scan", ("capermoma_bt.sim.rendering:BaseLaser.scan",)),
