@@ -41,6 +41,7 @@
   label: "head camera render (RGB-D)"
   targets:
     - capermoma_bt.sim.rendering:HeadCamera.frame
+    - capermoma_bt.sim.rendering:HeadCamera.skip
 - name: laser
   label: "base laser scan"
   targets:
