@@ -68,7 +68,7 @@ trees:
           - Script: {name: GripForce, code: "grip_force := 12.0"}
           - RecoveryNode:
               name: RemapWhenExhausted
-              number_of_retries: 2
+              number_of_retries: 3
               children:
                 - RetryUntilSuccessful:
                     name: Attempts
@@ -111,10 +111,13 @@ trees:
                                                   grasp_index: "{grasp_index}"
                                                   base_goal: "{base_goal}"
                                                   failures: "{failures}"
-                                              # it slid out of the fingers: squeeze harder from now on (limit 40 N)
+                                              # it slid out of the fingers: squeeze harder from now on, 30 N, then the limit 40 N
                                               - Script:
                                                   name: FirmerAfterSlip
-                                                  code: "grip_force := failure == 'slipped' ? 30.0 : grip_force"
+                                                  code: "grip_force := failure == 'slipped' ? grip_force + 18.0 : grip_force"
+                                              - Script:
+                                                  name: GripLimit
+                                                  code: "grip_force := grip_force > 40.0 ? 40.0 : grip_force"
                                               - Fallback:
                                                   name: ByCause
                                                   children:
@@ -131,15 +134,20 @@ trees:
                                                         grasps: "{grasps}"
                                                         failures: "{failures}"
                                                         support_height: "{support_height}"
-                - SubTree:
-                    ID: Remap
-                    name: RemapAll
-                    target_point: "{target_point}"
-                    target_cloud: "{target_cloud}"
-                    scene_cloud: "{scene_cloud}"
-                    grasps: "{grasps}"
-                    failures: "{failures}"
-                    support_height: "{support_height}"
+                # a re-map that fails (no grasp from this view, no approach goal free) is tried again from another
+                - RetryUntilSuccessful:
+                    name: RemapUntilMapped
+                    num_attempts: 3
+                    children:
+                      - SubTree:
+                          ID: Remap
+                          name: RemapAll
+                          target_point: "{target_point}"
+                          target_cloud: "{target_cloud}"
+                          scene_cloud: "{scene_cloud}"
+                          grasps: "{grasps}"
+                          failures: "{failures}"
+                          support_height: "{support_height}"
   Remap:
     root:
       Sequence:
@@ -161,13 +169,23 @@ trees:
                     name: SearchAndMap
                     children:
                       - SearchTarget: {name: SearchTarget, target_point: "{target_point}"}
-                      - SubTree:
-                          ID: ApproachAndMap
-                          name: MapFound
-                          target_point: "{target_point}"
-                          reset: false
-                          target_cloud: "{target_cloud}"
-                          scene_cloud: "{scene_cloud}"
+                      # no approach goal free (against a wall, beside furniture): map it from where it was found
+                      - Fallback:
+                          name: MapFoundOrHere
+                          children:
+                            - SubTree:
+                                ID: ApproachAndMap
+                                name: MapFound
+                                target_point: "{target_point}"
+                                reset: false
+                                target_cloud: "{target_cloud}"
+                                scene_cloud: "{scene_cloud}"
+                            - MapObject:
+                                name: MapHere
+                                reset: false
+                                min_points: 150
+                                target_cloud: "{target_cloud}"
+                                scene_cloud: "{scene_cloud}"
           - SynthesizeGrasps:
               name: Resynthesize
               target_cloud: "{target_cloud}"

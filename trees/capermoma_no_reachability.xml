@@ -28,8 +28,9 @@
        there and grasps. A failed attempt stows the arm and notes the failure: a wrong placement (ik_failed,
        plan_failed, collision) makes the next attempt re-plan the placement; any other failure (missed,
        slipped, object_moved: the object may have moved) re-maps the object and synthesises new grasps
-       first; after a slip, every later attempt closes the hand with 30 N instead of 12 N. When all attempts
-       fail, the RecoveryNode re-maps and re-synthesises and tries again, twice. -->
+       first; after a slip, every later attempt closes the hand with 30 N instead of 12 N, after a second one
+       with the gripper's 40 N. When all attempts fail, the RecoveryNode re-maps (up to 3 times when a re-map
+       fails) and re-synthesises and tries again, three times. -->
   <BehaviorTree ID="GraspWithRecovery">
     <Sequence name="GraspWithRecovery">
       <!-- no grasp from this view: look again from another approach goal, then synthesise anew -->
@@ -42,7 +43,7 @@
       </Fallback>
       <ClearGraspFailures name="ClearFailures" failures="{failures}"/>
       <Script name="GripForce" code="grip_force := 12.0"/>
-      <RecoveryNode name="RemapWhenExhausted" number_of_retries="2">
+      <RecoveryNode name="RemapWhenExhausted" number_of_retries="3">
         <RetryUntilSuccessful name="Attempts" num_attempts="4">
           <Sequence name="Attempt">
             <PlanBasePlacement name="PlanBasePlacement" grasps="{grasps}" failures="{failures}" mode="{mode}"
@@ -57,8 +58,9 @@
                   <StowArm name="StowArm"/>
                   <NoteGraspFailure name="NoteFailure" failure="{failure}" grasp_index="{grasp_index}"
                                     base_goal="{base_goal}" failures="{failures}"/>
-                  <!-- it slid out of the fingers: squeeze harder from now on (the gripper's limit is 40 N) -->
-                  <Script name="FirmerAfterSlip" code="grip_force := failure == 'slipped' ? 30.0 : grip_force"/>
+                  <!-- it slid out of the fingers: squeeze harder from now on, 30 N, then the gripper's limit 40 N -->
+                  <Script name="FirmerAfterSlip" code="grip_force := failure == 'slipped' ? grip_force + 18.0 : grip_force"/>
+                  <Script name="GripLimit" code="grip_force := grip_force > 40.0 ? 40.0 : grip_force"/>
                   <Fallback name="ByCause">
                     <FailureIs name="WrongPlacement" failure="{failure}" one_of="ik_failed,plan_failed,collision"/>
                     <SubTree ID="Remap" name="Remap" target_point="{target_point}" target_cloud="{target_cloud}"
@@ -70,9 +72,12 @@
             </Fallback>
           </Sequence>
         </RetryUntilSuccessful>
-        <SubTree ID="Remap" name="RemapAll" target_point="{target_point}" target_cloud="{target_cloud}"
-                 scene_cloud="{scene_cloud}" grasps="{grasps}" failures="{failures}"
-                             support_height="{support_height}"/>
+        <!-- a re-map that fails (no grasp from this view, no approach goal free) is tried again from another -->
+        <RetryUntilSuccessful name="RemapUntilMapped" num_attempts="3">
+          <SubTree ID="Remap" name="RemapAll" target_point="{target_point}" target_cloud="{target_cloud}"
+                   scene_cloud="{scene_cloud}" grasps="{grasps}" failures="{failures}"
+                   support_height="{support_height}"/>
+        </RetryUntilSuccessful>
       </RecoveryNode>
     </Sequence>
   </BehaviorTree>
@@ -89,8 +94,14 @@
                  target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
         <Sequence name="SearchAndMap">
           <SearchTarget name="SearchTarget" target_point="{target_point}"/>
-          <SubTree ID="ApproachAndMap" name="MapFound" target_point="{target_point}" reset="false"
-                   target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+          <!-- where no approach goal is free (against a wall, beside furniture), map it from where it was
+               found: the base placement then plans on the tight grid, closer than an approach goal -->
+          <Fallback name="MapFoundOrHere">
+            <SubTree ID="ApproachAndMap" name="MapFound" target_point="{target_point}" reset="false"
+                     target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+            <MapObject name="MapHere" reset="false" min_points="150" target_cloud="{target_cloud}"
+                       scene_cloud="{scene_cloud}"/>
+          </Fallback>
         </Sequence>
       </Fallback>
       <SynthesizeGrasps name="Resynthesize" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"

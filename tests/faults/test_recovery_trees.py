@@ -45,14 +45,28 @@ def test_remap_searches_for_a_lost_target_then_maps_it_where_it_lies(name):
     first, then = fallback.children
     assert (first.id, first.params["ID"], first.params["reset"]) == ("SubTree", "ApproachAndMap", "true")
     assert then.id == "Sequence"
-    search, remap = then.children
+    search, found = then.children
     assert search.id == "SearchTarget" and search.params["target_point"] == "{target_point}"
     # found again: the search forgot the old map and holds the new lock, so the map is not reset again
+    assert (found.id, found.name) == ("Fallback", "MapFoundOrHere")
+    remap, here = found.children
     assert (remap.params["ID"], remap.params["reset"], remap.params["target_point"]) == (
         "ApproachAndMap",
         "false",
         "{target_point}",
     )
+    # no approach goal free around where it lies: map it from where the search stands
+    assert (here.id, here.params["reset"], here.params["target_cloud"]) == ("MapObject", "false", "{target_cloud}")
+
+
+@pytest.mark.parametrize("name", PIPELINES)
+def test_a_failed_remap_is_tried_again_before_the_recovery_gives_up(name):
+    doc = load_tree(TREES / name)
+    retry = _named(doc, "GraspWithRecovery", "RemapUntilMapped")
+    assert (retry.id, retry.params["num_attempts"]) == ("RetryUntilSuccessful", "3")
+    (remap,) = retry.children
+    assert (remap.id, remap.name, remap.params["ID"]) == ("SubTree", "RemapAll", "Remap")
+    assert _named(doc, "GraspWithRecovery", "RemapWhenExhausted").children[1] is retry
 
 
 @pytest.mark.parametrize("name", PIPELINES)
@@ -62,19 +76,20 @@ def test_grasp_attempts_share_one_grip_force_that_a_slip_raises(name):
     assert _named(doc, "GraspWithRecovery", "GripForce").params["code"] == "grip_force := 12.0"
     recover = _named(doc, "GraspWithRecovery", "Recover")
     ids = [c.name for c in recover.children]
-    assert ids.index("NoteFailure") < ids.index("FirmerAfterSlip") < ids.index("ByCause")
-    # 4 attempts, then re-map (search) and 4 more, twice: a grasp from the floor may need them
-    assert _named(doc, "GraspWithRecovery", "RemapWhenExhausted").params["number_of_retries"] == "2"
+    assert ids.index("NoteFailure") < ids.index("FirmerAfterSlip") < ids.index("GripLimit") < ids.index("ByCause")
+    # 4 attempts, then re-map (search) and 4 more, three times: a grasp from the floor may need them
+    assert _named(doc, "GraspWithRecovery", "RemapWhenExhausted").params["number_of_retries"] == "3"
 
 
 class FlakyGrasp(Skill):
-    """Slips while the force is under 20 N, misses on its first attempt (records every force it got)."""
+    """Misses on its first attempt, slips while the force is under ``holds_at`` N (records every force it got)."""
 
     ports = (
         InputPort("force", float, default=12.0, description="closing force, N"),
         OutputPort("failure", str, description="why it failed"),
     )
     forces: list[float] = []
+    holds_at = 20.0
 
     def step(self) -> Status:
         force = self.read("force")
@@ -82,28 +97,42 @@ class FlakyGrasp(Skill):
         if len(FlakyGrasp.forces) == 1:
             self.write("failure", "missed")
             return self.fail("missed")
-        if force < 20.0:
+        if force < FlakyGrasp.holds_at:
             self.write("failure", "slipped")
             return self.fail("slipped")
         self.write("failure", "")
         return Status.SUCCESS
 
 
-def test_the_shipped_scripts_keep_the_force_after_a_miss_and_raise_it_after_a_slip(tmp_path):
+@pytest.mark.parametrize(
+    ("holds_at", "forces"),
+    [
+        # missed: the same grip again; slipped: firmer from then on
+        (20.0, [12.0, 12.0, 30.0]),
+        # slipped at 30 N too: the gripper's limit, and there it stays
+        (35.0, [12.0, 12.0, 30.0, 40.0]),
+        (45.0, [12.0, 12.0, 30.0, 40.0, 40.0]),
+    ],
+)
+def test_the_shipped_scripts_keep_the_force_after_a_miss_and_raise_it_after_a_slip(tmp_path, holds_at, forces):
     doc = load_tree(TREES / "capermoma.xml")
     init = _named(doc, "GraspWithRecovery", "GripForce").params["code"]
-    firmer = _named(doc, "GraspWithRecovery", "FirmerAfterSlip").params["code"].replace("'", "&apos;")
+    firmer, limit = (
+        _named(doc, "GraspWithRecovery", n).params["code"].replace("'", "&apos;").replace(">", "&gt;")
+        for n in ("FirmerAfterSlip", "GripLimit")
+    )
     body = f"""
     <Sequence>
       <Script code="{init}"/>
-      <RetryUntilSuccessful num_attempts="4">
+      <RetryUntilSuccessful num_attempts="5">
         <Fallback>
           <FlakyGrasp force="{{grip_force}}" failure="{{failure}}"/>
-          <ForceFailure><Script code="{firmer}"/></ForceFailure>
+          <ForceFailure><Sequence><Script code="{firmer}"/><Script code="{limit}"/></Sequence></ForceFailure>
         </Fallback>
       </RetryUntilSuccessful>
     </Sequence>"""
     FlakyGrasp.forces = []
+    FlakyGrasp.holds_at = holds_at
     context, clock = clock_context()
     snippet = load_tree_text(tmp_path, body, wrap=True)
     result = run_tree(
@@ -115,6 +144,5 @@ def test_the_shipped_scripts_keep_the_force_after_a_miss_and_raise_it_after_a_sl
         viz="none",
         max_sim_time=10.0,
     )
-    assert result.outcome == "SUCCESS"
-    # missed: the same grip again; slipped: firmer from then on
-    assert FlakyGrasp.forces == [12.0, 12.0, 30.0]
+    assert result.outcome == ("SUCCESS" if holds_at <= 40.0 else "FAILURE")
+    assert FlakyGrasp.forces == forces
