@@ -55,15 +55,19 @@ trees:
                     scene_cloud: "{scene_cloud}"
                     grasps: "{grasps}"
                     support_height: "{support_height}"
-                - SubTree:
-                    ID: Remap
-                    name: RemapForGrasps
-                    target_point: "{target_point}"
-                    target_cloud: "{target_cloud}"
-                    scene_cloud: "{scene_cloud}"
-                    grasps: "{grasps}"
-                    failures: "{failures}"
-                    support_height: "{support_height}"
+                - RetryUntilSuccessful:
+                    name: RemapForGraspsAgain
+                    num_attempts: 3
+                    children:
+                      - SubTree:
+                          ID: Remap
+                          name: RemapForGrasps
+                          target_point: "{target_point}"
+                          target_cloud: "{target_cloud}"
+                          scene_cloud: "{scene_cloud}"
+                          grasps: "{grasps}"
+                          failures: "{failures}"
+                          support_height: "{support_height}"
           - ClearGraspFailures: {name: ClearFailures, failures: "{failures}"}
           - Script: {name: GripForce, code: "grip_force := 12.0"}
           - RecoveryNode:

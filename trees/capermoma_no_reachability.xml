@@ -33,13 +33,15 @@
        fails) and re-synthesises and tries again, three times. -->
   <BehaviorTree ID="GraspWithRecovery">
     <Sequence name="GraspWithRecovery">
-      <!-- no grasp from this view: look again from another approach goal, then synthesise anew -->
+      <!-- no grasp from this view: look again from another approach goal, then synthesise anew (3 views) -->
       <Fallback name="GraspsOrRemap">
         <SynthesizeGrasps name="SynthesizeGrasps" target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"
                           grasps="{grasps}" support_height="{support_height}"/>
-        <SubTree ID="Remap" name="RemapForGrasps" target_point="{target_point}" target_cloud="{target_cloud}"
-                 scene_cloud="{scene_cloud}" grasps="{grasps}" failures="{failures}"
-                 support_height="{support_height}"/>
+        <RetryUntilSuccessful name="RemapForGraspsAgain" num_attempts="3">
+          <SubTree ID="Remap" name="RemapForGrasps" target_point="{target_point}" target_cloud="{target_cloud}"
+                   scene_cloud="{scene_cloud}" grasps="{grasps}" failures="{failures}"
+                   support_height="{support_height}"/>
+        </RetryUntilSuccessful>
       </Fallback>
       <ClearGraspFailures name="ClearFailures" failures="{failures}"/>
       <Script name="GripForce" code="grip_force := 12.0"/>

@@ -146,3 +146,27 @@ def test_the_shipped_scripts_keep_the_force_after_a_miss_and_raise_it_after_a_sl
     )
     assert result.outcome == ("SUCCESS" if holds_at <= 40.0 else "FAILURE")
     assert FlakyGrasp.forces == forces
+
+
+@pytest.mark.parametrize("name", PIPELINES)
+def test_no_grasp_from_the_first_view_remaps_up_to_three_times(name):
+    doc = load_tree(TREES / name)
+    fallback = _named(doc, "GraspWithRecovery", "GraspsOrRemap")
+    synth, retry = fallback.children
+    assert synth.id == "SynthesizeGrasps"
+    assert (retry.id, retry.name, retry.params["num_attempts"]) == ("RetryUntilSuccessful", "RemapForGraspsAgain", "3")
+    (remap,) = retry.children
+    assert (remap.name, remap.params["ID"]) == ("RemapForGrasps", "Remap")
+
+
+def _flat(node: NodeModel, path: str = ""):
+    here = f"{path}/{node.name or node.id}"
+    yield here, node.id, sorted((k, str(v)) for k, v in node.params.items())
+    for child in node.children:
+        yield from _flat(child, here)
+
+
+def test_the_yaml_twin_has_the_same_recovery_node_for_node():
+    xml, yaml = load_tree(TREES / "capermoma.xml"), load_tree(TREES / "capermoma.yaml")
+    for tree in ("GraspWithRecovery", "Remap", "ApproachAndMap", "CaPerMoMa"):
+        assert list(_flat(xml.trees[tree].root)) == list(_flat(yaml.trees[tree].root)), tree

@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.grasping import GraspCandidate
 from capermoma_bt.grasping.pads import centred_on_pads, pad_center_depth
 from capermoma_bt.planning.arm_motion import cartesian_approach, plan_joint_path
-from capermoma_bt.planning.execution import ARM, TrajectoryExecutor, scene_checker, whole_body_q
+from capermoma_bt.planning.execution import ARM, TIGHT_CLEARANCE, TrajectoryExecutor, scene_checker, whole_body_q
 from capermoma_bt.planning.grasp_motion import MotionFailure, plan_grasp_motion
+from capermoma_bt.planning.path2d import GridChecker
 from capermoma_bt.planning.postures import STOW_POSE
 from capermoma_bt.robot import hsrb_model
+from capermoma_bt.robot.interface import Pose2D
 from capermoma_bt.skilllib import (
     closed_on_object,
     hand_reading,
@@ -27,6 +32,32 @@ from capermoma_bt.skilllib.services import planner_fails
 
 #: How far the tracked target may be from the planned grasp before the grasp is called off (m).
 MOVED_DISTANCE = 0.06
+#: How far the base backs off when the arm cannot fold where it stands (m), and the directions it
+#: tries, relative to its heading (back first: the hand reached forward, under or beside furniture).
+BACKOFF_M = 0.20
+BACKOFF_DIRECTIONS = (math.pi, 0.75 * math.pi, -0.75 * math.pi, 0.5 * math.pi, -0.5 * math.pi)
+#: A fold counts as stalled when, this long past its planned end (s), no arm joint moved by
+#: STALL_RAD within the last STALL_WINDOW_S.
+STALL_AFTER_S, STALL_WINDOW_S, STALL_RAD = 2.0, 1.0, 0.01
+
+
+def backoff_pose(
+    pose: Pose2D, blocked: np.ndarray, resolution: float, origin_xy: Sequence[float], distance: float = BACKOFF_M
+) -> Pose2D | None:
+    """Where the base can back off to, ``distance`` away with the same heading, on the planning grid.
+
+    The first of :data:`BACKOFF_DIRECTIONS` whose straight way there stays in free cells of
+    ``blocked`` (the start cell excepted: the body stands where it stands); None when none does.
+    """
+    checker = GridChecker(blocked, resolution, origin_xy)
+    start = np.array([pose.x, pose.y])
+    for rel in BACKOFF_DIRECTIONS:
+        a = pose.theta + rel
+        end = start + distance * np.array([math.cos(a), math.sin(a)])
+        first = start + min(resolution, distance) * np.array([math.cos(a), math.sin(a)])
+        if checker.free_point(*end) and checker.segment_free(first, end):
+            return Pose2D(float(end[0]), float(end[1]), pose.theta)
+    return None
 
 
 class GraspObject(Skill):
@@ -211,6 +242,8 @@ class StowArm(Skill):
         self.phase = "open" if self.read("open") else "retreat"
         self.phase_t = self.now()
         self.executor: TrajectoryExecutor | None = None
+        self.backed_off = False
+        self.arm_trace: list[tuple[float, np.ndarray]] = []
         if self.read("open"):
             self.robot.open_gripper(hsrb_model.GRIPPER_MAX_OPENING)
             world_model(self).held_object = False
@@ -256,12 +289,55 @@ class StowArm(Skill):
                 path = [q, goal]
             path.append({**goal, **STOW_POSE})
             self.executor = TrajectoryExecutor(self.robot, path)
-            self.phase = "folding"
+            self.phase, self.phase_t = "folding", self.now()
+            self.arm_trace = []
             return Status.RUNNING
         if self.phase == "folding":
             assert self.executor is not None
-            return Status.SUCCESS if self.executor.tick(self.now()) else Status.RUNNING
+            if self.executor.tick(self.now()):
+                return Status.SUCCESS
+            if not self.backed_off and self._fold_stalled():
+                self._back_off()
+            return Status.RUNNING
+        if self.phase == "backing":
+            assert self.executor is not None
+            if not self.executor.tick(self.now()) and self.now() - self.phase_t < 6.0:
+                return Status.RUNNING
+            self.executor.stop()
+            # fold again from here: a new plan from where the arm now is
+            self.executor = TrajectoryExecutor(self.robot, [whole_body_q(robot)])
+            self.phase = "retreating"
+            return Status.RUNNING
         return self.fail(f"unknown phase {self.phase}")
+
+    def _fold_stalled(self) -> bool:
+        """The fold is past its planned end and the arm has not moved for a while (it is blocked)."""
+        assert self.executor is not None
+        now = self.now()
+        q = self.robot.joint_positions()
+        self.arm_trace.append((now, np.array([q[n] for n in ARM if n in q])))
+        self.arm_trace = [(t, a) for t, a in self.arm_trace if t >= now - STALL_WINDOW_S - 0.05]
+        if now - self.phase_t < self.executor.duration + STALL_AFTER_S or self.arm_trace[0][0] > now - STALL_WINDOW_S:
+            return False
+        return bool(np.max(np.abs(self.arm_trace[-1][1] - self.arm_trace[0][1])) < STALL_RAD)
+
+    def _back_off(self) -> None:
+        """Hold the arm where it is stuck and move the base away (the hand under or against furniture)."""
+        self.backed_off = True
+        robot = self.robot
+        model = world_model(self)
+        blocked = model.grid.plan_blocked(hsrb_model.BASE_RADIUS + TIGHT_CLEARANCE, 0.0, False)
+        pose = robot.base_pose()
+        target = backoff_pose(pose, blocked, model.resolution, model.origin)
+        if target is None:
+            self.log("the arm cannot fold here and the base has no room to back off")
+            return
+        q = whole_body_q(robot)
+        robot.command_joints({n: q[n] for n in ARM if n in q})
+        self.log(f"the arm cannot fold here: backing the base off to ({target.x:.2f}, {target.y:.2f}) first")
+        goal = {**q, "odom_x_joint": target.x, "odom_y_joint": target.y}
+        self.executor = TrajectoryExecutor(robot, [q, goal])
+        self.phase, self.phase_t = "backing", self.now()
 
     def stop(self, new_status: Status) -> None:
         if self.executor is not None:

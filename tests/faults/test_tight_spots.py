@@ -1,12 +1,14 @@
-"""MoveToPlacement's way out of ``goal_blocked``: stand on the nearest free cell a few centimetres off."""
+"""Ways out of tight spots: MoveToPlacement's blocked goal (stand a few cm off it), StowArm's stuck fold (back off)."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import pytest
 
 from capermoma_bt.robot.interface import Pose2D
+from capermoma_bt_manipulation_skills.grasp import BACKOFF_M, backoff_pose
 from capermoma_bt_manipulation_skills.placement import MAX_GOAL_SHIFT, shifted_goal
 
 RES = 0.05
@@ -42,3 +44,20 @@ def test_a_goal_deep_inside_an_obstacle_is_not_moved_out_of_it():
 def test_off_the_grid_is_blocked_and_the_nearest_cell_on_it_is_taken():
     moved = shifted_goal(Pose2D(-0.02, 1.0, 0.0), _grid(0), RES, ORIGIN)
     assert moved is not None and 0.0 < moved.x < 0.05
+
+
+def test_the_base_backs_off_behind_itself_when_there_is_room():
+    pose = Pose2D(1.0, 1.0, 0.0)  # facing +x
+    back = backoff_pose(pose, _grid(0), RES, ORIGIN)
+    assert back is not None
+    assert (back.x, back.y, back.theta) == (pytest.approx(1.0 - BACKOFF_M), pytest.approx(1.0), 0.0)
+
+
+def test_a_wall_behind_makes_it_back_off_sideways_and_no_room_at_all_gives_none():
+    pose = Pose2D(0.80, 1.0, 0.0)  # facing +x, the blocked band x < 0.70 behind it
+    side = backoff_pose(pose, _grid(14), RES, ORIGIN)
+    assert side is not None and side.x >= 0.70 and side.theta == 0.0
+    assert math.hypot(side.x - pose.x, side.y - pose.y) == pytest.approx(BACKOFF_M)
+    boxed = np.ones((40, 40), bool)
+    boxed[18:22, 14:18] = False  # a 20 cm pocket around the robot: nowhere to go 20 cm away
+    assert backoff_pose(pose, boxed, RES, ORIGIN) is None
