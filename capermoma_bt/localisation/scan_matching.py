@@ -147,6 +147,11 @@ class ScanLocaliser:
         self._blind = 0.0  # odometry distance since the last good match
         self._target = np.zeros((0, 2))
         self._target_version = -1
+        # the mean of the hits that fell in each cell, keyed by the cell's index from the first origin
+        # (the grid grows by whole cells): the ICP target, instead of the cells' centres
+        self._anchor = self.grid.origin.copy()
+        self._hit_keys = np.zeros(0, np.int64)
+        self._hit_sums = np.zeros((0, 3))  # sum x, sum y, count
         #: counts of matches: accepted, rejected
         self.accepted = 0
         self.rejected = 0
@@ -156,13 +161,40 @@ class ScanLocaliser:
         """The base pose in the map from an odometry pose: correction * odometry."""
         return compose(self.correction, np.asarray(odom, float))
 
+    def _keys(self, rc: np.ndarray) -> np.ndarray:
+        """Cells ``(N, 2)`` (row, col) of the grid now as keys that survive the grid's growth."""
+        off = np.round((self.grid.origin - self._anchor) / self.grid.resolution).astype(np.int64)
+        return (rc[:, 0] + off[1]) * (1 << 32) + (rc[:, 1] + off[0])
+
     def map_points(self) -> np.ndarray:
-        """Centres ``(M, 2)`` of the map's occupied cells (the ICP target)."""
+        """One point ``(M, 2)`` per occupied cell of the map, the ICP target: the mean of the laser hits
+        that fell in it (the cell's centre where none did).
+
+        The centres would quantise the map to a cell (2.5 cm): the scan's points sit anywhere in their
+        cells, and ICP settles on an offset of up to half a cell that stays for the whole trial.
+        """
         if self._target_version != self.grid.version:
             cells = np.argwhere(self.grid.occupied())
-            self._target = self.grid.cell_to_world(cells) if len(cells) else np.zeros((0, 2))
+            points = self.grid.cell_to_world(cells) if len(cells) else np.zeros((0, 2))
+            if len(cells) and len(self._hit_keys):
+                keys = self._keys(cells)
+                at = np.clip(np.searchsorted(self._hit_keys, keys), 0, len(self._hit_keys) - 1)
+                found = self._hit_keys[at] == keys
+                sums = self._hit_sums[at[found]]
+                points[found] = sums[:, :2] / sums[:, 2:3]
+            self._target = points
             self._target_version = self.grid.version
         return self._target
+
+    def _add_hits(self, hits: np.ndarray) -> None:
+        """Add laser hits (map frame, ``(N, 2)``) to the per-cell sums."""
+        keys = self._keys(self.grid.world_to_cell(hits))
+        all_keys = np.concatenate([self._hit_keys, keys])
+        all_sums = np.vstack([self._hit_sums, np.column_stack([hits, np.ones(len(hits))])])
+        self._hit_keys, inverse_idx = np.unique(all_keys, return_inverse=True)
+        sums = np.zeros((len(self._hit_keys), 3))
+        np.add.at(sums, inverse_idx.ravel(), all_sums)
+        self._hit_sums = sums
 
     def update(self, odom: np.ndarray, scan: LaserScan, laser_in_base: np.ndarray) -> MatchResult | None:
         """Take one scan (``scan``'s own pose is ignored) at odometry pose ``odom``; the match, if one was tried.
@@ -206,5 +238,8 @@ class ScanLocaliser:
         self.grid.update_scan(
             LaserScan(scan.stamp, scan.angle_min, scan.angle_increment, scan.ranges, scan.range_max, T)
         )
+        hits = scan_points(scan.ranges, scan.angles(), scan.range_max, np.zeros(3))  # laser frame
+        if len(hits):
+            self._add_hits(hits @ T[:2, :2].T + T[:2, 3])
         self._last_key = base
         self._blind = 0.0

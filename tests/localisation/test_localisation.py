@@ -163,3 +163,31 @@ def test_localiser_corrects_drifting_odometry():
     assert math.hypot(raw[0], raw[1]) > 0.1  # odometry alone drifted
     assert worst < 0.03, worst  # the matcher kept the estimate close
     assert loc.accepted > 50 and loc.rejected < loc.accepted / 10
+
+
+def _tour_errors(loc: ScanLocaliser, odo: WheelOdometry, start: np.ndarray, walls: np.ndarray) -> list[float]:
+    loc.update(odo.pose, cast(start, walls), LASER)
+    true, errors = start.copy(), []
+    for nxt in _tour(start, [(5.3, 0.7), (5.3, 2.5), (2.0, 2.5), (2.0, 0.7)]):
+        odo.update(true, nxt)
+        true = nxt
+        loc.update(odo.pose, cast(true, walls), LASER)
+        err = relative(true, loc.estimate(odo.pose))
+        errors.append(math.hypot(err[0], err[1]))
+    return errors
+
+
+def test_the_icp_target_is_the_cells_mean_hit_not_its_centre():
+    # walls 1 mm inside the 2.5 cm cells: matching to the cells' centres settles about 1.2 cm off (16 mm median
+    # measured), to the mean hit about 2 mm
+    start = np.array([2.0, 0.7, 0.0])
+    walls = ROOM + 0.001
+    errors = {}
+    for mean in (True, False):
+        loc = ScanLocaliser(start)
+        if not mean:  # the old target: the occupied cells' centres
+            loc._add_hits = lambda hits: None  # type: ignore[method-assign]
+        odo = WheelOdometry(start, np.random.default_rng(2), OdometryNoise())
+        errors[mean] = float(np.median(_tour_errors(loc, odo, start, walls)))
+    assert errors[True] < 0.004, errors
+    assert errors[False] > 3 * errors[True], errors
