@@ -136,6 +136,18 @@ HELD_OBJECT = "held"
 
 
 @dataclass(frozen=True)
+class AttachedCloud:
+    """``attached_body`` of :meth:`Robot.collision_checker`: what the hand holds, as the robot perceived it.
+
+    With the ``perceived_scene`` realism step the checker carries these points with the palm: the
+    robot's own reconstruction of the object (its TSDF cloud), in the ``hand_palm_link`` frame of the
+    grasp it executed.
+    """
+
+    points: np.ndarray  # (N, 3), hand_palm_link frame
+
+
+@dataclass(frozen=True)
 class WristWrench:
     """A reading of the wrist's 6-axis force/torque sensor (between the arm and the hand).
 
@@ -225,12 +237,12 @@ class Robot(Protocol):
         """The URDF of the model the simulator drives (the kinematics library loads it too)."""
 
     def collision_checker(
-        self, ignore_bodies: Sequence[int] = (), attached_body: int | str | None = None
+        self, ignore_bodies: Sequence[int] = (), attached_body: int | str | AttachedCloud | None = None
     ) -> CollisionChecker:
         """A checker of whole-body configurations (joint names incl. odom_x/y/t) against the scene.
 
         ``attached_body``: an object that moves with the hand; :data:`HELD_OBJECT` for whatever the
-        hand holds now.
+        hand holds now; an :class:`AttachedCloud` (the robot's own model of it, ``perceived_scene``).
         """
 
 

@@ -22,6 +22,8 @@ STEPS: dict[str, str] = {
     "grasp_sensing": "held, slipped and missed come from the finger joints, motor effort and wrist force sensor, "
     "not from contact ids",
     "arm_accel": "arm joint legs obey acceleration limits (no start or stop at full velocity)",
+    "perceived_scene": "arm plans and base placement are checked against the robot's own voxel and laser maps "
+    "and its reconstruction of the held object, not a copy of the true world",
 }
 
 #: Named sets of steps.
@@ -38,6 +40,7 @@ class Sensing:
     odometry: bool = False
     grasp_sensing: bool = False
     arm_accel: bool = False
+    perceived_scene: bool = False
 
     def on(self) -> tuple[str, ...]:
         """The names of the steps that are on, in :data:`STEPS` order."""

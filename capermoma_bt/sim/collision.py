@@ -106,6 +106,10 @@ class SceneCollisionChecker:
                 self.allowed_pairs.add((pair[1], pair[0]))
         self._set({"odom_x_joint": 0.0, "odom_y_joint": 0.0})
 
+    def self_collisions(self) -> list[tuple[int, int]]:
+        """The robot's own link pairs in collision at the configuration set last (allowed pairs left out)."""
+        return sorted(pair for pair in self._self_pairs(ROBOT_TOLERANCE) if pair not in self.allowed_pairs)
+
     def sync_objects(self) -> None:
         """Copy the current poses of the scene's movable bodies from the simulation."""
         main = self._robot.client

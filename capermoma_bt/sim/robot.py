@@ -36,6 +36,7 @@ from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.robot.interface import (
     HELD_OBJECT,
+    AttachedCloud,
     CameraFrame,
     CameraIntrinsics,
     GripperState,
@@ -46,10 +47,10 @@ from capermoma_bt.robot.interface import (
 from capermoma_bt.robot.sensing import Sensing
 from capermoma_bt.sim import hsrb, sensors
 from capermoma_bt.sim.base_control import BaseController
-from capermoma_bt.sim.collision import SceneCollisionChecker
 from capermoma_bt.sim.hsr_body import HsrBody
 from capermoma_bt.sim.joint_control import COMMANDABLE, ArmHeadController
 from capermoma_bt.sim.localisation import BaseLocalisation
+from capermoma_bt.sim.perceived_scene import RobotCheckers
 from capermoma_bt.sim.rendering import BaseLaser, HeadCamera
 from capermoma_bt.sim.wrist_sensor import SENSOR_FRAME, SENSOR_JOINT, WristSensor
 
@@ -125,7 +126,6 @@ class SimRobot:
         self._floor = floor
         self._labels = dict(labels)
         self._rng = rng if rng is not None else np.random.default_rng(0)
-        self._world_builder = world_builder
         #: the realism steps that are on (capermoma_bt.robot.sensing); read-only for everyone else
         self.sensing = sensing if sensing is not None else Sensing()
         self.events: list[RobotEvent] = []
@@ -176,7 +176,7 @@ class SimRobot:
         self._frame_cache: CameraFrame | None = None
         self._laser = BaseLaser(client, laser_rays)
         self._scan_cache: LaserScan | None = None
-        self._checker: SceneCollisionChecker | None = None
+        self._checks = RobotCheckers(self, world_builder)  # the true scene's copy, or the perceived scene
         # ---- localisation (--sensing odometry); its own generator, so the sensor noise stays as it was
         self._loc: BaseLocalisation | None = None
         if self.sensing.odometry:
@@ -328,6 +328,7 @@ class SimRobot:
             )
         self._grip_target = hsrb.hand_motor_for_width(w)
         self._grip_torque = _OPEN_TORQUE
+        self._checks.released()  # an open hand holds nothing
 
     def close_gripper(self, force: float = 10.0) -> None:
         f = min(max(float(force), 0.0), 40.0)
@@ -414,6 +415,8 @@ class SimRobot:
             if self._loc is not None:
                 frame = replace(frame, T_map_camera=self._loc.to_estimate(frame.T_map_camera))
             self._frame_cache = frame
+            if self.sensing.perceived_scene:  # the robot's own 3-D map grows with every frame it takes
+                self._checks.perceived().on_frame(frame, self._checker_defaults())
         return self._frame_cache
 
     def laser_scan(self) -> LaserScan:
@@ -427,6 +430,8 @@ class SimRobot:
                 self._loc.on_scan(scan, np.linalg.inv(T_base) @ scan.T_map_laser)
                 scan = replace(scan, T_map_laser=self._loc.to_estimate(scan.T_map_laser))
             self._scan_cache = scan
+            if self.sensing.perceived_scene:
+                self._checks.perceived().on_scan(scan)
         return self._scan_cache
 
     # ------------------------------------------------------------------ kinematics
@@ -460,31 +465,24 @@ class SimRobot:
     def urdf_path(self) -> str:
         return str(hsrb.urdf_path())
 
-    def collision_checker(self, ignore_bodies: Sequence[int] = (), attached_body: int | str | None = None):
-        """A checker of whole-body configurations against the scene, in a second PyBullet client.
+    def collision_checker(
+        self, ignore_bodies: Sequence[int] = (), attached_body: int | str | AttachedCloud | None = None
+    ):
+        """A checker of whole-body configurations, in a second PyBullet client; see :class:`RobotCheckers`.
 
-        ``attached_body`` :data:`~capermoma_bt.robot.interface.HELD_OBJECT`: what is between the fingers
-        now, found here in the simulator (the checker's scene copy is the simulator's, as ever).
-
-        The scene is copied once (walls, tables, objects at their current poses, all static);
-        checking never touches the running simulation. See :class:`capermoma_bt.sim.collision.SceneCollisionChecker`.
+        ``attached_body`` :data:`HELD_OBJECT` (without ``perceived_scene``) is what is between the
+        fingers, found here in the simulator.
         """
-        if self._checker is None:
-            if self._world_builder is None:
-                raise RuntimeError("this SimRobot was built without a scene copier; use open_session()")
-            self._checker = SceneCollisionChecker(self, self._world_builder)
-        attached = attached_body if not isinstance(attached_body, str) else None
-        if attached_body == HELD_OBJECT:
+        if attached_body == HELD_OBJECT and not self.sensing.perceived_scene:
             touched = [self._finger_contacts(links) for links in self._finger_links]
-            attached = min(touched[0] & touched[1], default=None)
-        elif isinstance(attached_body, str):
-            raise ValueError(f"attached_body {attached_body!r}: give a body id or {HELD_OBJECT!r}")
-        return self._checker.checker(ignore_bodies=ignore_bodies, attached_body=attached)
+            attached_body = min(touched[0] & touched[1], default=None)
+        return self._checks.checker(ignore_bodies, attached_body, self._checker_defaults)
+
+    def _checker_defaults(self) -> dict[str, float]:
+        return {k if k.endswith("_joint") else f"{k}_joint": v for k, v in self.joint_positions().items()}
 
     def close(self) -> None:
-        if self._checker is not None:
-            self._checker.close()
-            self._checker = None
+        self._checks.close()
 
     # ------------------------------------------------------------------ events
     def _event(self, kind: str, message: str) -> None:

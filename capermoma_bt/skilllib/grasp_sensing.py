@@ -12,9 +12,12 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from capermoma_bt.grasping.grasp_state import GraspVerdict, HoldMonitor, after_closing, after_lift
-from capermoma_bt.robot.interface import HELD_OBJECT
+from capermoma_bt.robot.interface import HELD_OBJECT, AttachedCloud
 from capermoma_bt.skilllib.robot_state import holding
+from capermoma_bt.skilllib.services import world_model
 
 #: The services key of the run's :class:`HoldMonitor` (set on a lift, read while carrying).
 HOLD_MONITOR = "hold_monitor"
@@ -110,8 +113,30 @@ def hand_reading(skill: Any, state: Any) -> str:
     )
 
 
-def held_body(skill: Any, state: Any) -> int | str | None:
-    """What the collision checker should carry with the hand: a contact id, or :data:`HELD_OBJECT`."""
+#: The held object's cloud is thinned to one point per cube of this side (m) for the collision checker.
+HELD_CLOUD_SPACING = 0.01
+
+
+def held_cloud(skill: Any) -> AttachedCloud | None:
+    """The robot's own model of what it holds: its TSDF cloud of the target, in the palm frame at closing.
+
+    None when there is no executed grasp (``services["held_grasp"]``) or no target cloud.
+    """
+    held = skill.services.get("held_grasp")
+    points, _ = world_model(skill).mapper.target_cloud()
+    if not held or not len(points):
+        return None
+    T_palm = np.asarray(held["grasp"].pose, float)
+    _, keep = np.unique(np.floor(points / HELD_CLOUD_SPACING).astype(np.int64), axis=0, return_index=True)
+    local = (points[np.sort(keep)] - T_palm[:3, 3]) @ T_palm[:3, :3]
+    return AttachedCloud(local)
+
+
+def held_body(skill: Any, state: Any) -> int | str | AttachedCloud | None:
+    """What the collision checker should carry with the hand: a contact id, :data:`HELD_OBJECT`, or
+    with the ``perceived_scene`` step the robot's own model of the object (:func:`held_cloud`)."""
+    if getattr(getattr(skill.robot, "sensing", None), "perceived_scene", False):
+        return held_cloud(skill)
     if not grasp_sensing_on(skill.robot):
         return state.contact_bodies[0] if state.contact_bodies else None
     return HELD_OBJECT

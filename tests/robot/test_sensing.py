@@ -25,7 +25,7 @@ def test_the_fields_are_the_steps():
         ("honest", tuple(STEPS)),
         ("odometry", ("odometry",)),
         ("ideal, arm_accel ,odometry", ("odometry", "arm_accel")),  # STEPS order, spaces ignored
-        ("honest,no-arm_accel", ("odometry", "grasp_sensing")),
+        ("honest,no-arm_accel", ("odometry", "grasp_sensing", "perceived_scene")),
         ("odometry,ideal", ()),  # read left to right: a preset resets
     ],
 )
@@ -37,7 +37,7 @@ def test_canonical_round_trips():
     for spec in ("ideal", "honest", "odometry", "grasp_sensing,arm_accel", "honest,no-odometry"):
         sensing = parse_sensing(spec)
         assert parse_sensing(sensing.canonical()) == sensing
-    assert parse_sensing("odometry,grasp_sensing,arm_accel").canonical() == "honest"
+    assert parse_sensing("odometry,grasp_sensing,arm_accel,perceived_scene").canonical() == "honest"
     assert parse_sensing("no-odometry").canonical() == "ideal"
 
 
@@ -53,7 +53,7 @@ def test_unknown_words_are_one_clear_line(spec, hint):
 def test_the_trial_settings_carry_it():
     assert TrialSettings.from_options({}).sensing == DEFAULT_SENSING
     settings = TrialSettings.from_options({"sensing": "honest,no-arm_accel"})
-    assert settings.sensing == "odometry,grasp_sensing"
+    assert settings.sensing == "odometry,grasp_sensing,perceived_scene"
     assert TrialSettings.from_options(settings.to_options()) == settings
     with pytest.raises(UserError, match="option sensing"):
         TrialSettings.from_options({"sensing": "perfect"})
