@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from capermoma_bt.errors import UserError, WallClockGuard
+from capermoma_bt.experiments.honesty import GroundTruthFence
 from capermoma_bt.experiments.judge import judge, stage_of_skills, stage_times
 from capermoma_bt.experiments.observer import TrialObserver
 from capermoma_bt.experiments.oracle import oracle_bound_for
@@ -208,6 +209,7 @@ def run_trial(
     external: Mapping[str, str] | None = None,
     faults: str = "",
     sensing: str = "",
+    fence_ground_truth: bool = False,
 ) -> TrialResult:
     """Run ``tree`` in ``world`` once and return (and, with ``out_dir``, write) its result.
 
@@ -250,6 +252,7 @@ def run_trial(
         write_csv=write_csv,
         oracle_bound=oracle_bound,
         console=console,
+        fence_ground_truth=fence_ground_truth,
     )
 
 
@@ -264,13 +267,16 @@ def run_spec(
     write_csv: bool = True,
     oracle_bound: bool = True,
     console=None,
+    fence_ground_truth: bool = False,
 ) -> TrialResult:
     """Run one trial from its spec alone: world, pose, object, seed and ``spec.options`` fix it.
 
     ``capermoma run --world`` and the campaigns' :func:`run_trial_spec` both come here; what only
     one of them passes (``viz``, ``watch``, ``speed``, ``console``, ``write_csv``) is presentation
     and never reaches the simulation or the skills. (``gui`` opens PyBullet's window; the camera
-    renders with the same software renderer either way.)
+    renders with the same software renderer either way.) ``fence_ground_truth`` hands the skills the
+    honesty guard's stand-ins (:mod:`capermoma_bt.experiments.honesty`); the metrics then list every
+    read of ground truth (``ground_truth_reads``).
     """
     wall0 = time.perf_counter()
     settings = TrialSettings.from_options(spec.options, where=f"trial {spec.trial_id}")
@@ -295,6 +301,9 @@ def run_spec(
     observer = TrialObserver(session)
     try:
         observer.faults = install_faults(settings.faults, session=session, context=context, seed=seed)
+        fence = GroundTruthFence(allow_segmentation=settings.detector == "oracle") if fence_ground_truth else None
+        if fence is not None:
+            fence.install(context)
         detector_info = describe_detector(settings.detector, session.world.target_label, dict(settings.detector_params))
         try:
             oracle = oracle_bound_for(session) if oracle_bound else {}
@@ -338,6 +347,8 @@ def run_spec(
         metrics["sensing"] = settings.sensing
         metrics["trajectory_sha256"] = observer.trajectory_sha256()
         metrics.update(observer.localisation_metrics())  # only under --sensing odometry
+        if fence is not None:
+            metrics["ground_truth_reads"] = list(fence.reads)
         if observer.faults is not None:
             metrics.update(observer.faults.metrics())
         stages = stage_times(built, result, 1.0 / settings.tick_rate_hz)
