@@ -157,9 +157,11 @@ class SensorOnlyRobot:
 
     def __getattr__(self, name: str) -> Any:
         fence: GroundTruthFence = object.__getattribute__(self, "_fence")
-        if name not in SENSED:
-            raise fence.violation(f"robot.{name}")
         robot = object.__getattribute__(self, "_robot")
+        if name not in SENSED:
+            if not hasattr(robot, name):  # not there at all: as the robot itself would answer
+                raise AttributeError(f"{type(robot).__name__!r} object has no attribute {name!r}")
+            raise fence.violation(f"robot.{name}")
         value = getattr(robot, name)
         if name == "camera_frame" and not fence.allow_segmentation:
             return lambda: _fenced_frame(robot.camera_frame(), fence)

@@ -17,8 +17,20 @@ from capermoma_bt.framework.context import SkillContext
 from capermoma_bt.robot.standin import StandinRobot
 
 
+class _SimLike(StandinRobot):
+    """The stand-in with the simulated robot's ground-truth accessors."""
+
+    client = 0
+
+    def ground_truth_base_pose(self):
+        return self.base_pose()
+
+    def localisation_error(self):
+        return (0.0, 0.0)
+
+
 def _fenced(allow_segmentation: bool = False) -> tuple[SkillContext, GroundTruthFence]:
-    robot = StandinRobot()
+    robot = _SimLike()
     context = SkillContext(robot=robot, clock=robot, world=object(), rng=np.random.default_rng(0))
     fence = GroundTruthFence(allow_segmentation=allow_segmentation)
     fence.install(context)
@@ -43,6 +55,7 @@ def test_the_fence_lets_sensors_through_and_records_every_read_of_ground_truth()
         robot.localisation_error()
     except Exception:  # noqa: BLE001
         pass
+    assert getattr(robot, "no_such_sensor", None) is None  # absent is absent, not a read
     assert len(fence.reads) == 5
     assert "robot.ground_truth_base_pose" in fence.reads[0] and "test_honesty_guard.py" in fence.reads[0]
 
