@@ -89,5 +89,5 @@ def test_a_whole_honest_trial_reads_no_ground_truth(world):
         write_csv=False,
     )
     assert trial.outcome != "error", trial.failure_reason
-    assert trial.stages["mapping"]["sim_s"] > 0.0  # the pipeline got as far as mapping the target at least
+    assert trial.stages["mapping"].sim_s > 0.0  # the pipeline got as far as mapping the target at least
     assert trial.metrics["ground_truth_reads"] == [], trial.metrics["ground_truth_reads"][:5]
