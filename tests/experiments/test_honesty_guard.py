@@ -3,7 +3,8 @@
 The fence (capermoma_bt.experiments.honesty) hands the skills a robot that offers only what the HSR
 senses and commands, a fenced world and a clock with only ``now()``; every other read is recorded
 and raised. The unit tests show that the fence catches reads (it can fail); the trials, one per
-scenario of Experiment 1 with every realism step on and the color detector, must record none.
+scenario of Experiment 1 with every realism step on and the color detector, must record none
+(``slow``: about a minute each; CI runs them with the rest of ``make test``).
 """
 
 from __future__ import annotations
@@ -87,6 +88,7 @@ def test_a_whole_honest_trial_reads_no_ground_truth(world):
         fence_ground_truth=True,
         oracle_bound=False,
         write_csv=False,
+        max_sim_time=300.0,  # a bound on the test's time: the guard needs the pipeline run, not its success
     )
     assert trial.outcome != "error", trial.failure_reason
     assert trial.stages["mapping"].sim_s > 0.0  # the pipeline got as far as mapping the target at least
