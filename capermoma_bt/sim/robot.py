@@ -38,6 +38,7 @@ from capermoma_bt.planning.postures import STOW_POSE
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.robot.interface import (
     HELD_OBJECT,
+    AttachedCloud,
     CameraFrame,
     CameraIntrinsics,
     GripperState,
@@ -48,10 +49,10 @@ from capermoma_bt.robot.interface import (
 from capermoma_bt.robot.sensing import Sensing
 from capermoma_bt.sim import hsrb, sensors
 from capermoma_bt.sim.base_control import BaseController
-from capermoma_bt.sim.collision import SceneCollisionChecker
 from capermoma_bt.sim.hsr_body import HsrBody
 from capermoma_bt.sim.joint_control import COMMANDABLE, ArmHeadController
 from capermoma_bt.sim.localisation import BaseLocalisation
+from capermoma_bt.sim.perceived_scene import RobotCheckers
 from capermoma_bt.sim.rendering import BaseLaser, HeadCamera
 from capermoma_bt.sim.streams import robot_streams
 from capermoma_bt.sim.wrist_sensor import SENSOR_FRAME, SENSOR_JOINT, WristSensor
@@ -124,7 +125,6 @@ class SimRobot:
         self._floor = floor
         self._labels = dict(labels)
         self._rng = rng if rng is not None else np.random.default_rng(0)
-        self._world_builder = world_builder
         #: the realism steps that are on (capermoma_bt.robot.sensing); read-only for everyone else
         self.sensing = sensing if sensing is not None else Sensing()
         self.events: list[RobotEvent] = []
@@ -173,12 +173,19 @@ class SimRobot:
             rng=self._rng,
         )
         self._laser = BaseLaser(client, laser_rays)
-        self._checker: SceneCollisionChecker | None = None
+        self._checks = RobotCheckers(self, world_builder)  # the true scene's copy, or the perceived scene
         # ---- localisation (--sensing odometry); its own generator, so the sensor noise stays as it was
         self._loc: BaseLocalisation | None = None
         if self.sensing.odometry:
             self._loc = BaseLocalisation(start, self._true_base, self._rng.spawn(1)[0])
-        self.streams = robot_streams(self._camera, self._laser, self.ground_truth_link_pose, self._loc)
+        self.streams = robot_streams(
+            self._camera,
+            self._laser,
+            self.ground_truth_link_pose,
+            self._loc,
+            on_frame=self._perceive_frame if self.sensing.perceived_scene else None,
+            on_scan=self._perceive_scan if self.sensing.perceived_scene else None,
+        )
         self._wrist: WristSensor | None = None
         if self.sensing.grasp_sensing:  # the wrist F/T sensor (docs/robot.md, "Sensing")
             hand = ("hand_palm_link", "hand_motor_dummy_link", *hsrb.FINGER_LINKS, *hsrb.FINGER_TIP_FRAMES)
@@ -326,6 +333,7 @@ class SimRobot:
             )
         self._grip_target = hsrb.hand_motor_for_width(w)
         self._grip_torque = _OPEN_TORQUE
+        self._checks.released()  # an open hand holds nothing
 
     def close_gripper(self, force: float = 10.0) -> None:
         f = min(max(float(force), 0.0), 40.0)
@@ -413,6 +421,13 @@ class SimRobot:
         and its ``T_map_laser`` is the pose the robot knows."""
         return self.streams.scan(self.now())
 
+    def _perceive_frame(self, frame: CameraFrame) -> None:
+        """The robot's own 3-D map grows with every frame it takes (``perceived_scene``)."""
+        self._checks.perceived().on_frame(frame, self._checker_defaults())
+
+    def _perceive_scan(self, scan: LaserScan) -> None:
+        self._checks.perceived().on_scan(scan)
+
     def sensors_between_ticks(self, *, every_sensor: bool = False) -> None:
         """After a tick's step: render ahead the sensors read at the last tick (``every_sensor``: all)."""
         self.streams.between_ticks(self.now(), every_sensor=every_sensor)
@@ -448,31 +463,24 @@ class SimRobot:
     def urdf_path(self) -> str:
         return str(hsrb.urdf_path())
 
-    def collision_checker(self, ignore_bodies: Sequence[int] = (), attached_body: int | str | None = None):
-        """A checker of whole-body configurations against the scene, in a second PyBullet client.
+    def collision_checker(
+        self, ignore_bodies: Sequence[int] = (), attached_body: int | str | AttachedCloud | None = None
+    ):
+        """A checker of whole-body configurations, in a second PyBullet client; see :class:`RobotCheckers`.
 
-        ``attached_body`` :data:`~capermoma_bt.robot.interface.HELD_OBJECT`: what is between the fingers
-        now, found here in the simulator (the checker's scene copy is the simulator's, as ever).
-
-        The scene is copied once (walls, tables, objects at their current poses, all static);
-        checking never touches the running simulation. See :class:`capermoma_bt.sim.collision.SceneCollisionChecker`.
+        ``attached_body`` :data:`HELD_OBJECT` (without ``perceived_scene``) is what is between the
+        fingers, found here in the simulator.
         """
-        if self._checker is None:
-            if self._world_builder is None:
-                raise RuntimeError("this SimRobot was built without a scene copier; use open_session()")
-            self._checker = SceneCollisionChecker(self, self._world_builder)
-        attached = attached_body if not isinstance(attached_body, str) else None
-        if attached_body == HELD_OBJECT:
+        if attached_body == HELD_OBJECT and not self.sensing.perceived_scene:
             touched = [self._finger_contacts(links) for links in self._finger_links]
-            attached = min(touched[0] & touched[1], default=None)
-        elif isinstance(attached_body, str):
-            raise ValueError(f"attached_body {attached_body!r}: give a body id or {HELD_OBJECT!r}")
-        return self._checker.checker(ignore_bodies=ignore_bodies, attached_body=attached)
+            attached_body = min(touched[0] & touched[1], default=None)
+        return self._checks.checker(ignore_bodies, attached_body, self._checker_defaults)
+
+    def _checker_defaults(self) -> dict[str, float]:
+        return {k if k.endswith("_joint") else f"{k}_joint": v for k, v in self.joint_positions().items()}
 
     def close(self) -> None:
-        if self._checker is not None:
-            self._checker.close()
-            self._checker = None
+        self._checks.close()
 
     # ------------------------------------------------------------------ events
     def _event(self, kind: str, message: str) -> None:

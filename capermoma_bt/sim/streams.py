@@ -126,15 +126,22 @@ def robot_streams(
     laser: BaseLaser,
     true_pose: Callable[[str], np.ndarray],
     loc: BaseLocalisation | None,
+    *,
+    on_frame: Callable[[CameraFrame], None] | None = None,
+    on_scan: Callable[[LaserScan], None] | None = None,
 ) -> SensorStreams:
     """The streams of a :class:`~capermoma_bt.sim.robot.SimRobot`: rendered and cast from the sensors'
     true poses (``true_pose(link)``); under ``--sensing odometry`` (``loc``) every scan first corrects
-    the estimate and the readings carry the poses the robot knows; then they run at every tick."""
+    the estimate and the readings carry the poses the robot knows; then they run at every tick.
+    ``on_frame``/``on_scan`` see each reading as it is made (the robot's own maps under
+    ``--sensing perceived_scene`` grow with every frame and scan it takes)."""
 
     def render(stamp: float) -> CameraFrame:
         frame = camera.frame(stamp, true_pose("head_rgbd_sensor_link"))
         if loc is not None:
             frame = replace(frame, T_map_camera=loc.to_estimate(frame.T_map_camera))
+        if on_frame is not None:
+            on_frame(frame)
         return frame
 
     def cast(stamp: float) -> LaserScan:
@@ -142,6 +149,8 @@ def robot_streams(
         if loc is not None:
             loc.on_scan(scan, np.linalg.inv(true_pose("base_link")) @ scan.T_map_laser)
             scan = replace(scan, T_map_laser=loc.to_estimate(scan.T_map_laser))
+        if on_scan is not None:
+            on_scan(scan)
         return scan
 
     return SensorStreams(render=render, skip=camera.skip, cast=cast, eager=loc is not None)
