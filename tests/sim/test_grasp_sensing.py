@@ -27,12 +27,25 @@ def _load(robot) -> float:
     return float(robot.wrist_wrench().force_map()[2])
 
 
+def _hand_around_apple(sim) -> None:
+    """Open the hand and lower it around the apple, until the arm and the fingers stop."""
+    r = sim.robot
+    r.open_gripper()
+    r.command_joints({"arm_lift_joint": 0.1145})  # the open hand around the apple
+    sim.run_until(lambda: not r.joints_moving() and not r.gripper_state().moving, timeout=3.0)
+
+
+def _close_on_apple(sim) -> None:
+    """The hand around the apple, then squeezed with 12 N for 1.5 s."""
+    _hand_around_apple(sim)
+    sim.robot.close_gripper(12.0)
+    sim.step(1.5)
+
+
 def test_the_wrist_sensor_reads_the_apples_weight_on_lift(grasp_world):
     with _open(grasp_world, "grasp_sensing") as sim:
         r = sim.robot
-        r.open_gripper()
-        r.command_joints({"arm_lift_joint": 0.1145})  # the open hand around the apple
-        sim.run_until(lambda: not r.joints_moving() and not r.gripper_state().moving, timeout=3.0)
+        _hand_around_apple(sim)
         sim.step(0.5)
         r.reset_wrist_wrench()
         sim.step(0.1)
@@ -72,11 +85,7 @@ def test_closing_on_nothing_reads_missed(room_world):
 def test_without_the_step_the_contact_ids_stay_and_there_is_no_wrist_sensor(grasp_world):
     with _open(grasp_world, "ideal") as sim:
         r = sim.robot
-        r.open_gripper()
-        r.command_joints({"arm_lift_joint": 0.1145})
-        sim.run_until(lambda: not r.joints_moving() and not r.gripper_state().moving, timeout=3.0)
-        r.close_gripper(12.0)
-        sim.step(1.5)
+        _close_on_apple(sim)
         state = r.gripper_state()
         assert state.both_fingers_in_contact and sim.world.target_body in state.contact_bodies
         with pytest.raises(RuntimeError, match="grasp_sensing"):
@@ -86,11 +95,7 @@ def test_without_the_step_the_contact_ids_stay_and_there_is_no_wrist_sensor(gras
 def test_the_held_object_is_carried_by_the_checker_without_a_body_id(grasp_world):
     with _open(grasp_world, "grasp_sensing") as sim:
         r = sim.robot
-        r.open_gripper()
-        r.command_joints({"arm_lift_joint": 0.1145})
-        sim.run_until(lambda: not r.joints_moving() and not r.gripper_state().moving, timeout=3.0)
-        r.close_gripper(12.0)
-        sim.step(1.5)
+        _close_on_apple(sim)
         q = r.joint_positions()
         held = r.collision_checker(attached_body="held")
         assert held(q)
