@@ -7,9 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from capermoma_bt.planning.tight_spots import BACKOFF_M, MAX_GOAL_SHIFT, backoff_pose, shifted_goal
 from capermoma_bt.robot.interface import Pose2D
-from capermoma_bt_manipulation_skills.grasp import BACKOFF_M, backoff_pose
-from capermoma_bt_manipulation_skills.placement import MAX_GOAL_SHIFT, shifted_goal
 
 RES = 0.05
 ORIGIN = (0.0, 0.0)

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import math
-from collections.abc import Sequence
-
 import numpy as np
 
 from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
@@ -13,10 +10,9 @@ from capermoma_bt.grasping.pads import centred_on_pads, pad_center_depth
 from capermoma_bt.planning.arm_motion import cartesian_approach, plan_joint_path
 from capermoma_bt.planning.execution import ARM, TIGHT_CLEARANCE, TrajectoryExecutor, scene_checker, whole_body_q
 from capermoma_bt.planning.grasp_motion import MotionFailure, plan_grasp_motion
-from capermoma_bt.planning.path2d import GridChecker
 from capermoma_bt.planning.postures import STOW_POSE
+from capermoma_bt.planning.tight_spots import backoff_pose
 from capermoma_bt.robot import hsrb_model
-from capermoma_bt.robot.interface import Pose2D
 from capermoma_bt.skilllib import (
     closed_on_object,
     hand_reading,
@@ -32,32 +28,9 @@ from capermoma_bt.skilllib.services import planner_fails
 
 #: How far the tracked target may be from the planned grasp before the grasp is called off (m).
 MOVED_DISTANCE = 0.06
-#: How far the base backs off when the arm cannot fold where it stands (m), and the directions it
-#: tries, relative to its heading (back first: the hand reached forward, under or beside furniture).
-BACKOFF_M = 0.20
-BACKOFF_DIRECTIONS = (math.pi, 0.75 * math.pi, -0.75 * math.pi, 0.5 * math.pi, -0.5 * math.pi)
 #: A fold counts as stalled when, this long past its planned end (s), no arm joint moved by
 #: STALL_RAD within the last STALL_WINDOW_S.
 STALL_AFTER_S, STALL_WINDOW_S, STALL_RAD = 2.0, 1.0, 0.01
-
-
-def backoff_pose(
-    pose: Pose2D, blocked: np.ndarray, resolution: float, origin_xy: Sequence[float], distance: float = BACKOFF_M
-) -> Pose2D | None:
-    """Where the base can back off to, ``distance`` away with the same heading, on the planning grid.
-
-    The first of :data:`BACKOFF_DIRECTIONS` whose straight way there stays in free cells of
-    ``blocked`` (the start cell excepted: the body stands where it stands); None when none does.
-    """
-    checker = GridChecker(blocked, resolution, origin_xy)
-    start = np.array([pose.x, pose.y])
-    for rel in BACKOFF_DIRECTIONS:
-        a = pose.theta + rel
-        end = start + distance * np.array([math.cos(a), math.sin(a)])
-        first = start + min(resolution, distance) * np.array([math.cos(a), math.sin(a)])
-        if checker.free_point(*end) and checker.segment_free(first, end):
-            return Pose2D(float(end[0]), float(end[1]), pose.theta)
-    return None
 
 
 class GraspObject(Skill):

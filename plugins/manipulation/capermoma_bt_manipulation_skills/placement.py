@@ -12,7 +12,7 @@ from capermoma_bt.framework.skill import InputPort, Skill, Status
 from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.planning.execution import TIGHT_CLEARANCE, BaseMover
 from capermoma_bt.planning.navigator import NavStatus
-from capermoma_bt.planning.path2d import GridChecker
+from capermoma_bt.planning.tight_spots import shifted_goal
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.robot.interface import Pose2D
 from capermoma_bt.skilllib import rank_base_placements, sense, world_model
@@ -22,28 +22,6 @@ from capermoma_bt.skilllib.ports import ARM_SEED, BASE_GOAL, FAILURES, FINAL_POS
 PLACEMENT_FAILURES = ("ik_failed", "plan_failed", "collision", "timeout")
 #: A base pose this close (m, rad) to one that failed for the same grasp counts as the same.
 SAME_BASE_M, SAME_BASE_RAD = 0.08, 0.3
-#: How far (m) MoveToPlacement may shift a goal that the map has blocked since it was planned.
-MAX_GOAL_SHIFT = 0.10
-
-
-def shifted_goal(
-    goal: Pose2D, blocked: np.ndarray, resolution: float, origin_xy: Sequence[float], max_shift: float = MAX_GOAL_SHIFT
-) -> Pose2D | None:
-    """The free pose nearest to ``goal`` within ``max_shift`` on the planning grid ``blocked`` (same heading).
-
-    A base placement lies a few centimetres outside the body's inflation around what the map holds;
-    an object on the floor is itself an obstacle there, and the map's cells at its rim come and go
-    with the view, so a placement that was free when it was planned can lie in a blocked cell a tick
-    later (``goal_blocked``). The grasp's whole-body IK may move the base by ~0.1 m, so standing a few
-    centimetres off still reaches it. None when the goal is free already or no free cell is that near.
-    """
-    checker = GridChecker(blocked, resolution, origin_xy)
-    if checker.free_point(goal.x, goal.y):
-        return None
-    free = checker.nearest_free(np.array([goal.x, goal.y]), max_shift)
-    if free is None:
-        return None
-    return Pose2D(float(free[0]), float(free[1]), goal.theta)
 
 
 def excluded(failures: Sequence[dict[str, Any]] | None) -> tuple[set[int], list[tuple[int, Pose2D]]]:
