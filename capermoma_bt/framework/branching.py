@@ -62,17 +62,13 @@ class WhileDoElse(Control):
 
 
 class TryCatch(Control):
-    """Children 1..N-1 run as a Sequence (the try block); when one fails, the last child runs (the catch) and the node fails."""
+    """Children 1..N-1 run as a Sequence (the try block); when one fails, the last child runs (the catch) and the node fails.
+
+    Ports:
+        catch_on_halt (in bool = False): also run the catch child when the node is halted during the try block
+    """
 
     min_children = 2
-    ports = (
-        InputPort(
-            "catch_on_halt",
-            bool,
-            default=False,
-            description="also run the catch child when the node is halted during the try block",
-        ),
-    )
     #: the try child to tick, and whether the catch child runs
     index: int = 0
     in_catch: bool = False
@@ -182,15 +178,14 @@ Switch2, Switch3, Switch4, Switch5, Switch6 = (_switch(n) for n in range(2, 7))
 
 
 class RecoveryNode(Control):
-    """Nav2: run the first child; on FAILURE run the second (the recovery) and, if it succeeds, the first again, at most number_of_retries times."""
+    """Nav2: run the first child; on FAILURE run the second (the recovery) and, if it succeeds, the first again, at most number_of_retries times.
+
+    Ports:
+        number_of_retries (in int = 1): how many times the recovery (second child) may run
+    """
 
     min_children, max_children = 2, 2
     children_help = ("the action, then its recovery", "give it the action to try and the recovery to run when it fails")
-    ports = (
-        InputPort(
-            "number_of_retries", int, default=1, description="how many times the recovery (second child) may run"
-        ),
-    )
 
     def __init__(self, name: str, children: SequenceT[Behaviour] | None = None, **values: Any) -> None:
         super().__init__(name, children, **values)

@@ -20,7 +20,6 @@ from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
 from capermoma_bt.framework.nodetype import ChildTicks, Control, TreeNode
-from capermoma_bt.framework.skill import InputPort
 
 # ------------------------------------------------------------------------- py_trees' own composites
 
@@ -123,17 +122,12 @@ def _threshold(count: int, n: int) -> int:
 
 
 class Parallel(Control):
-    """Tick all children every tick; SUCCESS once success_count succeeded, FAILURE once failure_count failed (or success_count can no longer be reached)."""
+    """Tick all children every tick; SUCCESS once success_count succeeded, FAILURE once failure_count failed (or success_count can no longer be reached).
 
-    ports = (
-        InputPort("success_count", int, default=-1, description="children that must succeed; -1 means all of them"),
-        InputPort(
-            "failure_count",
-            int,
-            default=1,
-            description="children that must fail for the Parallel to fail; -1 means all",
-        ),
-    )
+    Ports:
+        success_count (in int = -1): children that must succeed; -1 means all of them
+        failure_count (in int = 1): children that must fail for the Parallel to fail; -1 means all
+    """
 
     def __init__(self, name: str, children: SequenceT[Behaviour] | None = None, **values: Any) -> None:
         super().__init__(name, children, **values)
@@ -180,11 +174,11 @@ class Parallel(Control):
 
 
 class ParallelAll(Control):
-    """Tick every unfinished child each tick until all have finished; then FAILURE if at least max_failures failed, else SUCCESS."""
+    """Tick every unfinished child each tick until all have finished; then FAILURE if at least max_failures failed, else SUCCESS.
 
-    ports = (
-        InputPort("max_failures", int, default=1, description="failed children that make the node fail; -1 means all"),
-    )
+    Ports:
+        max_failures (in int = 1): failed children that make the node fail; -1 means all
+    """
 
     def __init__(self, name: str, children: SequenceT[Behaviour] | None = None) -> None:
         super().__init__(name, children)

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from capermoma_bt.framework.catalog import NodeSpec, PortSpec, first_doc_line
+from capermoma_bt.framework.port_docs import doc_ports
 
 
 class NodeDeclaration:
@@ -14,7 +15,10 @@ class NodeDeclaration:
 
     Class attributes:
         kind: ``"Control"``, ``"Decorator"``, ``"Action"`` or ``"Condition"``.
-        ports: the declared ports.
+        ports: the declared ports; a class whose docstring has a ``Ports:`` section gets them from it
+            (:mod:`~capermoma_bt.framework.port_docs`) and sets no ``ports`` of its own.
+        shared_ports: the shared port templates (``capermoma_bt.skilllib.ports``) its ``Ports:``
+            section names with the type ``shared``.
         min_children / max_children: how many children it takes (``None``: no upper bound).
         children_help: what the children are and what to do about a wrong number of them, for the
             validator's message, when the count alone does not say (``None``: the count says it).
@@ -23,10 +27,20 @@ class NodeDeclaration:
 
     kind: ClassVar[str] = "Action"
     ports: ClassVar[tuple[PortSpec, ...]] = ()
+    shared_ports: ClassVar[tuple[Any, ...]] = ()
     min_children: ClassVar[int] = 0
     max_children: ClassVar[int | None] = 0
     children_help: ClassVar[tuple[str, str] | None] = None
     stage: ClassVar[str | None] = None
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        declared = doc_ports(cls)
+        if declared is None:
+            return
+        if "ports" in cls.__dict__:
+            raise TypeError(f"{cls.__qualname__} declares ports twice: in its docstring and in 'ports'; keep one")
+        cls.ports = declared
 
     @classmethod
     def all_ports(cls) -> dict[str, PortSpec]:

@@ -11,7 +11,7 @@ from typing import Any
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
-from capermoma_bt.framework.catalog import BlackboardKey, NodeStatusName, ScriptCode, convert_literal
+from capermoma_bt.framework.catalog import BlackboardKey, NodeStatusName, convert_literal
 from capermoma_bt.framework.clock import TIME_EPS
 from capermoma_bt.framework.nodetype import ChildTicks, Decorator, NodeBuild, halt
 from capermoma_bt.framework.skill import InputPort, OutputPort
@@ -90,15 +90,14 @@ class _CountedLoop(Decorator):
 
 
 class RetryUntilSuccessful(_CountedLoop):
-    """Run the child again after each FAILURE, up to num_attempts attempts in all."""
+    """Run the child again after each FAILURE, up to num_attempts attempts in all.
+
+    Ports:
+        num_attempts (in int): attempts in all (the first one included); -1 means forever
+    """
 
     repeat_on = Status.FAILURE
     count_port = "num_attempts"
-    ports = (
-        InputPort(
-            "num_attempts", int, required=True, description="attempts in all (the first one included); -1 means forever"
-        ),
-    )
 
     @property
     def attempts(self) -> int:
@@ -141,16 +140,11 @@ class Timeout(Decorator):
 
 
 class Delay(Decorator):
-    """Wait delay_msec milliseconds of sim time (RUNNING), then tick the child and return its status."""
+    """Wait delay_msec milliseconds of sim time (RUNNING), then tick the child and return its status.
 
-    ports = (
-        InputPort(
-            "delay_msec",
-            int,
-            required=True,
-            description="delay in milliseconds of simulated time before the child starts",
-        ),
-    )
+    Ports:
+        delay_msec (in int): delay in milliseconds of simulated time before the child starts
+    """
 
     #: the run's delay (read when it starts), when it started (sim time) and whether the delay is over
     delay_msec: int = 0
@@ -171,16 +165,11 @@ class Delay(Decorator):
 
 
 class RunOnce(Decorator):
-    """Run the child once; afterwards return SKIPPED (then_skip) or the status it finished with, without ticking it."""
+    """Run the child once; afterwards return SKIPPED (then_skip) or the status it finished with, without ticking it.
 
-    ports = (
-        InputPort(
-            "then_skip",
-            bool,
-            default=True,
-            description="after the first run: true, skip; false, repeat the first result",
-        ),
-    )
+    Ports:
+        then_skip (in bool = True): after the first run: true, skip; false, repeat the first result
+    """
 
     #: the status the first run finished with (None until then)
     result: Status | None = None
@@ -195,17 +184,13 @@ class RunOnce(Decorator):
 
 
 class Precondition(Decorator):
-    """Tick the child when the script if is true (or the child is already running); else return the status else."""
+    """Tick the child when the script if is true (or the child is already running); else return the status else.
 
-    ports = (
-        InputPort("if", ScriptCode, required=True, description="a script; the child runs when it is true"),
-        InputPort(
-            "else",
-            NodeStatusName,
-            default="FAILURE",
-            description="what to return when the condition is false (SUCCESS, FAILURE, SKIPPED, RUNNING)",
-        ),
-    )
+    Ports:
+        if (in ScriptCode): a script; the child runs when it is true
+        else (in NodeStatusName = "FAILURE"): what to return when the condition is false (SUCCESS, FAILURE, SKIPPED,
+            RUNNING)
+    """
 
     def decide(self) -> ChildTicks:
         if self.decorated.status != Status.RUNNING:

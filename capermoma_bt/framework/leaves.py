@@ -14,7 +14,7 @@ from capermoma_bt.framework.catalog import BlackboardKey, ScriptCode
 from capermoma_bt.framework.clock import TIME_EPS
 from capermoma_bt.framework.nodetype import Leaf
 from capermoma_bt.framework.script import ScriptRuntimeError
-from capermoma_bt.framework.skill import Constant, InputPort, KeyRef, OutputPort, TreeBlackboard
+from capermoma_bt.framework.skill import Constant, InputPort, KeyRef, TreeBlackboard
 
 
 class AlwaysSuccess(Leaf):
@@ -32,16 +32,12 @@ class AlwaysFailure(Leaf):
 
 
 class SetBlackboard(Leaf):
-    """Write value to the blackboard entry output_key and return SUCCESS."""
+    """Write value to the blackboard entry output_key and return SUCCESS.
 
-    ports = (
-        InputPort("value", Any, required=True, description="the value to write: a literal or a {key} to copy"),
-        OutputPort(
-            "output_key",
-            BlackboardKey,
-            description="the entry to write, as {key} (a bare key name is accepted, as in BT.CPP)",
-        ),
-    )
+    Ports:
+        value (in Any): the value to write: a literal or a {key} to copy
+        output_key (out BlackboardKey): the entry to write, as {key} (a bare key name is accepted, as in BT.CPP)
+    """
 
     # output_key is required in tree files although an output port
     @classmethod

@@ -13,7 +13,6 @@ from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
 from capermoma_bt.framework.nodetype import ChildTicks, Control, halt
-from capermoma_bt.framework.skill import InputPort
 
 
 def utility_of(node: Behaviour) -> float | None:
@@ -39,23 +38,13 @@ class UtilitySelector(Control):
     and grasping, scored every tick). Unscored children count as ``min_utility``; a RUNNING child keeps
     running unless another beats it by more than ``hysteresis``; a FAILURE rules that child out for
     the rest of the run and the next best is tried in the same tick.
+
+    Ports:
+        hysteresis (in float = 0.1): how much better another child must score to halt the running one
+        min_utility (in float = 0.0): children scoring this or less are not run (unscored ones score this)
     """
 
     skipped_child_status = Status.FAILURE
-    ports = (
-        InputPort(
-            "hysteresis",
-            float,
-            default=0.1,
-            description="how much better another child must score to halt the running one",
-        ),
-        InputPort(
-            "min_utility",
-            float,
-            default=0.0,
-            description="children scoring this or less are not run (unscored ones score this)",
-        ),
-    )
 
     def __init__(self, name: str, children: SequenceT[Behaviour] | None = None, **values: Any) -> None:
         super().__init__(name, children, **values)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.framework.skill import InputPort, Skill, Status
 from capermoma_bt.skilllib import fingers_on_something
 
 
@@ -21,20 +21,15 @@ class OpenGripper(Skill):
 
 
 class CloseGripper(Skill):
-    """Close the gripper with a force and wait until the fingers stop."""
+    """Close the gripper with a force and wait until the fingers stop.
+
+    Ports:
+        force (in float = 10.0): grasp force, newtons
+        require_contact (in bool = False): fail unless both fingers touch something when they stop
+        width (out float): fingertip separation when the fingers stopped
+    """
 
     stage = "grasp"
-
-    ports = (
-        InputPort("force", float, default=10.0, description="grasp force, newtons"),
-        InputPort(
-            "require_contact",
-            bool,
-            default=False,
-            description="fail unless both fingers touch something when they stop",
-        ),
-        OutputPort("width", float, description="fingertip separation when the fingers stopped"),
-    )
 
     def start(self) -> None:
         self.robot.close_gripper(self.read("force"))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.framework.skill import InputPort, Skill, Status
 from capermoma_bt.grasping import GraspCandidate
 from capermoma_bt.grasping.pads import centred_on_pads, pad_center_depth
 from capermoma_bt.planning.arm_motion import cartesian_approach, plan_joint_path
@@ -34,38 +34,26 @@ STALL_AFTER_S, STALL_WINDOW_S, STALL_RAD = 2.0, 1.0, 0.01
 
 
 class GraspObject(Skill):
-    """Pre-grasp (whole-body IK + OMPL), approach along the palm's +z, close with limited force, lift, verify."""
+    """Pre-grasp (whole-body IK + OMPL), approach along the palm's +z, close with limited force, lift, verify.
+
+    Ports:
+        grasp (in shared): the one to execute
+        arm_seed (in shared, optional):
+        pregrasp_distance (in float = 0.1): pre-grasp offset back along the approach, m
+        base_motion (in float = 0.12): how far the IK may move the base from where it stands, m (0: arm only)
+        approach_speed (in float = 0.2): approach speed as a fraction of the limits
+        force (in float = 12.0): closing force, newtons
+        lift (in float = 0.08): lift height after closing, m (>= 0.05)
+        plan_time (in float = 1.0): OMPL budget for the pre-grasp motion, s of compute
+        support_height (in shared, optional): the closed fingertips stay above it
+        centre_on_pads (in bool = True): back the palm off so that the closed pads meet the grasp's closing centre
+        held_grasp (out object): the grasp as executed: palm pose at closing, object centre, width between the fingers
+            (for placing)
+        failure (out shared): ik_failed, plan_failed, collision, missed, slipped or object_moved
+    """
 
     stage = "grasp"
-    ports = (
-        GRASP.input("the one to execute"),
-        ARM_SEED.input(required=False),
-        InputPort("pregrasp_distance", float, default=0.10, description="pre-grasp offset back along the approach, m"),
-        InputPort(
-            "base_motion",
-            float,
-            default=0.12,
-            description="how far the IK may move the base from where it stands, m (0: arm only)",
-        ),
-        InputPort("approach_speed", float, default=0.2, description="approach speed as a fraction of the limits"),
-        InputPort("force", float, default=12.0, description="closing force, newtons"),
-        InputPort("lift", float, default=0.08, description="lift height after closing, m (>= 0.05)"),
-        InputPort("plan_time", float, default=1.0, description="OMPL budget for the pre-grasp motion, s of compute"),
-        SUPPORT_HEIGHT.input("the closed fingertips stay above it", required=False),
-        InputPort(
-            "centre_on_pads",
-            bool,
-            default=True,
-            description="back the palm off so that the closed pads meet the grasp's closing centre",
-        ),
-        OutputPort(
-            "held_grasp",
-            object,
-            description="the grasp as executed: palm pose at closing, object centre, "
-            "width between the fingers (for placing)",
-        ),
-        FAILURE.output("ik_failed, plan_failed, collision, missed, slipped or object_moved"),
-    )
+    shared_ports = (GRASP, ARM_SEED, SUPPORT_HEIGHT, FAILURE)
     budget_s = 60.0
 
     def start(self) -> None:

@@ -32,14 +32,16 @@ PREPLACE_HEIGHT = 0.06
 
 
 class PlanPlaceBase(CarryStep):
-    """Look at the region for a second (the map fills), then rank base poses that reach a free spot in it."""
+    """Look at the region for a second (the map fills), then rank base poses that reach a free spot in it.
+
+    Ports:
+        grasp (in object): the grasp the object is held with (GraspObject's held_grasp)
+        support_height (in shared): the one it was picked from
+        placements (out object): the ranked base placements (reachability), best first
+    """
 
     phase = "plan base"
-    ports = (
-        InputPort("grasp", object, description="the grasp the object is held with (GraspObject's held_grasp)"),
-        SUPPORT_HEIGHT.input("the one it was picked from"),
-        OutputPort("placements", object, description="the ranked base placements (reachability), best first"),
-    )
+    shared_ports = (SUPPORT_HEIGHT,)
 
     def act(self, model: Any, target: dict[str, Any], first: bool) -> Status:
         if first:
@@ -116,14 +118,16 @@ class NextPlacement(CarryStep):
 
 
 class CarryToPlacement(CarryStep):
-    """Drive (gently) to the placement's base pose, looking at the region; fails ``drive_failed``."""
+    """Drive (gently) to the placement's base pose, looking at the region; fails ``drive_failed``.
+
+    Ports:
+        placement (in object): the base placement to drive to (NextPlacement)
+        failure (out shared): drive_failed, dropped, ...
+        reason (out str): why the drive failed, for the next placement's log
+    """
 
     phase = "drive"
-    ports = (
-        InputPort("placement", object, description="the base placement to drive to (NextPlacement)"),
-        FAILURE.output("drive_failed, dropped, ..."),
-        OutputPort("reason", str, description="why the drive failed, for the next placement's log"),
-    )
+    shared_ports = (FAILURE,)
 
     def act(self, model: Any, target: dict[str, Any], first: bool) -> Status:
         if first:

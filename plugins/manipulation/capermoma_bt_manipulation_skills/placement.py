@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, Skill, Status
+from capermoma_bt.framework.skill import Skill, Status
 from capermoma_bt.geometry import wrap_angle
 from capermoma_bt.planning.execution import TIGHT_CLEARANCE, BaseMover
 from capermoma_bt.planning.navigator import NavStatus
@@ -52,25 +52,22 @@ def _same_base(a: Pose2D, b: Pose2D) -> bool:
 
 
 class PlanBasePlacement(Skill):
-    """Choose the best (base pose, grasp) pair: inverse reachability, footprint on the map, path cost."""
+    """Choose the best (base pose, grasp) pair: inverse reachability, footprint on the map, path cost.
+
+    Ports:
+        grasps (in shared): from SynthesizeGrasps
+        failures (in shared, optional): their grasps or base poses are skipped
+        mode (in str = "reachability"): 'reachability', or 'none' (ablation: stay where the approach ended, best grasp)
+        min_dist (in float = 0.25): closest base-to-object distance, metres
+        max_dist (in float = 1.0): farthest base-to-object distance, metres
+        base_goal (out shared): the chosen grasp's
+        grasp (out shared): the chosen one (maybe the flipped twin of an input)
+        grasp_index (out shared): the chosen one
+        arm_seed (out shared): those of the reachability cell
+    """
 
     stage = "placement"
-    ports = (
-        GRASPS.input("from SynthesizeGrasps"),
-        FAILURES.input("their grasps or base poses are skipped", required=False),
-        InputPort(
-            "mode",
-            str,
-            default="reachability",
-            description="'reachability', or 'none' (ablation: stay where the approach ended, best grasp)",
-        ),
-        InputPort("min_dist", float, default=0.25, description="closest base-to-object distance, metres"),
-        InputPort("max_dist", float, default=1.0, description="farthest base-to-object distance, metres"),
-        BASE_GOAL.output("the chosen grasp's"),
-        GRASP.output("the chosen one (maybe the flipped twin of an input)"),
-        GRASP_INDEX.output("the chosen one"),
-        ARM_SEED.output("those of the reachability cell"),
-    )
+    shared_ports = (GRASPS, FAILURES, BASE_GOAL, GRASP, GRASP_INDEX, ARM_SEED)
     budget_s = 10.0
 
     def step(self) -> Status:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, Skill, Status
+from capermoma_bt.framework.skill import Skill, Status
 from capermoma_bt.grasping import AboveSurface, SynthesisParameters, load_scorer, synthesize_grasps_detailed
 from capermoma_bt.grasping.object_cloud import complete_by_symmetry, support_height
 from capermoma_bt.skilllib.ports import GRASPS, SCENE_CLOUD, SUPPORT_HEIGHT, TARGET_CLOUD
@@ -14,27 +14,23 @@ MIN_CLOUD_POINTS = 20
 
 
 class SynthesizeGrasps(Skill):
-    """Sample, check and score 6-DOF grasps on the target's cloud; write the top K, best first."""
+    """Sample, check and score 6-DOF grasps on the target's cloud; write the top K, best first.
+
+    Ports:
+        target_cloud (in shared):
+        scene_cloud (in shared, optional):
+        top_k (in int = 10): candidates kept (GPD: 10)
+        num_samples (in int = 200): sample points on the target
+        scorer (in str = "antipodal"): grasp scorer (entry point of capermoma_bt.grasp_scorers)
+        friction (in float = 0.8): friction coefficient of the antipodal test
+        complete_symmetric (in bool = True): mirror the seen surface about the plane behind it (unseen backs of
+            symmetric objects)
+        grasps (out shared):
+        support_height (out shared):
+    """
 
     stage = "placement"
-    ports = (
-        TARGET_CLOUD.input(),
-        SCENE_CLOUD.input(required=False),
-        InputPort("top_k", int, default=10, description="candidates kept (GPD: 10)"),
-        InputPort("num_samples", int, default=200, description="sample points on the target"),
-        InputPort(
-            "scorer", str, default="antipodal", description="grasp scorer (entry point of capermoma_bt.grasp_scorers)"
-        ),
-        InputPort("friction", float, default=0.8, description="friction coefficient of the antipodal test"),
-        InputPort(
-            "complete_symmetric",
-            bool,
-            default=True,
-            description="mirror the seen surface about the plane behind it (unseen backs of symmetric objects)",
-        ),
-        GRASPS.output(),
-        SUPPORT_HEIGHT.output(),
-    )
+    shared_ports = (TARGET_CLOUD, SCENE_CLOUD, GRASPS, SUPPORT_HEIGHT)
     budget_s = 30.0
 
     def step(self) -> Status:

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, OutputPort, Status
+from capermoma_bt.framework.skill import Status
 from capermoma_bt.mapping.costfield import distance_field
 from capermoma_bt.planning.execution import BaseDriver
 from capermoma_bt.planning.navigator import Navigator, NavStatus
@@ -29,29 +29,22 @@ def approach_goals(
 
 
 class Approach(PerceivingSkill):
-    """Sample N goals around the target (radius from the table's extent), drive to the closest reachable one."""
+    """Sample N goals around the target (radius from the table's extent), drive to the closest reachable one.
+
+    Ports:
+        target_point (in shared, optional): default: the tracker's estimate
+        num_goals (in int = 10): goals sampled on the circle (thesis: N = 10)
+        clearance (in float = 0.42): distance kept from the table's edge, metres (robot radius 0.30 + inflation 0.10 +
+            margin)
+        radius (in float = 0.0): fixed circle radius, metres (0: from the table's extent)
+        new_view (in bool = False): skip goals within 0.4 m of earlier approach poses (a re-map wants another view)
+        face_target (in shared = True): false: face the way, turn at the goal
+        approach_pose (out Pose2D): the goal reached
+    """
 
     stage = "mapping"
 
-    ports = (
-        TARGET_POINT.input("default: the tracker's estimate", required=False),
-        InputPort("num_goals", int, default=10, description="goals sampled on the circle (thesis: N = 10)"),
-        InputPort(
-            "clearance",
-            float,
-            default=0.42,
-            description="distance kept from the table's edge, metres (robot radius 0.30 + inflation 0.10 + margin)",
-        ),
-        InputPort("radius", float, default=0.0, description="fixed circle radius, metres (0: from the table's extent)"),
-        InputPort(
-            "new_view",
-            bool,
-            default=False,
-            description="skip goals within 0.4 m of earlier approach poses (a re-map wants another view)",
-        ),
-        FACE_TARGET.input("false: face the way, turn at the goal", default=True),
-        OutputPort("approach_pose", Pose2D, description="the goal reached"),
-    )
+    shared_ports = (TARGET_POINT, FACE_TARGET)
     budget_s = 240.0
 
     def utility(self) -> float:

@@ -4,54 +4,31 @@ from __future__ import annotations
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.framework.skill import Skill, Status
 from capermoma_bt.skilllib import PerceivingSkill, sense, world_model
 from capermoma_bt.skilllib.ports import SCENE_CLOUD, TARGET_CLOUD
 
 
 class MapObject(PerceivingSkill):
-    """Integrate the target's masked depth into its TSDF until enough of its surface is seen."""
+    """Integrate the target's masked depth into its TSDF until enough of its surface is seen.
+
+    Ports:
+        min_points (in int = 250): surface points the target's map needs
+        min_views (in int = 3): frames that must have seen the target
+        min_spread_deg (in float = 12.0): angle between the most different views, degrees
+        settle_s (in float = 3.0): once the base stands still this long, the view-spread requirement is waived
+        stall_s (in float = 2.0): once settled, a map that has not grown for this long is taken as all there is to see
+        min_points_stalled (in int = 60): surface points a stalled map needs (an object seen from one side only)
+        reset (in bool = False): forget the target's map and lock first, and find it again nearby (it may have moved)
+        lost_s (in float = 10.0): fail with target_lost when no frame has shown the target for this long (sim s)
+        target_cloud (out shared):
+        scene_cloud (out shared):
+        surface_points (out int): surface points of the target's map so far (every tick)
+    """
 
     stage = "mapping"
 
-    ports = (
-        InputPort("min_points", int, default=250, description="surface points the target's map needs"),
-        InputPort("min_views", int, default=3, description="frames that must have seen the target"),
-        InputPort("min_spread_deg", float, default=12.0, description="angle between the most different views, degrees"),
-        InputPort(
-            "settle_s",
-            float,
-            default=3.0,
-            description="once the base stands still this long, the view-spread requirement is waived",
-        ),
-        InputPort(
-            "stall_s",
-            float,
-            default=2.0,
-            description="once settled, a map that has not grown for this long is taken as all there is to see",
-        ),
-        InputPort(
-            "min_points_stalled",
-            int,
-            default=60,
-            description="surface points a stalled map needs (an object seen from one side only)",
-        ),
-        InputPort(
-            "reset",
-            bool,
-            default=False,
-            description="forget the target's map and lock first, and find it again nearby (it may have moved)",
-        ),
-        InputPort(
-            "lost_s",
-            float,
-            default=10.0,
-            description="fail with target_lost when no frame has shown the target for this long (sim s)",
-        ),
-        TARGET_CLOUD.output(),
-        SCENE_CLOUD.output(),
-        OutputPort("surface_points", int, description="surface points of the target's map so far (every tick)"),
-    )
+    shared_ports = (TARGET_CLOUD, SCENE_CLOUD)
     budget_s = 120.0
 
     def start(self) -> None:

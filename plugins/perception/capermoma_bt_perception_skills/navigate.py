@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, Status
+from capermoma_bt.framework.skill import Status
 from capermoma_bt.planning.execution import BaseDriver
 from capermoma_bt.planning.navigator import Navigator, NavStatus
 from capermoma_bt.robot.interface import Pose2D
@@ -13,17 +13,19 @@ from capermoma_bt.skilllib.ports import FACE_TARGET, FINAL_POSE, GOAL
 
 
 class NavigateTo(PerceivingSkill):
-    """Drive to a base pose on the map, replanning when the map changes; fails with a reason."""
+    """Drive to a base pose on the map, replanning when the map changes; fails with a reason.
+
+    Ports:
+        goal (in shared):
+        face_target (in shared = False):
+        position_tolerance (in float = 0.03): metres
+        heading_tolerance (in float = 0.05): radians
+        final_pose (out shared):
+    """
 
     stage = "navigation"
 
-    ports = (
-        GOAL.input(),
-        FACE_TARGET.input(default=False),
-        InputPort("position_tolerance", float, default=0.03, description="metres"),
-        InputPort("heading_tolerance", float, default=0.05, description="radians"),
-        FINAL_POSE.output(),
-    )
+    shared_ports = (GOAL, FACE_TARGET, FINAL_POSE)
     budget_s = 240.0
 
     def start(self) -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from capermoma_bt.framework.skill import InputPort, OutputPort, Status
+from capermoma_bt.framework.skill import Status
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.skilllib import PerceivingSkill, sense, world_model
 from capermoma_bt.skilllib.ports import CONFIRMATIONS
@@ -46,39 +46,22 @@ def parse_angles(text: str, joint: str) -> list[float]:
 
 
 class SearchTarget(PerceivingSkill):
-    """Sweep the head over the room and the floor near the robot until the lost target is seen again."""
+    """Sweep the head over the room and the floor near the robot until the lost target is seen again.
+
+    Ports:
+        radius (in float = 2.5): detections within this distance of the last estimate (floor plane, m) may be the target
+        confirmations (in shared = 3):
+        pans (in str = "0,0.8,1.6,-0.8,-1.6,-2.4,-3.2"): head pan angles of each sweep row, comma-separated radians
+        tilts (in str = "-0.55,-0.95,-0.25"): head tilt of each row, comma-separated radians (-0.95 looks at the floor
+            beside the robot)
+        dwell_s (in float = 0.6): time the head holds each pose once there, sim s
+        confirm_s (in float = 3.0): how long the head holds still, at most, for something that may be the target, sim s
+        target_point (out object): where the target was found (map frame, metres)
+    """
 
     stage = "mapping"
 
-    ports = (
-        InputPort(
-            "radius",
-            float,
-            default=2.5,
-            description="detections within this distance of the last estimate (floor plane, m) may be the target",
-        ),
-        CONFIRMATIONS.input(default=3),
-        InputPort(
-            "pans",
-            str,
-            default="0,0.8,1.6,-0.8,-1.6,-2.4,-3.2",
-            description="head pan angles of each sweep row, comma-separated radians",
-        ),
-        InputPort(
-            "tilts",
-            str,
-            default="-0.55,-0.95,-0.25",
-            description="head tilt of each row, comma-separated radians (-0.95 looks at the floor beside the robot)",
-        ),
-        InputPort("dwell_s", float, default=0.6, description="time the head holds each pose once there, sim s"),
-        InputPort(
-            "confirm_s",
-            float,
-            default=3.0,
-            description="how long the head holds still, at most, for something that may be the target, sim s",
-        ),
-        OutputPort("target_point", object, description="where the target was found (map frame, metres)"),
-    )
+    shared_ports = (CONFIRMATIONS,)
     budget_s = 90.0
 
     def start(self) -> None:
