@@ -9,6 +9,7 @@ and nothing is written (or overwritten) before every argument is known to be goo
 from __future__ import annotations
 
 import argparse
+import inspect
 import math
 import os
 import tempfile
@@ -191,3 +192,19 @@ def add_command_group(
 def _print_help(parser: argparse.ArgumentParser) -> int:
     parser.print_help()
     return 2
+
+
+def doc_help(command: Callable[..., Any]) -> dict[str, str]:
+    """A command's ``help`` and ``description`` from its function's docstring, for ``add_parser``.
+
+    The docstring's first paragraph is the line the command list shows (``help``), the paragraphs
+    after it are what ``capermoma COMMAND --help`` shows (``description``), up to a Google section
+    (``Args:``, ``Returns:``); argparse fills the text, so the docstring's line breaks do not matter.
+    """
+    paragraphs = inspect.cleandoc(command.__doc__ or "").split("\n\n")
+    help_text, rest = " ".join(paragraphs[0].split()), []
+    for paragraph in paragraphs[1:]:
+        if paragraph.split(":")[0] in ("Args", "Returns", "Raises", "Example", "Examples"):
+            break
+        rest.append(" ".join(paragraph.split()))
+    return {"help": help_text, "description": " ".join(rest)} if rest else {"help": help_text}

@@ -51,16 +51,13 @@ def _positive_int(text: str) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``perception`` (dataset, train, eval) to the ``capermoma`` command."""
-    sub = cli_args.add_command_group(
-        subparsers,
-        "perception",
-        metavar="STEP",
-        help="the learned detector: render training data, train, evaluate",
-        description="Render labelled RGB-D frames of procedural scenes in the simulator, train the learned "
-        "detector's network on them (CPU) and evaluate it on frames rendered with other seeds and "
-        "settings. See docs/perception-model.md.",
-    )
+    """the learned detector: render training data, train, evaluate
+
+    Render labelled RGB-D frames of procedural scenes in the simulator, train the learned detector's
+    network on them (CPU) and evaluate it on frames rendered with other seeds and settings. See
+    docs/perception-model.md.
+    """
+    sub = cli_args.add_command_group(subparsers, "perception", metavar="STEP", **cli_args.doc_help(register))
 
     ds = sub.add_parser(
         "dataset",
@@ -166,13 +163,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     cli_args.add_no_progress_option(tr)
     tr.set_defaults(func=train_command)
 
-    ev = sub.add_parser(
-        "eval",
-        help="per-class mask IoU, precision/recall, AP50, decoy rate and latency",
-        description="Run a detector on every frame of a validation set as a trial would "
-        "(RGB-D in, detections out) and report the metrics; latency is timed on "
-        "one CPU core.",
-    )
+    ev = sub.add_parser("eval", **cli_args.doc_help(eval_command))
     ev.add_argument("--data", type=Path, nargs="+", required=True, metavar="DIR", help="validation set(s)")
     ev.add_argument(
         "--detector",
@@ -277,6 +268,11 @@ def train_command(args: argparse.Namespace) -> int:
 
 
 def eval_command(args: argparse.Namespace) -> int:
+    """per-class mask IoU, precision/recall, AP50, decoy rate and latency
+
+    Run a detector on every frame of a validation set as a trial would (RGB-D in, detections out) and
+    report the metrics; latency is timed on one CPU core.
+    """
     entries = load_group("capermoma_bt.detectors", Detector)
     if args.detector not in entries:
         raise UserError(f"detector '{args.detector}' is not installed (installed: {', '.join(entries) or 'none'})")

@@ -176,13 +176,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _add_run_args(run)
     run.set_defaults(func=cmd_run)
 
-    demo = subparsers.add_parser(
-        "demo",
-        help="run one trial of the whole pipeline in scenario 2 with the live view",
-        description="Run trees/capermoma.xml on the simulated HSR in scenario 2 (pose 0) "
-        "and say where the outputs are; --standin runs the framework's "
-        "demonstration tree on the kinematic stand-in robot instead.",
-    )
+    demo = subparsers.add_parser("demo", **cli_args.doc_help(cmd_demo))
     _add_run_args(demo)
     demo.add_argument("--standin", action="store_true", help="run trees/demo.xml on the stand-in robot (no simulator)")
     demo.set_defaults(func=cmd_demo, tree=None)
@@ -395,7 +389,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """One trial of the whole pipeline in scenario 2 with the live view; ``--standin``: the framework demo."""
+    """run one trial of the whole pipeline in scenario 2 with the live view
+
+    Run trees/capermoma.xml on the simulated HSR in scenario 2 (pose 0) and say where the outputs are;
+    --standin runs the framework's demonstration tree on the kinematic stand-in robot instead.
+    """
     if not args.standin:
         args.world = args.world or DEMO_WORLD
     check_outputs(args)

@@ -32,14 +32,11 @@ def _catalog() -> NodeCatalog:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``capermoma tree`` and its subcommands."""
-    sub = cli_args.add_command_group(
-        subparsers,
-        "tree",
-        metavar="SUBCOMMAND",
-        help="validate, convert, show and export tree files",
-        description="Tree files: BehaviorTree.CPP v4 XML or YAML (docs/tree-files.md).",
-    )
+    """validate, convert, show and export tree files
+
+    Tree files: BehaviorTree.CPP v4 XML or YAML (docs/tree-files.md).
+    """
+    sub = cli_args.add_command_group(subparsers, "tree", metavar="SUBCOMMAND", **cli_args.doc_help(register))
 
     p = sub.add_parser("validate", help="check a tree file against the installed nodes (exit 0 sound, 2 not)")
     p.add_argument("file", metavar="FILE", help="a .xml or .yaml tree file")
