@@ -194,7 +194,7 @@ def _print_help(parser: argparse.ArgumentParser) -> int:
     return 2
 
 
-def doc_help(command: Callable[..., Any]) -> dict[str, str]:
+def doc_help(command: Callable[..., Any]) -> dict[str, Any]:
     """A command's ``help`` and ``description`` from its function's docstring, for ``add_parser``.
 
     The docstring's first paragraph is the line the command list shows (``help``), the paragraphs
