@@ -9,6 +9,7 @@ and nothing is written (or overwritten) before every argument is known to be goo
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import inspect
 import math
 import os
@@ -192,6 +193,19 @@ def add_command_group(
 def _print_help(parser: argparse.ArgumentParser) -> int:
     parser.print_help()
     return 2
+
+
+def settings_from_args(settings: Any, args: argparse.Namespace, **overrides: Any) -> Any:
+    """A settings dataclass whose fields take the options of the same name, the others their defaults.
+
+    Args:
+        settings: the dataclass (``TrainSettings``).
+        args: the parsed arguments; an option sets the field its ``dest`` names (``--stop-after``:
+            ``stop_after``).
+        overrides: the fields an option does not name as they are (``dice_predicted=not args.x``).
+    """
+    given = {f.name: getattr(args, f.name) for f in dataclasses.fields(settings) if hasattr(args, f.name)}
+    return settings(**{**given, **overrides})
 
 
 def doc_help(command: Callable[..., Any]) -> dict[str, Any]:

@@ -232,20 +232,8 @@ def dataset_command(args: argparse.Namespace) -> int:
 def train_command(args: argparse.Namespace) -> int:
     data = dataset.load_data(args.data, limit=args.limit, labels_only=args.decoy_crops <= 0)
     val = dataset.load_data([args.val], labels_only=True) if args.val is not None else None
-    settings = learning.TrainSettings(
-        epochs=args.epochs,
-        batch=args.batch,
-        lr=args.lr,
-        seed=args.seed,
-        threads=args.threads,
-        stop_after=args.stop_after,
-        object_crops=args.object_crops,
-        focus_crops=args.focus_crops,
-        class_weight_max=args.class_weight_max,
-        output_stride=args.output_stride,
-        dice_weight=args.dice,
-        dice_predicted=not args.dice_present_only,
-        decoy_crops=args.decoy_crops,
+    settings = cli_args.settings_from_args(
+        learning.TrainSettings, args, dice_weight=args.dice, dice_predicted=not args.dice_present_only
     )
     out = args.out or segnet.DEFAULT_WEIGHTS
     steps = (settings.stop_after or settings.epochs) * max(1, len(data) // settings.batch)
