@@ -11,7 +11,7 @@ from typing import Any
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
-from capermoma_bt.framework.catalog import BlackboardKey, NodeStatusName, convert_literal
+from capermoma_bt.framework.catalog import NodeStatusName, convert_literal
 from capermoma_bt.framework.clock import TIME_EPS
 from capermoma_bt.framework.nodetype import ChildTicks, Decorator, NodeBuild, halt
 from capermoma_bt.framework.skill import InputPort, OutputPort
@@ -119,9 +119,11 @@ class Repeat(_CountedLoop):
 
 
 class Timeout(Decorator):
-    """Halt the child and fail when it is still RUNNING msec milliseconds of sim time after it started."""
+    """Halt the child and fail when it is still RUNNING msec milliseconds of sim time after it started.
 
-    ports = (InputPort("msec", int, required=True, description="time limit in milliseconds of simulated time"),)
+    Ports:
+        msec (in int): time limit in milliseconds of simulated time
+    """
 
     #: the run's limit (read when it starts) and when it started (sim time)
     msec: int = 0
@@ -264,9 +266,12 @@ LoopString = _loop("LoopString", str, "string")
 
 
 class _EntryUpdated(Decorator):
-    """Base of SkipUnlessUpdated and WaitValueUpdate (BT.CPP's EntryUpdatedDecorator)."""
+    """Base of SkipUnlessUpdated and WaitValueUpdate (BT.CPP's EntryUpdatedDecorator).
 
-    ports = (InputPort("entry", BlackboardKey, required=True, description="the blackboard entry to watch"),)
+    Ports:
+        entry (in BlackboardKey): the blackboard entry to watch
+    """
+
     not_updated = "SKIPPED"
 
     #: the entry's version when last looked at, and whether the child is running
@@ -296,16 +301,15 @@ class WaitValueUpdate(_EntryUpdated):
 
 
 class SubTreeNode(Decorator):
-    """Include another BehaviorTree of the file, with its own blackboard scope; every other attribute remaps one of its keys."""
+    """Include another BehaviorTree of the file, with its own blackboard scope; every other attribute remaps one of its keys.
+
+    Ports:
+        ID (in str): the BehaviorTree to include
+        _autoremap (in bool = False): map every key of the subtree to the same-named key here
+    """
 
     kind = "SubTree"
     min_children, max_children = 0, 0
-    ports = (
-        InputPort("ID", str, required=True, description="the BehaviorTree to include"),
-        InputPort(
-            "_autoremap", bool, default=False, description="map every key of the subtree to the same-named key here"
-        ),
-    )
 
     def __init__(self, name: str, child: Behaviour, *, subtree_id: str = "") -> None:
         super().__init__(name, child)

@@ -10,7 +10,7 @@ from typing import Any
 
 from py_trees.common import Status
 
-from capermoma_bt.framework.catalog import BlackboardKey, ScriptCode
+from capermoma_bt.framework.catalog import ScriptCode
 from capermoma_bt.framework.clock import TIME_EPS
 from capermoma_bt.framework.nodetype import Leaf
 from capermoma_bt.framework.script import ScriptRuntimeError
@@ -79,9 +79,11 @@ class SetBlackboard(Leaf):
 
 
 class UnsetBlackboard(Leaf):
-    """Remove the blackboard entry key (it holds no value afterwards); SUCCESS."""
+    """Remove the blackboard entry key (it holds no value afterwards); SUCCESS.
 
-    ports = (InputPort("key", BlackboardKey, required=True, description="the entry to remove"),)
+    Ports:
+        key (in BlackboardKey): the entry to remove
+    """
 
     def update(self) -> Status:
         self.bound.blackboard.unset(str(self.read("key")))
@@ -124,9 +126,11 @@ class ScriptCondition(_Scripted):
 
 
 class Sleep(Leaf):
-    """RUNNING for msec milliseconds of sim time, then SUCCESS; a halt stops the timer."""
+    """RUNNING for msec milliseconds of sim time, then SUCCESS; a halt stops the timer.
 
-    ports = (InputPort("msec", int, required=True, description="how long to sleep, milliseconds of sim time"),)
+    Ports:
+        msec (in int): how long to sleep, milliseconds of sim time
+    """
 
     #: when the wait ends (sim time)
     until: float = 0.0
@@ -139,10 +143,13 @@ class Sleep(Leaf):
 
 
 class WasEntryUpdated(Leaf):
-    """SUCCESS when the blackboard entry was written since this node's last tick, else FAILURE."""
+    """SUCCESS when the blackboard entry was written since this node's last tick, else FAILURE.
+
+    Ports:
+        entry (in BlackboardKey): the blackboard entry to watch
+    """
 
     kind = "Condition"
-    ports = (InputPort("entry", BlackboardKey, required=True, description="the blackboard entry to watch"),)
 
     #: the entry's version when last looked at
     seen: int | None = None

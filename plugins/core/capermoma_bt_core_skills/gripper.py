@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
-from capermoma_bt.framework.skill import InputPort, Skill, Status
+from capermoma_bt.framework.skill import Skill, Status
 from capermoma_bt.skilllib import fingers_on_something
 
 
 class OpenGripper(Skill):
-    """Open the gripper to a fingertip separation and wait until it stops."""
+    """Open the gripper to a fingertip separation and wait until it stops.
+
+    Ports:
+        width (in float = 0.135): fingertip separation, metres (max 0.135)
+    """
 
     stage = "grasp"
-
-    ports = (InputPort("width", float, default=0.135, description="fingertip separation, metres (max 0.135)"),)
 
     def start(self) -> None:
         self.robot.open_gripper(self.read("width"))

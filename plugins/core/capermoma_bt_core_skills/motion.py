@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
+from capermoma_bt.framework.skill import Skill, Status
 from capermoma_bt.robot.hsrb_model import BASE_MAX_VEL_THETA, BASE_MAX_VEL_XY
 from capermoma_bt.robot.interface import Pose2D
 from capermoma_bt.skilllib.ports import FINAL_POSE, GOAL
@@ -15,19 +15,21 @@ def _wrap(angle: float) -> float:
 
 
 class MoveBase(Skill):
-    """Drive the base to a pose on the floor with a go-to-pose controller (no obstacle avoidance)."""
+    """Drive the base to a pose on the floor with a go-to-pose controller (no obstacle avoidance).
+
+    Ports:
+        goal (in shared, optional): else x, y and theta
+        x (in float, optional): goal x in the map frame, metres
+        y (in float, optional): goal y in the map frame, metres
+        theta (in float = 0.0): goal heading, radians
+        xy_tolerance (in float = 0.05): position tolerance, metres
+        theta_tolerance (in float = 0.05): heading tolerance, radians
+        final_pose (out shared):
+    """
 
     stage = "navigation"
 
-    ports = (
-        GOAL.input("else x, y and theta", required=False),
-        InputPort("x", float, required=False, description="goal x in the map frame, metres"),
-        InputPort("y", float, required=False, description="goal y in the map frame, metres"),
-        InputPort("theta", float, default=0.0, description="goal heading, radians"),
-        InputPort("xy_tolerance", float, default=0.05, description="position tolerance, metres"),
-        InputPort("theta_tolerance", float, default=0.05, description="heading tolerance, radians"),
-        FINAL_POSE.output(),
-    )
+    shared_ports = (GOAL, FINAL_POSE)
     #: Proportional gains (1/s): the speed limits of the robot bound the result anyway.
     K_LINEAR = 1.5
     K_ANGULAR = 2.0
@@ -82,13 +84,13 @@ def parse_joint_targets(text: str) -> dict[str, float]:
 
 
 class MoveJoints(Skill):
-    """Move named joints to targets at their velocity limits (times speed_scale)."""
+    """Move named joints to targets at their velocity limits (times speed_scale).
 
-    ports = (
-        InputPort("targets", str, description="joint targets as 'joint=value;joint=value' (rad or m)"),
-        InputPort("speed_scale", float, default=1.0, description="fraction of the velocity limits, (0, 1]"),
-        OutputPort("reached", object, description="the targets after clipping to the joint limits"),
-    )
+    Ports:
+        targets (in str): joint targets as 'joint=value;joint=value' (rad or m)
+        speed_scale (in float = 1.0): fraction of the velocity limits, (0, 1]
+        reached (out object): the targets after clipping to the joint limits
+    """
 
     def start(self) -> None:
         self.error: str | None = None

@@ -4,22 +4,26 @@ from __future__ import annotations
 
 from typing import Any
 
-from capermoma_bt.framework.skill import InputPort, Skill, Status
+from capermoma_bt.framework.skill import Skill, Status
 
 
 class Wait(Skill):
-    """Wait a number of sim seconds."""
+    """Wait a number of sim seconds.
 
-    ports = (InputPort("seconds", float, description="how long, in seconds of sim time"),)
+    Ports:
+        seconds (in float): how long, in seconds of sim time
+    """
 
     def step(self) -> Status:
         return Status.SUCCESS if self.elapsed() >= self.read("seconds") - 1e-9 else Status.RUNNING
 
 
 class Log(Skill):
-    """Write a message to the run's log and the terminal view."""
+    """Write a message to the run's log and the terminal view.
 
-    ports = (InputPort("message", str, description="the text"),)
+    Ports:
+        message (in str): the text
+    """
 
     def step(self) -> Status:
         self.log(self.read("message"))
@@ -38,13 +42,14 @@ def _same(value: Any, expected: str) -> bool:
 
 
 class CheckBlackboard(Skill):
-    """SUCCESS when a blackboard entry equals a value, FAILURE otherwise (or when it is unset)."""
+    """SUCCESS when a blackboard entry equals a value, FAILURE otherwise (or when it is unset).
+
+    Ports:
+        key (in Any): the entry to check, as {key}
+        equals (in str): the value it must have (numbers compare as numbers)
+    """
 
     kind = "Condition"
-    ports = (
-        InputPort("key", Any, description="the entry to check, as {key}"),
-        InputPort("equals", str, description="the value it must have (numbers compare as numbers)"),
-    )
 
     def step(self) -> Status:
         if not self.is_set("key"):
