@@ -3,7 +3,9 @@
 The number types are ``argparse`` types (a bad value is argparse's one-line error, exit 2); the
 path checks raise :class:`~capermoma_bt.errors.UserError` and are called before a command does
 anything, so that a run with a bad ``--out`` fails before it starts instead of after the work,
-and nothing is written (or overwritten) before every argument is known to be good.
+and nothing is written (or overwritten) before every argument is known to be good. A command's
+help comes from its function's docstring (:func:`doc_help`), a settings dataclass from the options
+named like its fields (:func:`settings_from_args`).
 """
 
 from __future__ import annotations

@@ -99,7 +99,8 @@ class Skill(NodeDeclaration):
     """Base class of every skill (a leaf of the tree). See the module docstring for the pattern.
 
     Class attributes a subclass may set:
-        ports: the declared ports (:func:`InputPort`, :func:`OutputPort`, :func:`InOutPort`).
+        ports: the declared ports (:func:`InputPort`, :func:`OutputPort`, :func:`InOutPort`), or
+            instead a ``Ports:`` section in the class docstring (:mod:`~capermoma_bt.framework.port_docs`).
         kind: ``"Action"`` (default) or ``"Condition"`` (a condition never returns RUNNING).
         budget_s: default of the ``budget_s`` input port every skill has: after this much sim time
             in one run, the skill fails with reason ``timeout`` (0: no budget).
