@@ -118,6 +118,13 @@ def main(argv: list[str] | None = None) -> int:
                 reconfigure(errors="backslashreplace")
             except (ValueError, OSError):  # pragma: no cover - a detached stream
                 pass
+    if sys.flags.optimize >= 2:  # node ports are declared in docstrings (framework/port_docs.py)
+        print(
+            "capermoma: error: python -OO drops the docstrings that declare the node types' ports; "
+            "run without -OO (unset PYTHONOPTIMIZE or set it below 2)",
+            file=sys.stderr,
+        )
+        return 2
     words = sys.argv[1:] if argv is None else argv
     parser = build_parser(command_word(words))
     args = parser.parse_args(words)

@@ -38,6 +38,7 @@ import ast
 import builtins
 import inspect
 import re
+import sys
 from collections.abc import Mapping
 from typing import Any, Protocol
 
@@ -157,9 +158,15 @@ def doc_ports(cls: type) -> tuple[PortSpec, ...] | None:
     """The ports the class's own docstring declares, in its order; ``None`` when it has no ``Ports:``.
 
     Raises:
+        RuntimeError: under ``python -OO``, which drops every docstring.
         TypeError: an entry that does not parse, names an unknown type, or a shared port the class
             does not list in ``shared_ports``.
     """
+    if sys.flags.optimize >= 2:
+        raise RuntimeError(
+            f"{cls.__module__}.{cls.__qualname__}: node ports are declared in docstrings, which python -OO "
+            "drops; run without -OO (or PYTHONOPTIMIZE below 2)"
+        )
     doc = cls.__dict__.get("__doc__")
     body = _section(doc) if isinstance(doc, str) else None
     if body is None:

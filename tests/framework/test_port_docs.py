@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import pytest
 
 from capermoma_bt.framework.catalog import ScriptCode
@@ -97,3 +100,12 @@ def test_ports_declared_twice_are_refused() -> None:
             """
 
             ports = (InputPort("a", int, default=1),)
+
+
+def test_python_OO_is_refused_with_one_line() -> None:
+    """Under -OO the docstrings (and so the ports) are gone: the CLI says so and exits 2."""
+    code = "import sys; from capermoma_bt.cli import main; sys.exit(main(['plugins', 'list']))"
+    done = subprocess.run([sys.executable, "-OO", "-c", code], capture_output=True, text=True, check=False)
+    assert done.returncode == 2
+    assert "-OO" in done.stderr and "Traceback" not in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1
