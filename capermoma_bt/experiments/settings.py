@@ -58,6 +58,9 @@ TRIAL_OPTIONS = (
     "faults",
     "sensing",
 )
+#: Keys of ``TrialSpec.options`` that describe a trial without shaping it (the ``generated`` campaign's
+#: world seed and world features, which the report reads): accepted, ignored by the trial.
+DESCRIPTIVE_OPTIONS = ("world_seed", "world_features")
 
 
 @dataclass(frozen=True)
@@ -91,7 +94,7 @@ class TrialSettings:
         Raises:
             UserError: an unknown key or a value of the wrong kind (one line, naming ``where``).
         """
-        unknown = sorted(set(options) - set(TRIAL_OPTIONS))
+        unknown = sorted(set(options) - set(TRIAL_OPTIONS) - set(DESCRIPTIVE_OPTIONS))
         if unknown:
             raise UserError(
                 f"unknown trial option(s) {', '.join(map(repr, unknown))}; known: {', '.join(TRIAL_OPTIONS)}",

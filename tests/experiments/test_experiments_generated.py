@@ -6,6 +6,7 @@ from capermoma_bt.experiments import campaign as cmp
 from capermoma_bt.experiments import report, report_generated
 from capermoma_bt.experiments.generated import REPORT_SEED, seed_range
 from capermoma_bt.experiments.results import TrialResult, save_result
+from capermoma_bt.experiments.settings import TrialSettings, run_command
 from capermoma_bt.sim.world_file import load_world
 
 
@@ -37,6 +38,10 @@ def test_generated_campaign_writes_valid_worlds_with_their_features(tmp_path):
     )
     assert [a.to_dict() for a in again] == [s.to_dict() for s in specs]
     assert seed_range(REPORT_SEED) == "reporting" and seed_range(REPORT_SEED - 1) == "development"
+    # the features describe the trial and do not shape it: its settings and run line read past them
+    for s in specs:
+        assert TrialSettings.from_options(s.options).max_sim_time == 300.0
+        assert "world_features" not in run_command(s) and f"gen-s{s.options['world_seed']}.yaml" in run_command(s)
 
 
 def test_report_breaks_generated_results_down_by_world_feature(tmp_path):
