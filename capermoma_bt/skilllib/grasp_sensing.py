@@ -83,10 +83,33 @@ def lifted_object(skill: Any, state: Any) -> bool:
     return True
 
 
+#: While carrying (contact ids): how far (m) the fingers may have closed in past the width they
+#: lifted the object at while only one of them touches it.
+HELD_WIDTH_SLACK = 0.005
+
+
+def _one_finger_keeps_it(skill: Any, state: Any) -> bool:
+    """One finger still touches the lifted object and the fingers have not closed in on its place.
+
+    In the carry posture the object rests on the lower finger; the upper finger's contact comes
+    and goes for a physics step as the base turns and brakes, while the object stays where it was
+    in the hand. An object that fell lets the force-controlled fingers close in (or touches none).
+    """
+    held = skill.services.get("held_grasp")
+    if not held or not state.contact_bodies:
+        return False
+    touched = set(state.contact_bodies) & set(held.get("bodies", ()))
+    return bool(touched) and float(state.width) >= float(held["width"]) - HELD_WIDTH_SLACK
+
+
 def still_holding(skill: Any, state: Any) -> bool:
-    """While carrying: the object is still in the hand (``False``: it slipped or was never lifted)."""
+    """While carrying: the object is still in the hand (``False``: it slipped or was never lifted).
+
+    Without grasp sensing: both fingers touch it, or one does and the fingers still stand as wide
+    as when it was lifted (:func:`_one_finger_keeps_it`).
+    """
     if not grasp_sensing_on(skill.robot):
-        return holding(state)
+        return holding(state) or _one_finger_keeps_it(skill, state)
     monitor: HoldMonitor | None = skill.services.get(HOLD_MONITOR)
     if monitor is None:
         return False

@@ -65,6 +65,19 @@ def test_without_grasp_sensing_the_contact_ids_decide() -> None:
     assert skill.robot.resets == 0 and HOLD_MONITOR not in skill.services
 
 
+def test_without_grasp_sensing_one_finger_keeps_a_lifted_object_until_the_fingers_close_in() -> None:
+    # in the carry posture the upper finger's contact comes and goes: the object is still held while
+    # the other finger touches it and the hand stands as wide as when it lifted it
+    skill = FakeSkill(FakeRobot(Sensing()))
+    one_finger = GripperState(0.072, False, (7,), False)
+    assert not still_holding(skill, one_finger)  # nothing was lifted: one finger is not a grasp
+    skill.services["held_grasp"] = {"grasp": None, "width": 0.074, "bodies": (7,)}
+    assert still_holding(skill, one_finger)
+    assert not still_holding(skill, GripperState(0.060, False, (7,), False))  # the fingers closed in: it fell
+    assert not still_holding(skill, GripperState(0.074, False, (9,), False))  # a finger on something else
+    assert not still_holding(skill, GripperState(0.074, False, (), False))
+
+
 def test_with_grasp_sensing_the_readings_decide_and_no_body_id_is_given() -> None:
     robot = FakeRobot(Sensing(grasp_sensing=True))
     skill = FakeSkill(robot)

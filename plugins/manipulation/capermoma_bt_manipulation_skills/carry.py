@@ -18,6 +18,7 @@ from capermoma_bt.framework.skill import InputPort, OutputPort, Skill, Status
 from capermoma_bt.planning.execution import (
     CARRY_FOLLOWER,
     FAR_CLEARANCE,
+    TIGHT_CLEARANCE,
     BaseMover,
     TrajectoryExecutor,
     scene_checker,
@@ -25,6 +26,7 @@ from capermoma_bt.planning.execution import (
 )
 from capermoma_bt.planning.grasp_motion import plan_carry_fold, stow_goal
 from capermoma_bt.planning.navigator import NavStatus
+from capermoma_bt.planning.tight_spots import backoff_pose
 from capermoma_bt.reachability.place_spots import nearest_in_region, stop_near
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.robot.interface import Pose2D
@@ -157,24 +159,44 @@ class ChooseCarryStop(CarryStep):
             return self.fail("not_holding: nothing between the fingers")
         self.write("held_body", held_body(self, state))
         model.held_object = True
-        # the first stop: on the circle around the region, the point the robot reaches soonest (a
-        # support against a wall or in a corner has free sides only)
-        passable = ~model.grid.plan_blocked(hsrb_model.BASE_RADIUS + FAR_CLEARANCE, 0.0, False)
-        distance = self.read("approach_distance")
-        stop = stop_near(centre[:2], (pose.x, pose.y), passable, model.resolution, model.origin, distance=distance)
-        if stop is None:  # nothing reachable on the map yet: head straight for it, the map will grow
-            away = np.array([pose.x, pose.y]) - centre[:2]
-            away /= max(float(np.linalg.norm(away)), 1e-9)
-            xy = centre[:2] + away * distance
-            stop = np.array([xy[0], xy[1], math.atan2(-away[1], -away[0])])
         self.write("near_point", near)
-        self.write("stop", Pose2D(float(stop[0]), float(stop[1]), float(stop[2])))
+        self.write("stop", carry_stop(model, pose, near, self.read("approach_distance")))
         self.write("drive_seed", int(self.rng.integers(1 << 30)))
         return Status.SUCCESS
 
 
+def carry_stop(model: Any, pose: Pose2D, near: np.ndarray, distance: float) -> Pose2D:
+    """The stop ``distance`` from the region's point ``near``, the one the robot reaches soonest on the map.
+
+    On the circle around that point (a support against a wall or in a corner has free sides only);
+    with nothing reachable on the map yet, straight towards it (the map will grow on the way).
+    """
+    passable = ~model.grid.plan_blocked(hsrb_model.BASE_RADIUS + FAR_CLEARANCE, 0.0, False)
+    stop = stop_near(near[:2], (pose.x, pose.y), passable, model.resolution, model.origin, distance=distance)
+    if stop is None:
+        away = np.array([pose.x, pose.y]) - near[:2]
+        away /= max(float(np.linalg.norm(away)), 1e-9)
+        xy = near[:2] + away * distance
+        stop = np.array([xy[0], xy[1], math.atan2(-away[1], -away[0])])
+    return Pose2D(float(stop[0]), float(stop[1]), float(stop[2]))
+
+
+#: How far (m) the base backs away from the support, the arm still, before the arm folds.
+FOLD_BACKOFF_M = 0.25
+#: Configurations checked along that back-off.
+FOLD_BACKOFF_CHECKS = 5
+
+
 class FoldForCarry(ExecuteStep):
-    """Fold the arm for driving, the object in hand resting on the lower finger, low over the base."""
+    """Back the base away from the support, then fold the arm for driving, the object resting on the lower finger.
+
+    Folding where the grasp ended swings the hand down and in while the object is still over the
+    support, a few centimetres above it: a tall support (the lift joint near its top, so the lift
+    after closing was short) or a large object catches the surface or its edge and is pulled out of
+    the fingers. Backing the base off first, the arm as it is, draws the object straight off the
+    support at the height it was lifted to; where the base has no room (or the arm would hit
+    something on the way), the arm folds where it stands.
+    """
 
     phase = "carry pose"
     stop_when_done = False
@@ -184,16 +206,41 @@ class FoldForCarry(ExecuteStep):
         robot = self.robot
         q = whole_body_q(robot)
         check = scene_checker(robot, attached_body=self.read("held_body", None))
-        path = plan_carry_fold(kinematics(self), q, check, self.rng)
+        backed = self._backed_off(model, q, check)
+        start = q if backed is None else backed
+        path = plan_carry_fold(kinematics(self), start, check, self.rng)
         if path is None:
-            goal = stow_goal(q, lift=max(q["arm_lift_joint"], 0.1))
+            goal = stow_goal(start, lift=max(start["arm_lift_joint"], 0.1))
             self.log("no collision-free carry motion: folding directly")
-            path = [q, goal]
-        return TrajectoryExecutor(robot, path)
+            path = [start, goal]
+        return TrajectoryExecutor(robot, path if backed is None else [q, *path])
+
+    def _backed_off(self, model: Any, q: dict[str, float], check: Any) -> dict[str, float] | None:
+        """``q`` with the base :data:`FOLD_BACKOFF_M` back, the way there free for base and arm; or None."""
+        pose = self.robot.base_pose()
+        blocked = model.grid.plan_blocked(hsrb_model.BASE_RADIUS + TIGHT_CLEARANCE, 0.0, False)
+        to = backoff_pose(pose, blocked, model.resolution, model.origin, distance=FOLD_BACKOFF_M)
+        if to is None:
+            return None
+        dx, dy = to.x - q["odom_x_joint"], to.y - q["odom_y_joint"]
+        for k in range(1, FOLD_BACKOFF_CHECKS + 1):
+            f = k / FOLD_BACKOFF_CHECKS
+            if not check({**q, "odom_x_joint": q["odom_x_joint"] + f * dx, "odom_y_joint": q["odom_y_joint"] + f * dy}):
+                return None
+        self.log(f"backing off {FOLD_BACKOFF_M:.2f} m from the support before folding the arm")
+        return {**q, "odom_x_joint": q["odom_x_joint"] + dx, "odom_y_joint": q["odom_y_joint"] + dy}
+
+
+#: How often DriveNearPlace chooses a new stop when a drive fails (the map grew: the stop or the way is blocked).
+NEW_STOPS = 3
 
 
 class DriveNearPlace(CarryStep):
-    """Drive (gently: an object in the hand) to the first stop, looking at the region; done within 1.1 m of it."""
+    """Drive (gently: an object in the hand) to the first stop, looking at the region; done within 1.1 m of it.
+
+    A drive that fails (the stop or the way there blocked on the map as it grew) is driven again to
+    a stop chosen anew on the map as it is now, up to :data:`NEW_STOPS` times.
+    """
 
     phase = "go near"
     ports = (
@@ -212,11 +259,22 @@ class DriveNearPlace(CarryStep):
                 follower=CARRY_FOLLOWER,
                 seed=int(self.rng.integers(1 << 30)) if seed is None else int(seed),
             )
+            self.new_stops = 0
         look_at(self, self.target_centre(target))
         status, reason = self.mover.tick(self.now(), model.grid)
-        if status is NavStatus.FAILED:
-            return self.fail(f"place_unreachable: cannot drive near the place target ({reason})")
         near = np.asarray(self.read("near_point"), float)
+        if status is NavStatus.FAILED:
+            if self.new_stops >= NEW_STOPS:
+                return self.fail(f"place_unreachable: cannot drive near the place target ({reason})")
+            self.new_stops += 1
+            first = self.read("stop")
+            stop = carry_stop(model, self.robot.base_pose(), near, math.hypot(first.x - near[0], first.y - near[1]))
+            self.log(f"drive near the place target failed ({reason}); a new stop at ({stop.x:.2f}, {stop.y:.2f})")
+            self.robot.stop_base()
+            self.mover = BaseMover(
+                self.robot, stop, near_m=0.0, follower=CARRY_FOLLOWER, seed=int(self.rng.integers(1 << 30))
+            )
+            return Status.RUNNING
         pose = self.robot.base_pose()
         if status is NavStatus.RUNNING and not (
             self.mover.tight and math.hypot(pose.x - near[0], pose.y - near[1]) <= 1.1
