@@ -286,3 +286,74 @@ def test_when_every_base_pose_fails_the_place_fails_place_unreachable():
         "place_unreachable: every base pose for the place target failed (the pre-place configuration collides)"
     )
     assert robot.holding  # it never let go
+
+
+def test_the_arm_folds_for_carrying_after_the_base_backed_off_the_support():
+    # folding where the grasp ended swings the object down across the support it was lifted from
+    messages: list[str] = []
+    robot = HoldingStandin()
+    result = run_place(robot, PLACE, log=messages.append)
+    assert result.failures[-1]["reason"].startswith("not_placed: the camera does not see the object"), result.failures
+    assert any("backing off 0.25 m from the support before folding the arm" in m for m in messages), messages
+
+
+class NoBaseMoveStandin(HoldingStandin):
+    """Holding; with the object attached, every configuration whose base is off the present pose collides."""
+
+    def collision_checker(self, ignore_bodies=(), attached_body=None):
+        check = super().collision_checker(ignore_bodies, attached_body)
+        if attached_body is None:
+            return check
+        pose = self.base_pose()
+
+        def here(q) -> bool:
+            x, y = q.get("odom_x_joint", pose.x), q.get("odom_y_joint", pose.y)
+            return abs(x - pose.x) < 1e-6 and abs(y - pose.y) < 1e-6 and check(q)
+
+        return here
+
+
+def test_the_arm_folds_where_it_stands_when_backing_off_would_collide():
+    messages: list[str] = []
+    result = run_place(NoBaseMoveStandin(), PLACE, max_sim_time=20.0, log=messages.append)
+    assert not any("backing off" in m for m in messages)
+    assert not [f for f in result.failures if f["node"].endswith("CarryPose")]  # the fold itself went on
+    assert any("PlanBase: place base:" in m for m in messages), messages  # and the put-down after it
+
+
+def run_carry_step(body: str, values: dict, log, max_sim_time: float = 60.0):
+    """``body`` (steps of the place subtree) on a stand-in that holds the object, with the place target PLACE."""
+    robot = HoldingStandin()
+    context = SkillContext(
+        robot=robot,
+        clock=robot,
+        rng=np.random.default_rng(0),
+        params={"seed": 0, "target_label": "apple", "detector": "oracle", "place_target": PLACE},
+        log=log,
+    )
+    plugins = load_plugins()
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "t.xml"
+        path.write_text(
+            f'<root BTCPP_format="4" main_tree_to_execute="Main"><BehaviorTree ID="Main">{body}</BehaviorTree></root>'
+        )
+        doc = load_tree(path)
+    built = build_tree(doc, plugins.catalog(), plugins.skill_classes(), context, validate=False)
+    for key, value in values.items():
+        built.blackboard.set("/" + key, value, record=False)
+    return run_built(built, robot, max_sim_time=max_sim_time), robot
+
+
+def test_a_drive_near_the_place_region_that_fails_drives_to_a_new_stop():
+    # the first stop, 0.9 m from the region's point, lies behind the room's wall (x = 3): the map blocks it
+    # (goal_blocked); a stop chosen anew on the map as it is now, on the same circle, is reached
+    messages: list[str] = []
+    result, robot = run_carry_step(
+        '<DriveNearPlace stop="{s}" near_point="{n}"/>',
+        {"s": Pose2D(3.2, 1.0, np.pi), "n": np.array([2.3, 1.0])},
+        messages.append,
+    )
+    assert any("drive near the place target failed" in m and "a new stop at" in m for m in messages), messages
+    assert result.outcome == "SUCCESS", result.failures
+    pose = robot.base_pose()
+    assert pose.x < 2.7 and np.hypot(pose.x - 2.3, pose.y - 1.0) == pytest.approx(0.9, abs=0.15)
