@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- The whole CAPerMoMa pipeline (thesis §4.2), explore to place, with recovery:
-     explore until the target is seen; gaze at it while approaching and mapping it; synthesise grasps;
+     explore until the target is seen; gaze at it while approaching and mapping it (searching for it
+     when it is lost on the way); synthesise grasps;
      choose a base placement with the inverse reachability map, drive there, grasp and lift, recovering
      from failed attempts (see GraspWithRecovery); then carry the object to the place target and put it down.
      Run it with: capermoma run trees/capermoma.xml, world scenario1, pose 0 (see docs/manipulation.md). -->
@@ -9,8 +10,21 @@
   <BehaviorTree ID="CaPerMoMa">
     <Sequence name="CaPerMoMa">
       <Explore name="Explore" target_point="{target_point}"/>
-      <SubTree ID="ApproachAndMap" name="ApproachAndMap" target_point="{target_point}" reset="false"
-               target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+      <!-- the target not seen for 10 s on the way (hidden behind the clutter from the approach goal):
+           search for it here and from spots around where it was, then approach and map it -->
+      <Fallback name="MapOrSearch">
+        <SubTree ID="ApproachAndMap" name="ApproachAndMap" target_point="{target_point}" reset="false"
+                 target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+        <Sequence name="SearchAndMapFirst">
+          <SearchTarget name="SearchFirst" target_point="{target_point}"/>
+          <Fallback name="MapFirstFoundOrHere">
+            <SubTree ID="ApproachAndMap" name="MapFirstFound" target_point="{target_point}" reset="false"
+                     target_cloud="{target_cloud}" scene_cloud="{scene_cloud}"/>
+            <MapObject name="MapFirstHere" reset="false" min_points="150" target_cloud="{target_cloud}"
+                       scene_cloud="{scene_cloud}"/>
+          </Fallback>
+        </Sequence>
+      </Fallback>
       <SubTree ID="GraspWithRecovery" name="Grasp" target_point="{target_point}" mode="reachability"
                target_cloud="{target_cloud}" scene_cloud="{scene_cloud}" grasp="{grasp}"
                support_height="{support_height}" held_grasp="{held_grasp}"/>

@@ -37,13 +37,27 @@ class FloorPointDetector:
         return [Detection("apple", 0.9, box, mask)]
 
 
-def _run(tmp_path, detector, last_known=(1.5, 0.0, 0.75), max_sim_time=120.0):
+class HiddenFromHereDetector(FloorPointDetector):
+    """Reports the point only to a camera beyond ``min_x`` (the clutter hides it from the robot's side)."""
+
+    def __init__(self, point: tuple[float, float, float], min_x: float) -> None:
+        super().__init__(point)
+        self.min_x = min_x
+
+    def detect(self, frame):
+        if frame.T_map_camera[0, 3] < self.min_x:
+            self.tilts.append(float(np.arcsin(frame.T_map_camera[2, 2])))
+            return []
+        return super().detect(frame)
+
+
+def _run(tmp_path, detector, last_known=(1.5, 0.0, 0.75), max_sim_time=120.0, attrs=""):
     context, robot = standin_context(seed=3)
     model = WorldModel("apple", detector)
     model._last_known = np.asarray(last_known, float)  # where the map said the target was
     model.mapper.integrate = lambda *a, **k: None  # the stand-in's room has no object surface to map
     context.services[WORLD_MODEL] = model
-    doc = load_tree_text(tmp_path, '<SearchTarget name="Search" target_point="{found}"/>', wrap=True)
+    doc = load_tree_text(tmp_path, f'<SearchTarget name="Search" target_point="{{found}}" {attrs}/>', wrap=True)
     result = run_tree(
         doc,
         context,
@@ -80,12 +94,36 @@ def test_ignores_a_look_alike_beyond_the_search_radius(tmp_path):
 
 def test_sweeps_every_pose_down_to_the_floor_then_fails(tmp_path):
     detector = FloorPointDetector(None)
-    result, model, robot = _run(tmp_path, detector)
+    result, model, robot = _run(tmp_path, detector, attrs='max_spots="0"')
     assert result.outcome == "FAILURE"
-    assert any("target_lost: not seen from 21 head poses" in str(f) for f in result.failures), result.failures
+    assert any("target_lost: not seen from 21 head poses here" in str(f) for f in result.failures), result.failures
     assert min(detector.tilts) < -0.85  # it looked down at the floor near the robot
     assert max(detector.tilts) > -0.35  # and out across the room
     assert result.sim_time < 60.0
+
+
+def test_drives_to_search_spots_when_the_sweep_here_fails(tmp_path):
+    # the apple lies below its table, hidden from every camera pose this side of x = 1.8 m
+    detector = HiddenFromHereDetector((1.5, 0.1, 0.0), min_x=1.8)
+    result, model, robot = _run(tmp_path, detector, max_sim_time=240.0)
+    assert result.outcome == "SUCCESS", result.failures
+    assert model.tracker.locked
+    est = model.target_estimate
+    assert np.hypot(est[0] - 1.5, est[1] - 0.1) < 0.05
+    pose = robot.base_pose()
+    assert pose.x > 1.8  # it drove round to the far side to see it
+    assert robot.base_velocity() == (0.0, 0.0, 0.0)
+
+
+def test_gives_up_after_the_search_spots(tmp_path):
+    detector = FloorPointDetector(None)
+    result, _, robot = _run(tmp_path, detector, attrs='max_spots="2"', max_sim_time=240.0)
+    assert result.outcome == "FAILURE"
+    assert any(
+        "head poses here and at 2 search spots" in str(f) for f in result.failures
+    ), result.failures  # 21 here and 10 at each spot
+    assert any("not seen from 41 head poses" in str(f) for f in result.failures), result.failures
+    assert robot.base_velocity() == (0.0, 0.0, 0.0)
 
 
 def test_sweep_poses_snake_and_clip():
