@@ -163,8 +163,8 @@ def bench_command(args: argparse.Namespace) -> int:
         faults = canonical(parse_faults(args.faults, where="--faults"))
         if faults:
             options["faults"] = faults
-    if args.sensing is not None:
-        options["sensing"] = parse_sensing(args.sensing).canonical()
+    # recorded in every trial's spec, named or not (the default is honest; ``--sensing ideal`` the ablation)
+    options["sensing"] = parse_sensing(args.sensing if args.sensing is not None else DEFAULT_SENSING).canonical()
     if args.campaign == SPEED:
         return _speed_command(args, options)
     out_dir = args.out / args.campaign

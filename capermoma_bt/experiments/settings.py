@@ -170,8 +170,8 @@ class TrialSettings:
             out["external"] = dict(self.external)
         if self.faults:
             out["faults"] = self.faults
-        if self.sensing != DEFAULT_SENSING:
-            out["sensing"] = self.sensing
+        # always written: a spec read back under another default must still name what the trial ran with
+        out["sensing"] = self.sensing
         return out
 
 

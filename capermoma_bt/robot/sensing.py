@@ -29,8 +29,9 @@ STEPS: dict[str, str] = {
 #: Named sets of steps.
 PRESETS: dict[str, tuple[str, ...]] = {"ideal": (), "honest": tuple(STEPS)}
 
-#: The sensing a trial uses when none is named (``run --sensing``, ``bench --sensing``).
-DEFAULT_SENSING = "ideal"
+#: The sensing a trial uses when none is named (``run --sensing``, ``bench --sensing``, a simulation
+#: session): everything the real robot has to do; ``ideal`` is the named ablation.
+DEFAULT_SENSING = "honest"
 
 
 @dataclass(frozen=True)

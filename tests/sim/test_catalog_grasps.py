@@ -17,7 +17,11 @@ from dataclasses import dataclass
 import pytest
 
 from capermoma_bt.sim.catalog import CATALOG, MAX_PARTS, UNGRASPABLE_KINDS
+from capermoma_bt.robot.sensing import parse_sensing
 from capermoma_bt.sim.session import open_session
+
+#: What these tests check is a scripted grasp on the ideal robot (contact-based grasp state, true base pose), named: the default sensing is honest.
+IDEAL = parse_sensing("ideal")
 
 TABLE_H = 0.40
 ARM_Y = 0.078  # the arm's offset to the left of the base centre
@@ -145,7 +149,7 @@ def test_scripted_grasp_lifts_the_kind(tmp_path, kind_name):
     text, lift, _ = _world_text(kind_name, hold)
     path = tmp_path / f"grasp_{kind_name}.yaml"
     path.write_text(text)
-    with open_session(path, seed=None, camera_size=(40, 30), depth_noise=False, laser_rays=31) as sim:
+    with open_session(path, seed=None, camera_size=(40, 30), depth_noise=False, laser_rays=31, sensing=IDEAL) as sim:
         r, gt = sim.robot, sim.world.ground_truth
         r.open_gripper()
         sim.run_until(lambda: not r.gripper_state().moving, timeout=3.0)

@@ -9,12 +9,16 @@ import pytest
 
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.robot.interface import Pose2D, Robot
+from capermoma_bt.robot.sensing import parse_sensing
 from capermoma_bt.sim.session import PHYSICS_DT, open_session
+
+#: What these tests check is the simulator's own controllers, true base pose and contact-based grasp state: the ideal sensing, named (the default is honest).
+IDEAL = parse_sensing("ideal")
 
 
 @pytest.fixture
 def room(room_world):
-    with open_session(room_world, seed=None, camera_size=(80, 60), depth_noise=False) as sim:
+    with open_session(room_world, seed=None, camera_size=(80, 60), depth_noise=False, sensing=IDEAL) as sim:
         yield sim
 
 
@@ -138,7 +142,7 @@ def test_gripper_opens_and_closes_on_nothing(room):
 
 def test_grasp_and_lift_the_apple(grasp_world):
     """End to end: the arm held forward puts the open hand around the apple; close, lift, lifted()."""
-    with open_session(grasp_world, seed=None, camera_size=(80, 60), depth_noise=False) as sim:
+    with open_session(grasp_world, seed=None, camera_size=(80, 60), depth_noise=False, sensing=IDEAL) as sim:
         r, gt = sim.robot, sim.world.ground_truth
         r.open_gripper()
         sim.run_until(lambda: not r.gripper_state().moving, timeout=3.0)
@@ -174,7 +178,7 @@ def test_collision_checker_does_not_disturb_the_simulation(room):
 
 
 def test_attached_object_is_checked(grasp_world):
-    with open_session(grasp_world, seed=None, camera_size=(80, 60), depth_noise=False) as sim:
+    with open_session(grasp_world, seed=None, camera_size=(80, 60), depth_noise=False, sensing=IDEAL) as sim:
         r = sim.robot
         apple = sim.world.target_body
         q = r.joint_positions()
@@ -188,8 +192,8 @@ def test_attached_object_is_checked(grasp_world):
 
 def test_two_sessions_do_not_interfere(room_world):
     with (
-        open_session(room_world, seed=None, camera_size=(80, 60)) as a,
-        open_session(room_world, seed=None, camera_size=(80, 60)) as b,
+        open_session(room_world, seed=None, camera_size=(80, 60), sensing=IDEAL) as a,
+        open_session(room_world, seed=None, camera_size=(80, 60), sensing=IDEAL) as b,
     ):
         assert a.client != b.client
         a.robot.set_base_velocity(0.3, 0.0, 0.0)
@@ -203,7 +207,7 @@ def test_scripted_drive_headless():
     """The short scripted drive: every step done, within the limits' times."""
     from capermoma_bt.sim.scripted_drive import run_scripted_drive
 
-    with open_session("scenario1", seed=0, camera_size=(80, 60), depth_noise=False) as sim:
+    with open_session("scenario1", seed=0, camera_size=(80, 60), depth_noise=False, sensing=IDEAL) as sim:
         start = sim.robot.base_pose()
         log = {row["step"]: row for row in run_scripted_drive(sim, forward=0.6, turn=math.pi / 2)}
         assert all(row["ok"] for row in log.values())
