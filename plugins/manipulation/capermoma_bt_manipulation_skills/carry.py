@@ -192,6 +192,10 @@ class FoldForCarry(ExecuteStep):
         return TrajectoryExecutor(robot, path)
 
 
+#: How often DriveNearPlace chooses its stop again when the map has blocked it.
+STOP_RECHOICES = 3
+
+
 class DriveNearPlace(CarryStep):
     """Drive (gently: an object in the hand) to the first stop, looking at the region; done within 1.1 m of it."""
 
@@ -212,15 +216,45 @@ class DriveNearPlace(CarryStep):
                 follower=CARRY_FOLLOWER,
                 seed=int(self.rng.integers(1 << 30)) if seed is None else int(seed),
             )
+            self.rechosen = 0
         look_at(self, self.target_centre(target))
         status, reason = self.mover.tick(self.now(), model.grid)
-        if status is NavStatus.FAILED:
-            return self.fail(f"place_unreachable: cannot drive near the place target ({reason})")
         near = np.asarray(self.read("near_point"), float)
         pose = self.robot.base_pose()
+        if status is NavStatus.FAILED and reason == "goal_blocked" and self._choose_again(model, near, pose):
+            return Status.RUNNING
+        if status is NavStatus.FAILED:
+            return self.fail(f"place_unreachable: cannot drive near the place target ({reason})")
         if status is NavStatus.RUNNING and not (
             self.mover.tight and math.hypot(pose.x - near[0], pose.y - near[1]) <= 1.1
         ):
             return Status.RUNNING
         self.robot.stop_base()
         return Status.SUCCESS
+
+    def _choose_again(self, model: Any, near: np.ndarray, pose: Pose2D) -> bool:
+        """Choose the stop again when it lies in a blocked cell now (False: no stop, or no try left).
+
+        The stop was chosen on the map as it was before the drive, the region's surroundings half
+        seen; the drive grows the map. The new stop is as far from the region, on the map as it is
+        now, up to :data:`STOP_RECHOICES` times.
+        """
+        if self.rechosen >= STOP_RECHOICES:
+            return False
+        self.rechosen += 1
+        old: Pose2D = self.mover.goal
+        distance = max(float(math.hypot(old.x - near[0], old.y - near[1])), 0.5)
+        passable = ~model.grid.plan_blocked(hsrb_model.BASE_RADIUS + FAR_CLEARANCE, 0.0, False)
+        stop = stop_near(near[:2], (pose.x, pose.y), passable, model.resolution, model.origin, distance=distance)
+        if stop is None:
+            return False
+        self.log(f"stop ({old.x:.2f}, {old.y:.2f}) blocked on the map now; stopping at ({stop[0]:.2f}, {stop[1]:.2f})")
+        self.robot.stop_base()
+        self.mover = BaseMover(
+            self.robot,
+            Pose2D(float(stop[0]), float(stop[1]), float(stop[2])),
+            near_m=0.0,
+            follower=CARRY_FOLLOWER,
+            seed=int(self.rng.integers(1 << 30)),
+        )
+        return True
