@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import pytest
 
-from capermoma_bt.sim.catalog import CATALOG, MAX_PARTS, UNGRASPABLE_KINDS
 from capermoma_bt.robot.sensing import parse_sensing
+from capermoma_bt.sim.catalog import CATALOG, MAX_PARTS, UNGRASPABLE_KINDS
 from capermoma_bt.sim.session import open_session
 
 #: What these tests check is a scripted grasp on the ideal robot (contact-based grasp state, true base pose), named: the default sensing is honest.

@@ -119,9 +119,9 @@ def test_gives_up_after_the_search_spots(tmp_path):
     detector = FloorPointDetector(None)
     result, _, robot = _run(tmp_path, detector, attrs='max_spots="2"', max_sim_time=240.0)
     assert result.outcome == "FAILURE"
-    assert any(
-        "head poses here and at 2 search spots" in str(f) for f in result.failures
-    ), result.failures  # 21 here and 10 at each spot
+    assert any("head poses here and at 2 search spots" in str(f) for f in result.failures), (
+        result.failures
+    )  # 21 here and 10 at each spot
     assert any("not seen from 41 head poses" in str(f) for f in result.failures), result.failures
     assert robot.base_velocity() == (0.0, 0.0, 0.0)
 
