@@ -19,6 +19,7 @@ from capermoma_bt.grasping.pads import centred_on_pads
 from capermoma_bt.robot.interface import GripperState, Pose2D
 from capermoma_bt.robot.standin import StandinRobot
 from capermoma_bt.testing import standin_context
+from capermoma_bt_manipulation_skills import carry
 from capermoma_bt_manipulation_skills.placement import excluded
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -286,3 +287,27 @@ def test_when_every_base_pose_fails_the_place_fails_place_unreachable():
         "place_unreachable: every base pose for the place target failed (the pre-place configuration collides)"
     )
     assert robot.holding  # it never let go
+
+
+def test_a_first_stop_the_map_blocks_is_chosen_again(monkeypatch):
+    # ChooseCarryStop's stop lies in the stand-in room's wall (x = 3), as a stop chosen before the
+    # place table's surroundings were seen can: the drive fails goal_blocked, and DriveNearPlace
+    # chooses the stop again on the map as it is, then the put-down goes on (to not_placed: the room
+    # is empty)
+    real = carry.stop_near
+    calls = []
+
+    def first_in_the_wall(*args, **kwargs):
+        calls.append(kwargs["distance"])
+        if len(calls) == 1:
+            return np.array([3.0, 1.0, 0.0])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(carry, "stop_near", first_in_the_wall)
+    lines: list[str] = []
+    result = run_place(HoldingStandin(), PLACE, log=lambda *a, **k: lines.append(" ".join(map(str, a))))
+    assert len(calls) == 2  # once in ChooseCarryStop, once again in DriveNearPlace
+    assert calls[1] == pytest.approx(np.hypot(3.0 - 1.5, 0.0), abs=0.2)  # as far from the region
+    assert any("blocked on the map now" in line for line in lines), lines
+    assert result.outcome == "FAILURE"
+    assert result.failures[-1]["reason"].startswith("not_placed"), result.failures
