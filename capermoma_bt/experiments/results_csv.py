@@ -14,7 +14,7 @@ from pathlib import Path
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments.observer import LOCALISATION_METRICS
 from capermoma_bt.experiments.results import STAGES, TOTAL, TrialResult, write_atomic
-from capermoma_bt.robot.sensing import DEFAULT_SENSING
+from capermoma_bt.robot.sensing import UNRECORDED_SENSING
 
 #: The thesis' columns (appendix A, code listing A.1), in its order; times are sim + compute seconds.
 THESIS_CSV_COLUMNS: tuple[str, ...] = (
@@ -92,7 +92,8 @@ def csv_row(result: TrialResult, run_number: int) -> dict[str, str]:
         value = result.metrics.get(key)
         row[key] = "" if value is None else str(value)
     row["faults"] = str(result.metrics.get("faults") or spec.options.get("faults") or "")  # docs/faults.md
-    row["sensing"] = str(result.metrics.get("sensing") or spec.options.get("sensing") or DEFAULT_SENSING)
+    # a result that names no sensing was written before the default became honest: it ran ideal
+    row["sensing"] = str(result.metrics.get("sensing") or spec.options.get("sensing") or UNRECORDED_SENSING)
     for key in LOCALISATION_METRICS:  # only under --sensing odometry
         value = result.metrics.get(key)
         row[key] = "" if value is None else str(value)

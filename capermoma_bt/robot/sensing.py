@@ -33,6 +33,10 @@ PRESETS: dict[str, tuple[str, ...]] = {"ideal": (), "honest": tuple(STEPS)}
 #: session): everything the real robot has to do; ``ideal`` is the named ablation.
 DEFAULT_SENSING = "honest"
 
+#: What a stored result that records no sensing ran with: it was written while ``ideal`` was the
+#: default and only other sets were written into the spec.
+UNRECORDED_SENSING = "ideal"
+
 
 @dataclass(frozen=True)
 class Sensing:
