@@ -8,13 +8,38 @@ trees:
         name: CaPerMoMa
         children:
           - Explore: {name: Explore, target_point: "{target_point}"}
-          - SubTree:
-              ID: ApproachAndMap
-              name: ApproachAndMap
-              target_point: "{target_point}"
-              reset: false
-              target_cloud: "{target_cloud}"
-              scene_cloud: "{scene_cloud}"
+          # the target not seen for 10 s on the way (hidden behind the clutter from the approach goal):
+          # search for it here and from spots around where it was, then approach and map it
+          - Fallback:
+              name: MapOrSearch
+              children:
+                - SubTree:
+                    ID: ApproachAndMap
+                    name: ApproachAndMap
+                    target_point: "{target_point}"
+                    reset: false
+                    target_cloud: "{target_cloud}"
+                    scene_cloud: "{scene_cloud}"
+                - Sequence:
+                    name: SearchAndMapFirst
+                    children:
+                      - SearchTarget: {name: SearchFirst, target_point: "{target_point}"}
+                      - Fallback:
+                          name: MapFirstFoundOrHere
+                          children:
+                            - SubTree:
+                                ID: ApproachAndMap
+                                name: MapFirstFound
+                                target_point: "{target_point}"
+                                reset: false
+                                target_cloud: "{target_cloud}"
+                                scene_cloud: "{scene_cloud}"
+                            - MapObject:
+                                name: MapFirstHere
+                                reset: false
+                                min_points: 150
+                                target_cloud: "{target_cloud}"
+                                scene_cloud: "{scene_cloud}"
           - SubTree:
               ID: GraspWithRecovery
               name: Grasp

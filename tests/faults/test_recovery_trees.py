@@ -170,3 +170,16 @@ def test_the_yaml_twin_has_the_same_recovery_node_for_node():
     xml, yaml = load_tree(TREES / "capermoma.xml"), load_tree(TREES / "capermoma.yaml")
     for tree in ("GraspWithRecovery", "Remap", "ApproachAndMap", "CaPerMoMa"):
         assert list(_flat(xml.trees[tree].root)) == list(_flat(yaml.trees[tree].root)), tree
+
+
+@pytest.mark.parametrize("name", ("capermoma.xml", "capermoma.yaml"))
+def test_a_target_lost_on_the_first_approach_is_searched_for(name):
+    # hidden behind the clutter from the approach goal (MapObject's target_lost): search, then map it
+    doc = load_tree(TREES / name)
+    fallback = _named(doc, "CaPerMoMa", "MapOrSearch")
+    assert fallback.id == "Fallback"
+    first, then = fallback.children
+    assert (first.id, first.params["ID"], first.params["reset"]) == ("SubTree", "ApproachAndMap", "false")
+    search, found = then.children
+    assert search.id == "SearchTarget" and search.params["target_point"] == "{target_point}"
+    assert [c.id for c in found.children] == ["SubTree", "MapObject"]

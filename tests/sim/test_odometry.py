@@ -11,7 +11,7 @@ from capermoma_bt.localisation import MatchSettings
 from capermoma_bt.localisation.odometry import relative
 from capermoma_bt.robot import hsrb_model as hm
 from capermoma_bt.robot.interface import Pose2D
-from capermoma_bt.robot.sensing import Sensing
+from capermoma_bt.robot.sensing import DEFAULT_SENSING, Sensing, parse_sensing
 from capermoma_bt.sim.session import open_session
 
 
@@ -85,8 +85,14 @@ def test_odometry_alone_drifts(room_world):
         assert sim.robot.localisation_error()[0] == pytest.approx(math.hypot(raw[0], raw[1]), abs=1e-12)
 
 
-def test_default_sensing_reports_the_true_pose(room_world):
-    with open_session(room_world, seed=3, camera_size=(80, 60), depth_noise=False) as sim:
+def test_the_default_sensing_localises():
+    assert parse_sensing(None).odometry and DEFAULT_SENSING == "honest"
+
+
+def test_ideal_sensing_reports_the_true_pose(room_world):
+    with open_session(
+        room_world, seed=3, camera_size=(80, 60), depth_noise=False, sensing=parse_sensing("ideal")
+    ) as sim:
         r = sim.robot
         assert r._loc is None and r.localisation_error() is None
         _drive(sim, [(0.5, 0.5)])

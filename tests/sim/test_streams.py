@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from capermoma_bt.robot.sensing import parse_sensing
 from capermoma_bt.sim.session import open_session
+
+#: The streams' bookkeeping without odometry (whose localisation casts a scan of its own at the start),
+#: named: the default sensing is honest.
+IDEAL = parse_sensing("ideal")
 
 
 def _drive(sim, reads_at, ticks=12):
@@ -37,9 +42,9 @@ def _same(a, b):
 def test_frames_read_after_a_pause_are_those_of_every_tick_rendered(room_world):
     every = set(range(12))
     some = {0, 1, 5, 6, 7, 11}  # sensing, a pause, sensing again (noise must not drift)
-    with open_session(room_world, seed=5, camera_size=(80, 60), depth_noise=True) as sim:
+    with open_session(room_world, seed=5, camera_size=(80, 60), depth_noise=True, sensing=IDEAL) as sim:
         all_frames, all_counts = _drive(sim, every)
-    with open_session(room_world, seed=5, camera_size=(80, 60), depth_noise=True) as sim:
+    with open_session(room_world, seed=5, camera_size=(80, 60), depth_noise=True, sensing=IDEAL) as sim:
         some_frames, counts = _drive(sim, some)
         state = sim.robot.joint_positions()
     for tick in some:
@@ -54,7 +59,7 @@ def test_frames_read_after_a_pause_are_those_of_every_tick_rendered(room_world):
 
 
 def test_frames_are_rendered_ahead_only_while_someone_reads(room_world):
-    with open_session(room_world, seed=5, camera_size=(80, 60), depth_noise=True) as sim:
+    with open_session(room_world, seed=5, camera_size=(80, 60), depth_noise=True, sensing=IDEAL) as sim:
         _, counts = _drive(sim, {0, 1, 2})
     # read before the first tick (t = 0) and at ticks 0-2 (t = 0, 0.1, 0.2): rendered ahead for
     # t = 0.1, 0.2 and 0.3 (the last one for nobody); t = 0.4 ... 1.1 only draw their noise, and
@@ -65,7 +70,7 @@ def test_frames_are_rendered_ahead_only_while_someone_reads(room_world):
 
 
 def test_every_sensor_renders_at_every_tick(room_world):
-    with open_session(room_world, seed=5, camera_size=(80, 60), depth_noise=False) as sim:
+    with open_session(room_world, seed=5, camera_size=(80, 60), depth_noise=False, sensing=IDEAL) as sim:
         r = sim.robot
         for _ in range(5):
             sim.step(0.1)
