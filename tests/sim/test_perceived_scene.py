@@ -61,7 +61,9 @@ def test_the_held_object_is_the_robots_own_cloud_on_the_palm(looked):
 
 
 def test_without_the_step_the_checker_is_the_true_scene_copy(grasp_world):
-    with open_session(grasp_world, seed=3, camera_size=(80, 60), depth_noise=False) as sim:
+    with open_session(
+        grasp_world, seed=3, camera_size=(80, 60), depth_noise=False, sensing=parse_sensing("ideal")
+    ) as sim:
         check = sim.robot.collision_checker()
         assert isinstance(check, CollisionCheck)
         assert check({})
