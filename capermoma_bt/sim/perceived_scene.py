@@ -192,11 +192,22 @@ class PerceivedScene:
         self.voxels.mark_free(self.body_points(defaults))
         return PerceivedCheck(self, dict(defaults), self.held)
 
+    def _footprint_cells(self, shape: tuple[int, ...], x: float, y: float) -> np.ndarray:
+        """The laser map's cells ``(K, 2)`` the base's footprint at (x, y) covers (those on the map)."""
+        rc = self.laser.world_to_cell(np.array([[x, y]]))[0] + self._disk
+        inside = (rc[:, 0] >= 0) & (rc[:, 0] < shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < shape[1])
+        return rc[inside]
+
+    def clear_footprint(self, occupied: np.ndarray, x: float | None, y: float | None) -> None:
+        """Mark the cells under the base's footprint at (x, y) free in ``occupied`` (in place; None: no pose)."""
+        if x is None or y is None:
+            return
+        rc = self._footprint_cells(occupied.shape, float(x), float(y))
+        occupied[rc[:, 0], rc[:, 1]] = False
+
     def base_blocked(self, occupied: np.ndarray, x: float, y: float) -> bool:
         """Whether the base's footprint at (x, y) covers a cell its laser map holds occupied."""
-        rc = self.laser.world_to_cell(np.array([[x, y]]))[0] + self._disk
-        inside = (rc[:, 0] >= 0) & (rc[:, 0] < occupied.shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < occupied.shape[1])
-        rc = rc[inside]
+        rc = self._footprint_cells(occupied.shape, x, y)
         return bool(occupied[rc[:, 0], rc[:, 1]].any())
 
 
@@ -208,7 +219,11 @@ class PerceivedCheck:
         self._defaults = defaults
         self._held = held
         self._voxels = scene.voxels.snapshot()
-        self._occupied = scene.laser.occupied()
+        # where the base stands now, nothing else is: cells under its footprint that the laser map holds
+        # occupied (a scan's noise at a table's edge the base stands close to) would block every
+        # configuration, the present one included, and so every plan from here
+        self._occupied = scene.laser.occupied().copy()
+        scene.clear_footprint(self._occupied, defaults.get("odom_x_joint"), defaults.get("odom_y_joint"))
         self.last_contacts: list[tuple[str, str]] = []
 
     def __call__(self, q: Mapping[str, float]) -> bool:

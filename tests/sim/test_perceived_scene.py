@@ -68,3 +68,20 @@ def test_without_the_step_the_checker_is_the_true_scene_copy(grasp_world):
         assert isinstance(check, CollisionCheck)
         assert check({})
         assert not check({"arm_lift_joint": 0.0})  # the true table, never seen
+
+
+def test_where_the_base_stands_now_is_free_whatever_the_laser_map_says(looked):
+    # a scan's noise at the edge of a table the base stands close to marks a cell under its footprint
+    # occupied: the present configuration stays free (else every plan from here fails); a cell the
+    # footprint does not cover now still blocks a base pose over it
+    r = looked.robot
+    scene = r._checks.perceived()
+    pose = r.base_pose()
+    under, behind = scene.laser.world_to_cell(np.array([[pose.x + 0.1, pose.y], [pose.x - 0.6, pose.y]]))
+    scene.laser._laser[under[0], under[1]] = 5.0  # strong occupied evidence
+    scene.laser._laser[behind[0], behind[1]] = 5.0
+    check = r.collision_checker()
+    assert check({})
+    assert check({"arm_lift_joint": 0.5})
+    assert not check({"odom_x_joint": pose.x - 0.6})
+    assert ("base", "laser map (occupied cells)") in check.last_contacts
