@@ -29,8 +29,13 @@ STEPS: dict[str, str] = {
 #: Named sets of steps.
 PRESETS: dict[str, tuple[str, ...]] = {"ideal": (), "honest": tuple(STEPS)}
 
-#: The sensing a trial uses when none is named (``run --sensing``, ``bench --sensing``).
-DEFAULT_SENSING = "ideal"
+#: The sensing a trial uses when none is named (``run --sensing``, ``bench --sensing``, a simulation
+#: session): everything the real robot has to do; ``ideal`` is the named ablation.
+DEFAULT_SENSING = "honest"
+
+#: What a stored result that records no sensing ran with: it was written while ``ideal`` was the
+#: default and only other sets were written into the spec.
+UNRECORDED_SENSING = "ideal"
 
 
 @dataclass(frozen=True)
