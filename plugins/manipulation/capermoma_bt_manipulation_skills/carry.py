@@ -207,13 +207,18 @@ class FoldForCarry(ExecuteStep):
         q = whole_body_q(robot)
         check = scene_checker(robot, attached_body=self.read("held_body", None))
         backed = self._backed_off(model, q, check)
-        start = q if backed is None else backed
-        path = plan_carry_fold(kinematics(self), start, check, self.rng)
+        if backed is not None:
+            path = plan_carry_fold(kinematics(self), backed, check, self.rng)
+            if path is not None:
+                self.log(f"backing off {FOLD_BACKOFF_M:.2f} m from the support before folding the arm")
+                return TrajectoryExecutor(robot, [q, *path])
+            self.log("no collision-free carry motion after backing off: folding where the arm is")
+        path = plan_carry_fold(kinematics(self), q, check, self.rng)
         if path is None:
-            goal = stow_goal(start, lift=max(start["arm_lift_joint"], 0.1))
+            goal = stow_goal(q, lift=max(q["arm_lift_joint"], 0.1))
             self.log("no collision-free carry motion: folding directly")
-            path = [start, goal]
-        return TrajectoryExecutor(robot, path if backed is None else [q, *path])
+            path = [q, goal]
+        return TrajectoryExecutor(robot, path)
 
     def _backed_off(self, model: Any, q: dict[str, float], check: Any) -> dict[str, float] | None:
         """``q`` with the base :data:`FOLD_BACKOFF_M` back, the way there free for base and arm; or None."""
@@ -227,7 +232,6 @@ class FoldForCarry(ExecuteStep):
             f = k / FOLD_BACKOFF_CHECKS
             if not check({**q, "odom_x_joint": q["odom_x_joint"] + f * dx, "odom_y_joint": q["odom_y_joint"] + f * dy}):
                 return None
-        self.log(f"backing off {FOLD_BACKOFF_M:.2f} m from the support before folding the arm")
         return {**q, "odom_x_joint": q["odom_x_joint"] + dx, "odom_y_joint": q["odom_y_joint"] + dy}
 
 
