@@ -20,8 +20,10 @@ from capermoma_bt.experiments.stats import (
     group_stats,
     mean_std,
     result_detector,
+    result_sensing,
     timed,
 )
+from capermoma_bt.robot.sensing import DEFAULT_SENSING
 
 
 def _thesis_reasons(ref: thesis.ThesisReference) -> str:
@@ -205,7 +207,14 @@ def detector_line(results: Sequence[TrialResult]) -> str:
         if hashes:
             what += f", weights sha256 {', '.join(h[:12] for h in hashes)}"
         parts.append(what)
-    return "Detectors, in brackets after each group: " + "; ".join(parts) + "."
+    sensings = sorted({result_sensing(r) for r in results} - {DEFAULT_SENSING})
+    sensing = (
+        f" Sensing is {DEFAULT_SENSING} (docs/robot.md) except in the groups labelled 'sensing ...', "
+        f"the named ablations ({', '.join(sensings)})."
+        if sensings
+        else f" Sensing is {DEFAULT_SENSING} in every group (docs/robot.md)."
+    )
+    return "Detectors, in brackets after each group: " + "; ".join(parts) + "." + sensing
 
 
 def trial_table(results: Sequence[TrialResult]) -> list[str]:

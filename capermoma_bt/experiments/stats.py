@@ -16,6 +16,7 @@ import numpy as np
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments.results import STAGES, TOTAL, TrialResult, load_result
 from capermoma_bt.faults.report import fault_label
+from capermoma_bt.robot.sensing import DEFAULT_SENSING, UNRECORDED_SENSING
 
 #: Campaigns in the order the report shows them; others follow in name order.
 CAMPAIGN_ORDER = ("exp1", "exp2", "exp3", "random")
@@ -86,10 +87,18 @@ def result_detector(result: TrialResult) -> str:
     return str(result.metrics.get("detector") or result.spec.options.get("detector") or "oracle")
 
 
+def result_sensing(result: TrialResult) -> str:
+    """The sensing a trial ran with (``--sensing``, canonical form); results that record none ran ``ideal``."""
+    return str(result.metrics.get("sensing") or result.spec.options.get("sensing") or UNRECORDED_SENSING)
+
+
 def group_key(result: TrialResult) -> GroupKey:
     s = result.spec
     faults = fault_label(result)  # trials under faults (docs/faults.md) are a group of their own
     variant = f"{s.variant}, faults {faults}" if faults else s.variant
+    sensing = result_sensing(result)  # an ablation of the default (honest) sensing is a group of its own
+    if sensing != DEFAULT_SENSING:
+        variant = f"sensing {sensing}" if variant == "full" else f"{variant}, sensing {sensing}"
     if s.campaign == "generated":  # one world per trial: the features tables break it down instead
         return GroupKey(s.campaign, "generated worlds", variant, "any object", result_detector(result))
     return GroupKey(s.campaign, s.scenario, variant, s.object_label or "apple", result_detector(result))

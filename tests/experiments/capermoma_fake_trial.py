@@ -24,6 +24,7 @@ import numpy as np
 
 from capermoma_bt.errors import UserError
 from capermoma_bt.experiments.results import TickRecord, TrialResult, TrialSpec, stage_times_from_ticks
+from capermoma_bt.robot.sensing import parse_sensing
 
 FAKE_WORLDS = ("scenario1", "scenario2", "scenario3", "scenario4")
 FAKE_OBJECTS = ("apple", "mustard_bottle", "coffee_cup")
@@ -102,6 +103,7 @@ def run_trial_spec(spec: TrialSpec, artefact_dir: Path) -> TrialResult:
             "oracle_lower_bound_s": round(total * rng.uniform(0.6, 0.8), 3),
             "base_contacts": int(not success),
             "nonce": nonce,
+            "sensing": parse_sensing(spec.options.get("sensing")).canonical(),  # as run_trial records it
         },
         artefacts={"tick_log": f"artefacts/{spec.trial_id}/tick_log.jsonl"},
     )

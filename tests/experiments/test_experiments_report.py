@@ -11,6 +11,7 @@ from capermoma_bt.errors import UserError
 from capermoma_bt.experiments import campaign as cmp
 from capermoma_bt.experiments import report, stats, thesis
 from capermoma_bt.experiments.results import StageTime, TrialResult, save_result
+from capermoma_bt.robot.sensing import DEFAULT_SENSING
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -18,6 +19,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 def write_campaign(root: Path, name: str, **build) -> list[TrialResult]:
     """A fake campaign's results, written as the runner writes them (in-process: no workers needed)."""
     results = []
+    build["options"] = {"sensing": DEFAULT_SENSING, **build.get("options", {})}  # as `bench` records it in every spec
     for spec in cmp.build_campaign(name, resolve_tree=lambda n: f"trees/{n}", **build):
         artefacts = root / name / "artefacts" / spec.trial_id
         artefacts.mkdir(parents=True, exist_ok=True)
@@ -188,3 +190,20 @@ def test_a_results_root_takes_campaigns_one_level_down(tmp_path):
     assert len(loaded) == len(top) + len(nested)
     assert sorted(r.spec.trial_id for r in loaded) == sorted(r.spec.trial_id for r in [*top, *nested])
     assert len(stats.load_results(root / "color")) == len(nested)
+
+
+def test_the_sensing_ablation_is_a_group_of_its_own_beside_the_default(tmp_path):
+    """``bench exp3 --sensing ideal --out results/ideal`` beside the default run: both groups, each labelled."""
+    root = tmp_path / "results"
+    honest = write_campaign(root, "exp3")
+    ideal = write_campaign(root / "ideal", "exp3", options={"sensing": "ideal"})
+    assert {stats.result_sensing(r) for r in honest} == {"honest"}
+    assert {stats.result_sensing(r) for r in ideal} == {"ideal"}
+    keys = stats.group_results([*honest, *ideal])
+    labels = [k.label for k in keys]
+    assert "Scenario 2, mustard bottle [oracle]" in labels
+    assert "Scenario 2, sensing ideal, mustard bottle [oracle]" in labels
+    assert len(keys) == 2 * len(stats.group_results(honest))
+    text = report.write_report(root).read_text()
+    assert "except in the groups labelled 'sensing ...', the named ablations (ideal)" in text
+    assert "| Scenario 2, sensing ideal, mustard bottle [oracle] | 1/1 |" in text
