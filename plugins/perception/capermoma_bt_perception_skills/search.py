@@ -1,14 +1,16 @@
-"""Search for a lost target, from where the robot stands and then from search spots around where it was.
+"""Search for a lost target from search spots around where it was, and from where the robot stands.
 
 A target that slipped out of the hand, fell off the table and rolled away is no longer where its map
 says it is: :class:`MapObject`'s re-acquisition looks for it only near its last estimate and fails
 with ``target_lost``; one hidden behind other objects from the robot's view fails the same way.
-:class:`SearchTarget` then turns the head through a grid of pan and tilt angles, far and near, down
-to the floor beside the robot, detecting on every frame, and takes the target again wherever it lies
-within ``radius`` of where it was last known. When that sweep has not seen it (it lies right beside
-the base, below the camera's view, or behind the clutter on the table), the base drives to search
-spots on a ring around the last estimate, on the robot's own map, looking at that point on the way,
-and sweeps the head again at each, facing it. It forgets the target's old map, so that the next
+:class:`SearchTarget` then drives to search spots on a ring around the last estimate, on the robot's
+own map, looking at that point on the way, and sweeps the head at each, facing it: the gaze watched
+that point from where the robot stands for 10 s before the target counted as lost (it lies below the
+camera's view, or behind the clutter on the table), so other sides of its table see more than a sweep
+here. When no spot is left (none reachable, or ``max_spots`` visited; ``spots_first`` false: before
+the spots), it turns the head through a grid of pan and tilt angles where it stands, far and near,
+down to the floor beside the robot. It detects on every frame, takes the target again wherever it lies
+within ``radius`` of where it was last known, and forgets the target's old map, so that the next
 MapObject maps it where it is now.
 """
 
@@ -78,7 +80,7 @@ def search_spots(
 
 
 class SearchTarget(PerceivingSkill):
-    """Sweep the head here, then at search spots around the last estimate, until the lost target is seen again."""
+    """Sweep the head at search spots around the last estimate, then here, until the lost target is seen again."""
 
     stage = "mapping"
 
@@ -108,6 +110,15 @@ class SearchTarget(PerceivingSkill):
             float,
             default=3.0,
             description="how long the head holds still, at most, for something that may be the target, sim s",
+        ),
+        InputPort(
+            "spots_first",
+            bool,
+            default=True,
+            description=(
+                "drive to the search spots (looking at the last estimate on the way) before sweeping the head here;"
+                " false: sweep here first"
+            ),
         ),
         InputPort(
             "max_spots",
@@ -147,7 +158,8 @@ class SearchTarget(PerceivingSkill):
         self.robot.stop_base()
         pans = parse_angles(self.read("pans"), "head_pan_joint")
         tilts = parse_angles(self.read("tilts"), "head_tilt_joint")
-        self.poses = sweep_poses(pans, tilts)
+        self.here_poses = sweep_poses(pans, tilts)
+        self.poses = self.here_poses
         self.spot_poses = sweep_poses(
             parse_angles(self.read("spot_pans"), "head_pan_joint"),
             parse_angles(self.read("spot_tilts"), "head_tilt_joint"),
@@ -168,6 +180,16 @@ class SearchTarget(PerceivingSkill):
         self.tried_spots: set[int] = set()
         self.spots_visited = 0
         self.driver: BaseDriver | None = None
+        # the gaze watched the last estimate from here for 10 s before the target counted as lost: other
+        # sides of its table see more than a sweep here, which is kept for when no search spot is left
+        self.here_swept = not self.read("spots_first")
+        if self.here_swept or not self._go_to_next_spot():
+            self._sweep_here()
+
+    def _sweep_here(self) -> None:
+        """Start the wide sweep (``pans`` x ``tilts``) where the robot stands now."""
+        self.here_swept = True
+        self.poses, self.index, self.held = self.here_poses, -1, -1
         self._next_pose()
 
     def _next_pose(self) -> bool:
@@ -186,7 +208,8 @@ class SearchTarget(PerceivingSkill):
         if model.tracker.locked:
             point = np.asarray(model.target_estimate, float)
             self.write("target_point", point)
-            self.log(f"target found again at {np.round(point, 3).tolist()} (head pose {self.index + 1})")
+            where = "on the way to a search spot" if self.driver is not None else f"head pose {self.index + 1}"
+            self.log(f"target found again at {np.round(point, 3).tolist()} ({where})")
             return Status.SUCCESS
         if self.driver is not None:
             return self._drive_step(model)
@@ -206,6 +229,9 @@ class SearchTarget(PerceivingSkill):
             return Status.RUNNING
         if not self._next_pose():
             if self._go_to_next_spot():
+                return Status.RUNNING
+            if not self.here_swept:
+                self._sweep_here()
                 return Status.RUNNING
             where = "here" if self.spots_visited == 0 else f"here and at {self.spots_visited} search spots"
             return self.fail(f"target_lost: not seen from {self.swept} head poses {where}")
@@ -237,6 +263,10 @@ class SearchTarget(PerceivingSkill):
             return Status.RUNNING
         self.log(f"search spot unreachable ({step.reason}); trying the next")
         if self._go_to_next_spot():
+            return Status.RUNNING
+        if not self.here_swept:
+            self.log("no search spot left: sweeping the head here")
+            self._sweep_here()
             return Status.RUNNING
         where = "here" if self.spots_visited == 0 else f"here and at {self.spots_visited} search spots"
         return self.fail(f"target_lost: not seen from {self.swept} head poses {where}")

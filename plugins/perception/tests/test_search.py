@@ -73,7 +73,7 @@ def _run(tmp_path, detector, last_known=(1.5, 0.0, 0.75), max_sim_time=120.0, at
 def test_finds_a_target_on_the_floor_beside_the_robot(tmp_path):
     # the apple rolled to the floor 0.7 m to the robot's right, 1.6 m from where it was mapped
     detector = FloorPointDetector((0.2, -0.7, 0.0))
-    result, model, robot = _run(tmp_path, detector)
+    result, model, robot = _run(tmp_path, detector, attrs='spots_first="false"')
     assert result.outcome == "SUCCESS", result.failures
     assert model.tracker.locked
     est = model.target_estimate
@@ -113,6 +113,28 @@ def test_drives_to_search_spots_when_the_sweep_here_fails(tmp_path):
     pose = robot.base_pose()
     assert pose.x > 1.8  # it drove round to the far side to see it
     assert robot.base_velocity() == (0.0, 0.0, 0.0)
+
+
+def test_drives_to_the_search_spots_before_sweeping_here(tmp_path):
+    # the gaze watched the last estimate from here already: the other sides of its table come first
+    detector = HiddenFromHereDetector((1.5, 0.1, 0.0), min_x=1.8)
+    result, model, robot = _run(tmp_path, detector, max_sim_time=240.0)
+    assert result.outcome == "SUCCESS", result.failures
+    assert robot.base_pose().x > 1.8
+    # no frame looked down at the floor beside the robot (the wide sweep's -0.95 row) before it was found
+    assert min(detector.tilts) > -0.9
+    swept_first = HiddenFromHereDetector((1.5, 0.1, 0.0), min_x=1.8)
+    slower, _, _ = _run(tmp_path, swept_first, max_sim_time=240.0, attrs='spots_first="false"')
+    assert slower.outcome == "SUCCESS", slower.failures
+    assert result.sim_time < slower.sim_time - 20.0  # the wide sweep here takes ~30 s of head motion
+
+
+def test_sweeps_here_when_no_search_spot_is_left(tmp_path):
+    # the only spot is tried first; the wide sweep where the robot then stands finds what lies near it
+    detector = FloorPointDetector((0.2, -0.7, 0.0))
+    result, model, robot = _run(tmp_path, detector, attrs='max_spots="0"')
+    assert result.outcome == "SUCCESS", result.failures
+    assert robot.joint_positions()["head_pan_joint"] < -0.5
 
 
 def test_gives_up_after_the_search_spots(tmp_path):
