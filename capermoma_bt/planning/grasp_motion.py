@@ -184,6 +184,8 @@ def plan_place_motion(
     down = cartesian_approach(kin, ik.q, (0.0, 0.0, -1.0), preplace_height, steps=6, direction_frame="map")
     if down is None:
         return MotionFailure("place_motion", "no IK for the put-down")
+    if not check(q_now):  # nothing plans from here (the head, turned down, in the carried hand's way?)
+        return MotionFailure("place_motion", f"the arm's present configuration collides ({_contacts(check)})")
     if not check(ik.q):
         return MotionFailure("place_motion", "the pre-place configuration collides")
     moved = max(abs(ik.q[n] - q_now[n]) for n in BASE)

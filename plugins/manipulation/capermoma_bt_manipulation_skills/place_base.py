@@ -29,6 +29,9 @@ SPOT_MARGIN = 0.03
 CENTRE_PREFERENCE = 1.0
 #: The pre-place pose lies this far above the place pose (m).
 PREPLACE_HEIGHT = 0.06
+#: No plan from a base pose: the head moves (PlanPutDown._replan) and waits at least this long (sim s),
+#: then the arm is planned again (the hand moves only through space seen free, docs/robot.md "Sensing").
+LOOK_BEFORE_REPLAN_S = 1.0
 
 
 class PlanPlaceBase(CarryStep):
@@ -158,12 +161,25 @@ class PlanPutDown(CarryStep):
         OutputPort("reason", str, description="why no motion was found, for the next placement's log"),
     )
 
+    def start(self) -> None:
+        super().start()
+        self.wait_until: float | None = None  # the head moves (see _replan), the plan waits until then
+        self.look_point: np.ndarray | None = None
+        self.replanned: set[str] = set()
+
     def act(self, model: Any, target: dict[str, Any], first: bool) -> Status:
+        if self.wait_until is not None:
+            if self.look_point is not None:
+                look_at(self, self.look_point)
+            if self.now() < self.wait_until or self.robot.joints_moving():
+                return Status.RUNNING
+            self.wait_until = None
         robot = self.robot
         choice = self.read("placement")
+        q = whole_body_q(robot)
         motion = plan_place_motion(
             kinematics(self),
-            whole_body_q(robot),
+            q,
             robot.base_pose(),
             choice.grasp.pose,
             scene_checker(robot, attached_body=self.read("held_body", None)),
@@ -172,8 +188,35 @@ class PlanPutDown(CarryStep):
             preplace_height=PREPLACE_HEIGHT,
         )
         if isinstance(motion, MotionFailure):
+            if self._replan(motion.detail, q, choice.grasp.pose):
+                return Status.RUNNING
             self.write("reason", motion.detail)
             return self.failed(motion.reason, motion.detail)
         self.write("preplace_path", motion.path)
         self.write("descend_path", motion.descend)
         return Status.SUCCESS
+
+    def _replan(self, detail: str, q: dict[str, float], place_pose: np.ndarray) -> bool:
+        """Move the head so that a plan from this base pose may succeed, once per cause; False: none left.
+
+        The arm's present configuration collides with the robot itself: the head, turned down to the
+        region on the way, stands in the carried hand's way; it is raised (level, pan as it is). No free
+        path to the pre-place pose: the space between the hand and it may be unseen (unknown voxels block
+        the hand); the head looks there and the map fills.
+        """
+        if detail.startswith("the arm's present configuration collides") and "head" not in self.replanned:
+            self.replanned.add("head")
+            self.look_point = None
+            self.robot.command_joints({"head_pan_joint": q["head_pan_joint"], "head_tilt_joint": 0.0})
+            self.log("the arm's configuration collides with the robot itself: raising the head, then planning again")
+        elif detail.startswith("no collision-free path") and "unseen" not in self.replanned:
+            self.replanned.add("unseen")
+            palm = kinematics(self).fk(q, "hand_palm_link")[:3, 3]
+            pre = np.asarray(place_pose, float)[:3, 3] + np.array([0.0, 0.0, PREPLACE_HEIGHT])
+            self.look_point = 0.5 * (palm + pre)
+            look_at(self, self.look_point)
+            self.log("no free path to the pre-place pose yet: looking between the hand and it, then planning again")
+        else:
+            return False
+        self.wait_until = self.now() + LOOK_BEFORE_REPLAN_S
+        return True

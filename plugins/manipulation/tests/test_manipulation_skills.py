@@ -249,8 +249,8 @@ def test_a_region_whose_centre_is_out_of_reach_gets_a_reachable_spot_inside_it()
 
 
 class BlockedPutDownStandin(HoldingStandin):
-    """Holding, and every configuration collides for the put-down checkers after the first ``free_checkers``
-    checkers made with the object attached (the first is the carry fold's)."""
+    """Holding, and every configuration but the present one collides for the ``blocked_checkers`` put-down
+    checkers made with the object attached after the first (the carry fold's)."""
 
     def __init__(self, blocked_checkers: int, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -263,7 +263,13 @@ class BlockedPutDownStandin(HoldingStandin):
             return check
         self.attached_checkers += 1
         if 2 <= self.attached_checkers < 2 + self.blocked_checkers:
-            return lambda q: False
+            calls = [0]
+
+            def pre_place_blocked(q):
+                calls[0] += 1
+                return calls[0] == 1  # the present configuration (checked first) is free, the pre-place one not
+
+            return pre_place_blocked
         return check
 
 
@@ -357,3 +363,68 @@ def test_a_drive_near_the_place_region_that_fails_drives_to_a_new_stop():
     assert result.outcome == "SUCCESS", result.failures
     pose = robot.base_pose()
     assert pose.x < 2.7 and np.hypot(pose.x - 2.3, pose.y - 1.0) == pytest.approx(0.9, abs=0.15)
+
+
+class UnseenPathStandin(HoldingStandin):
+    """Holding; the first put-down checker finds the present and the pre-place configuration free but
+    every state between blocked (the space there not yet seen); later checkers are free."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.attached_checkers = 0
+
+    def collision_checker(self, ignore_bodies=(), attached_body=None):
+        check = super().collision_checker(ignore_bodies, attached_body)
+        if attached_body is None:
+            return check
+        self.attached_checkers += 1
+        if self.attached_checkers != 2:
+            return check
+        calls = [0]
+
+        def unseen_between(q):
+            calls[0] += 1  # the start, the goal, then start and goal again in the planner
+            return calls[0] <= 4 and bool(check(q))
+
+        return unseen_between
+
+
+def test_no_free_path_to_the_pre_place_pose_looks_there_then_plans_again_from_the_same_base():
+    messages: list[str] = []
+    robot = UnseenPathStandin()
+    result = run_place(robot, PLACE, log=messages.append)
+    assert any("looking between the hand and it, then planning again" in m for m in messages), messages
+    assert not any("place base failed" in m for m in messages), messages  # the same base pose, planned again
+    assert robot.attached_checkers == 3  # the fold, the first plan, the plan after looking
+    assert result.failures[-1]["reason"].startswith("not_placed: the camera does not see the object"), result.failures
+    assert not robot.holding
+
+
+class HeadInTheWayStandin(HoldingStandin):
+    """Holding; for the put-down checkers, a head tilted down below -0.2 rad collides with the carried hand."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.tilts_checked: list[float] = []
+
+    def collision_checker(self, ignore_bodies=(), attached_body=None):
+        check = super().collision_checker(ignore_bodies, attached_body)
+        if attached_body is None:
+            return check
+
+        def head_clear(q):
+            self.tilts_checked.append(float(q["head_tilt_joint"]))
+            return q["head_tilt_joint"] > -0.2 and bool(check(q))
+
+        return head_clear
+
+
+def test_a_head_in_the_carried_hands_way_is_raised_before_the_put_down_is_planned_again():
+    messages: list[str] = []
+    robot = HeadInTheWayStandin()
+    result = run_place(robot, PLACE, log=messages.append)
+    assert min(robot.tilts_checked) < -0.2  # it looked down at the region on the way
+    assert any("raising the head, then planning again" in m for m in messages), messages
+    assert not any("place base failed" in m for m in messages), messages
+    assert result.failures[-1]["reason"].startswith("not_placed: the camera does not see the object"), result.failures
+    assert not robot.holding
