@@ -11,10 +11,10 @@ from typing import Any
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
-from capermoma_bt.framework.catalog import NodeStatusName, convert_literal
+from capermoma_bt.framework.catalog import convert_literal
 from capermoma_bt.framework.clock import TIME_EPS
 from capermoma_bt.framework.nodetype import ChildTicks, Decorator, NodeBuild, halt
-from capermoma_bt.framework.skill import InputPort, OutputPort
+from capermoma_bt.framework.skill import InputPort
 
 NowFn = Any
 
@@ -236,27 +236,16 @@ class _Loop(Decorator):
 
 
 def _loop(node_id: str, tp: type, type_word: str) -> type[_Loop]:
-    list_type = {"int": list[int], "bool": list[bool], "float": list[float], "str": list[str]}[tp.__name__]
-    ports = (
-        InputPort(
-            "queue",
-            list_type,
-            required=True,
-            description=f"the {type_word} values to loop over: a literal 1;2;3 or a {{key}} holding a list",
-        ),
-        InputPort(
-            "if_empty",
-            NodeStatusName,
-            default="SUCCESS",
-            description="what to return when the queue is empty (SUCCESS, FAILURE, SKIPPED)",
-        ),
-        OutputPort("value", tp, description="the value of this iteration"),
-    )
-    doc = (
-        f"Pop the next {type_word} of queue into value and tick the child, one value per tick (RUNNING); "
-        f"FAILURE when the child fails; if_empty when no value is left."
-    )
-    return type(node_id, (_Loop,), {"__doc__": doc, "ports": ports, "item_type": tp, "__module__": __name__})
+    """A loop decorator over values of ``tp``, its ports declared in its docstring like every other node's."""
+    doc = f"""Pop the next {type_word} of queue into value and tick the child, one value per tick (RUNNING); FAILURE when the child fails; if_empty when no value is left.
+
+    Ports:
+        queue (in list[{tp.__name__}], required): the {type_word} values to loop over: a literal 1;2;3 or a {{key}}
+            holding a list
+        if_empty (in NodeStatusName = "SUCCESS"): what to return when the queue is empty (SUCCESS, FAILURE, SKIPPED)
+        value (out {tp.__name__}): the value of this iteration
+    """
+    return type(node_id, (_Loop,), {"__doc__": doc, "item_type": tp, "__module__": __name__})
 
 
 LoopInt = _loop("LoopInt", int, "integer")

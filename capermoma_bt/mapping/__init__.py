@@ -10,7 +10,7 @@ from capermoma_bt.mapping.frontiers import Frontier, find_frontiers, frontier_ma
 from capermoma_bt.mapping.nbv import NBVResult, best_heading, next_best_view, ray_gains
 from capermoma_bt.mapping.occupancy import OccupancyGrid, disk_kernel, inflate_mask
 
-_LAZY_TSDF = ("IntegrationReport", "SurfaceStats", "TargetMapper")
+_LAZY_TSDF = ("IntegrationReport", "MapperSettings", "SurfaceStats", "TargetMapper")
 
 
 def __getattr__(name: str):
@@ -35,6 +35,7 @@ __all__ = [
     "disk_kernel",
     "inflate_mask",
     "IntegrationReport",
+    "MapperSettings",
     "SurfaceStats",
     "TargetMapper",
 ]

@@ -87,6 +87,42 @@ class SurfaceStats:
     center: np.ndarray
 
 
+@dataclass(frozen=True)
+class MapperSettings:
+    """The volumes' resolutions and the clean-ups of :class:`TargetMapper` (see the module doc).
+
+    Attributes:
+        target_voxel, target_trunc: Target volume voxel size and truncation distance (m).
+        scene_voxel, scene_trunc: Scene volume voxel size and truncation distance (m).
+        target_max_depth, scene_max_depth: Depth beyond this is not integrated (m).
+        scene_downsample: Pixel subsampling of the scene's depth image (below 1: 1).
+        mask_erode_px: Erosion of the target mask (pixels).
+        depth_band_m: Keep mask depths within this of their median (m).
+        min_mask_pixels: Fewer valid target pixels than this are not integrated.
+        weight_threshold: Surface voxels need at least this weight (0.5: seen once).
+        scene_block_count: Initial block capacity of the scene grid. open3d grows the hash map when
+            more blocks are touched (same voxels, same clouds), and allocating and clearing the
+            capacity up front costs ~0.2 ms per block (20000 blocks: 1.6 GB, 2-4 s per grid), so it
+            starts small: a room's scene touches a few hundred 0.32 m blocks.
+        target_block_count: Initial block capacity of the target grid (grows the same way; an
+            object touches a few dozen 8 cm blocks).
+    """
+
+    target_voxel: float = 0.005
+    target_trunc: float = 0.025
+    scene_voxel: float = 0.02
+    scene_trunc: float = 0.08
+    target_max_depth: float = 3.0
+    scene_max_depth: float = 3.0
+    scene_downsample: int = 2
+    mask_erode_px: int = 1
+    depth_band_m: float = 0.15
+    min_mask_pixels: int = 20
+    weight_threshold: float = 0.5
+    scene_block_count: int = 1000
+    target_block_count: int = 256
+
+
 def _new_grid(voxel: float, block_count: int) -> VoxelBlockGrid:
     return o3d.t.geometry.VoxelBlockGrid(
         attr_names=("tsdf", "weight", "color"),
@@ -150,50 +186,16 @@ class TargetMapper:
     """A target TSDF from masked depth plus a coarser scene TSDF (see the module doc).
 
     Args:
-        target_voxel, target_trunc: Target volume voxel size and truncation distance (m).
-        scene_voxel, scene_trunc: Scene volume voxel size and truncation distance (m).
-        target_max_depth, scene_max_depth: Depth beyond this is not integrated (m).
-        scene_downsample: Pixel subsampling of the scene's depth image.
-        mask_erode_px: Erosion of the target mask (pixels).
-        depth_band_m: Keep mask depths within this of their median (m).
-        min_mask_pixels: Fewer valid target pixels than this are not integrated.
-        weight_threshold: Surface voxels need at least this weight (0.5: seen once).
-        scene_block_count: Initial block capacity of the scene grid. open3d grows the hash map when
-            more blocks are touched (same voxels, same clouds), and allocating and clearing the
-            capacity up front costs ~0.2 ms per block (20000 blocks: 1.6 GB, 2-4 s per grid), so it
-            starts small: a room's scene touches a few hundred 0.32 m blocks.
-        target_block_count: Initial block capacity of the target grid (grows the same way; an
-            object touches a few dozen 8 cm blocks).
+        settings: The volumes' resolutions and clean-ups (defaults: :class:`MapperSettings`).
     """
 
-    def __init__(
-        self,
-        target_voxel: float = 0.005,
-        target_trunc: float = 0.025,
-        scene_voxel: float = 0.02,
-        scene_trunc: float = 0.08,
-        target_max_depth: float = 3.0,
-        scene_max_depth: float = 3.0,
-        scene_downsample: int = 2,
-        mask_erode_px: int = 1,
-        depth_band_m: float = 0.15,
-        min_mask_pixels: int = 20,
-        weight_threshold: float = 0.5,
-        scene_block_count: int = 1000,
-        target_block_count: int = 256,
-    ) -> None:
-        self.target_voxel, self.target_trunc = target_voxel, target_trunc
-        self.scene_voxel, self.scene_trunc = scene_voxel, scene_trunc
-        self.target_max_depth, self.scene_max_depth = target_max_depth, scene_max_depth
-        self.scene_downsample, self.mask_erode_px = max(1, int(scene_downsample)), mask_erode_px
-        self.depth_band_m, self.min_mask_pixels = depth_band_m, min_mask_pixels
-        self.weight_threshold, self.scene_block_count = weight_threshold, scene_block_count
-        self.target_block_count = target_block_count
+    def __init__(self, settings: MapperSettings | None = None) -> None:
+        self.settings = settings or MapperSettings()
         self.reset()
 
     def reset(self) -> None:
-        self._target = _new_grid(self.target_voxel, self.target_block_count)
-        self._scene = _new_grid(self.scene_voxel, self.scene_block_count)
+        self._target = _new_grid(self.settings.target_voxel, self.settings.target_block_count)
+        self._scene = _new_grid(self.settings.scene_voxel, self.settings.scene_block_count)
         self.view_directions: list[np.ndarray] = []
         self.view_centres: list[np.ndarray] = []
         self.target_pixels_total = 0
@@ -205,15 +207,15 @@ class TargetMapper:
         """The depth image of the target's pixels only (0 elsewhere), after the clean-ups."""
         depth = np.nan_to_num(frame.depth.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
         m = np.asarray(mask, bool)
-        if self.mask_erode_px > 0:
-            k = 2 * self.mask_erode_px + 1
+        if self.settings.mask_erode_px > 0:
+            k = 2 * self.settings.mask_erode_px + 1
             eroded = cv2.erode(m.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
             if np.count_nonzero(eroded) * 2 >= np.count_nonzero(m):
                 m = eroded
-        valid = m & (depth > 0) & (depth <= self.target_max_depth)
+        valid = m & (depth > 0) & (depth <= self.settings.target_max_depth)
         if valid.any():
             med = float(np.median(depth[valid]))
-            valid &= np.abs(depth - med) <= self.depth_band_m
+            valid &= np.abs(depth - med) <= self.settings.depth_band_m
         return np.where(valid, depth, 0.0).astype(np.float32)
 
     def integrate(self, frame: CameraFrame, mask: np.ndarray | None, scene: bool = True) -> IntegrationReport:
@@ -224,14 +226,14 @@ class TargetMapper:
         if mask is not None:
             tdepth = self.target_depth(frame, mask)
             n_target = int(np.count_nonzero(tdepth))
-            if n_target >= self.min_mask_pixels and _integrate(
+            if n_target >= self.settings.min_mask_pixels and _integrate(
                 self._target,
                 tdepth,
                 frame.rgb,
                 frame.intrinsics.matrix(),
                 extrinsic,
-                self.target_max_depth,
-                self.target_trunc / self.target_voxel,
+                self.settings.target_max_depth,
+                self.settings.target_trunc / self.settings.target_voxel,
             ):
                 self._record_view(frame, tdepth)
                 self.target_pixels_total += n_target
@@ -242,9 +244,9 @@ class TargetMapper:
         return IntegrationReport(n_target, n_scene)
 
     def integrate_scene(self, frame: CameraFrame, extrinsic: np.ndarray | None = None) -> int:
-        s = self.scene_downsample
+        s = max(1, int(self.settings.scene_downsample))
         depth = np.nan_to_num(frame.depth[::s, ::s].astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
-        depth[depth > self.scene_max_depth] = 0.0
+        depth[depth > self.settings.scene_max_depth] = 0.0
         n = int(np.count_nonzero(depth))
         if n == 0:
             return 0
@@ -254,7 +256,15 @@ class TargetMapper:
         # Picking every s-th pixel maps old pixel s*u to new pixel u: f and c divide by s exactly.
         K = frame.intrinsics.matrix() / s
         K[2, 2] = 1.0
-        _integrate(self._scene, depth, rgb, K, extrinsic, self.scene_max_depth, self.scene_trunc / self.scene_voxel)
+        _integrate(
+            self._scene,
+            depth,
+            rgb,
+            K,
+            extrinsic,
+            self.settings.scene_max_depth,
+            self.settings.scene_trunc / self.settings.scene_voxel,
+        )
         self._scene_cache = {}
         return n
 
@@ -272,7 +282,7 @@ class TargetMapper:
     # ---- outputs ------------------------------------------------------------------------
     def _target_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._target_cache is None:
-            self._target_cache = _extract(self._target, self.weight_threshold)
+            self._target_cache = _extract(self._target, self.settings.weight_threshold)
         return self._target_cache
 
     def target_cloud(self) -> tuple[np.ndarray, np.ndarray]:
@@ -286,10 +296,10 @@ class TargetMapper:
 
     def scene_cloud(self, voxel: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The scene's surface points and normals, voxel-downsampled (default: the scene voxel)."""
-        voxel = self.scene_voxel if voxel is None else voxel
+        voxel = self.settings.scene_voxel if voxel is None else voxel
         if voxel not in self._scene_cache:
-            pts, nrm, _ = _extract(self._scene, self.weight_threshold)
-            if voxel > self.scene_voxel and len(pts):
+            pts, nrm, _ = _extract(self._scene, self.settings.weight_threshold)
+            if voxel > self.settings.scene_voxel and len(pts):
                 pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
                 pcd.normals = o3d.utility.Vector3dVector(nrm)
                 pcd = pcd.voxel_down_sample(voxel)

@@ -21,6 +21,7 @@ sampling is faster in Python than an octree's per-ray insertion.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -60,10 +61,11 @@ class VoxelSnapshot:
         return out
 
 
-class VoxelScene:
-    """An occupancy voxel map the head camera's depth frames build (see the module doc).
+@dataclass(frozen=True)
+class VoxelSceneSettings:
+    """The map's resolution, extent and log-odds model (see the module doc).
 
-    Args:
+    Attributes:
         voxel: Voxel size (m).
         z_max: Height of the mapped volume (m); above it is free (the robot cannot reach it).
         floor_z: Points lower than this are the floor's (free for checks, never integrated).
@@ -74,24 +76,37 @@ class VoxelScene:
         grow_margin: Margin (m) added around readings that fall outside the grid.
     """
 
-    def __init__(
-        self,
-        voxel: float = 0.02,
-        z_max: float = 1.5,
-        floor_z: float = 0.03,
-        max_range: float = 2.0,
-        stride: int = 4,
-        l_hit: int = 4,
-        l_miss: int = -1,
-        l_min: int = -6,
-        l_max: int = 12,
-        grow_margin: float = 1.0,
-    ) -> None:
-        self.voxel = float(voxel)
-        self.z_max, self.floor_z = float(z_max), float(floor_z)
-        self.max_range, self.stride = float(max_range), int(stride)
-        self.l_hit, self.l_miss, self.l_min, self.l_max = int(l_hit), int(l_miss), int(l_min), int(l_max)
-        self.grow_margin = float(grow_margin)
+    voxel: float = 0.02
+    z_max: float = 1.5
+    floor_z: float = 0.03
+    max_range: float = 2.0
+    stride: int = 4
+    l_hit: int = 4
+    l_miss: int = -1
+    l_min: int = -6
+    l_max: int = 12
+    grow_margin: float = 1.0
+
+
+class VoxelScene:
+    """An occupancy voxel map the head camera's depth frames build (see the module doc).
+
+    Args:
+        settings: Resolution, extent and log-odds model (defaults: :class:`VoxelSceneSettings`).
+    """
+
+    def __init__(self, settings: VoxelSceneSettings | None = None) -> None:
+        cfg = settings or VoxelSceneSettings()
+        self.voxel = float(cfg.voxel)
+        self.z_max, self.floor_z = float(cfg.z_max), float(cfg.floor_z)
+        self.max_range, self.stride = float(cfg.max_range), int(cfg.stride)
+        self.l_hit, self.l_miss, self.l_min, self.l_max = (
+            int(cfg.l_hit),
+            int(cfg.l_miss),
+            int(cfg.l_min),
+            int(cfg.l_max),
+        )
+        self.grow_margin = float(cfg.grow_margin)
         self.origin = np.zeros(3)
         self._lo = np.full((0, 0, int(math.ceil(self.z_max / self.voxel))), _UNSEEN, np.int8)
         #: Number of frames integrated.

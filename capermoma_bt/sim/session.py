@@ -200,7 +200,7 @@ def open_session(
             robot.body,
             robot.finger_links,
             lambda: robot.base_contact_events,
-            base_pose=robot.ground_truth_base_pose,
+            true_base_pose=robot.ground_truth_base_pose,
         )
         session = SimSession(client, SimWorld(spec, resolved, built, gt), robot, physics_dt, gui)
         session_box["s"] = session

@@ -8,7 +8,7 @@ A plugin imports this module, never another plugin.
 
 - :mod:`~capermoma_bt.skilllib.services`: :func:`world_model`, :func:`sense`, :func:`make_detector`,
   :class:`PerceivingSkill` (a skill whose world model starts with the run),
-  :func:`kinematics`, :func:`reachability_map`.
+  :class:`HeadSkill` (one that points the head, with the kinematics as well), :func:`kinematics`, :func:`reachability_map`.
 - :mod:`~capermoma_bt.skilllib.robot_state`: :func:`holding`, :func:`look_at`, :func:`drive`,
   :func:`base_path_field`, :func:`rank_base_placements`, and the footprint a base placement is checked with.
 - :mod:`~capermoma_bt.skilllib.ports`: the ports several skills share (``TARGET_POINT``, ``GRASPS``,
@@ -46,6 +46,7 @@ from capermoma_bt.skilllib.services import (
     KINEMATICS,
     REACHABILITY_MAP,
     WORLD_MODEL,
+    HeadSkill,
     PerceivingSkill,
     SkillSetupError,
     kinematics,
@@ -63,6 +64,7 @@ __all__ = [
     "PLACEMENT_FOOTPRINT",
     "REACHABILITY_MAP",
     "WORLD_MODEL",
+    "HeadSkill",
     "PerceivingSkill",
     "SkillSetupError",
     "base_path_field",

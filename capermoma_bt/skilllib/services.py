@@ -80,6 +80,22 @@ class PerceivingSkill(Skill):
         world_model(self)
 
 
+class HeadSkill(PerceivingSkill):
+    """A perceiving skill that points the head: it loads the kinematics with the run as well.
+
+    On :meth:`start` it holds the run's world model in ``self.model`` and the kinematics in ``self.kin``;
+    a subclass that starts more calls ``super().start()`` first.
+    """
+
+    def setup(self, context: Any) -> None:
+        super().setup(context)
+        kinematics(self)
+
+    def start(self) -> None:
+        self.model = world_model(self)
+        self.kin = kinematics(self)
+
+
 def sense(skill: Any, model: WorldModel | None = None) -> WorldModel:
     """Fold the robot's present camera frame and laser scan into the world model (once per stamp)."""
     model = model or world_model(skill)

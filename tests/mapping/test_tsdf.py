@@ -3,7 +3,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from capermoma_bt.mapping import TargetMapper
+from capermoma_bt.mapping import MapperSettings, TargetMapper
 from capermoma_bt.perception.synthetic import Box, Sphere, SyntheticScene, look_at, render_frame
 
 C = np.array([1.5, 0.0, 0.80])
@@ -141,7 +141,7 @@ def test_grids_that_start_small_grow_and_give_the_same_clouds():
     frames = [render_frame(sc, T, stamp=i) for i, T in enumerate(views(5))]
     clouds = []
     for capacity in (2, 20000):
-        m = TargetMapper(scene_block_count=capacity, target_block_count=capacity)
+        m = TargetMapper(MapperSettings(scene_block_count=capacity, target_block_count=capacity))
         for f in frames:
             m.integrate(f, f.segmentation == 5)
         pts, nrm = m.target_cloud()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from capermoma_bt.mapping.voxel_scene import FREE, OCCUPIED, UNKNOWN, VoxelScene
+from capermoma_bt.mapping.voxel_scene import FREE, OCCUPIED, UNKNOWN, VoxelScene, VoxelSceneSettings
 
 K = np.array([[80.0, 0.0, 40.0], [0.0, 80.0, 30.0], [0.0, 0.0, 1.0]])
 
@@ -23,7 +23,7 @@ def _wall(distance: float) -> np.ndarray:
 
 
 def test_free_before_a_return_occupied_at_it_unknown_behind_and_outside_the_view():
-    scene = VoxelScene(stride=2)
+    scene = VoxelScene(VoxelSceneSettings(stride=2))
     scene.integrate(_wall(1.0), K, _camera())
     snap = scene.snapshot()
     ahead = np.array([[0.3, 0.0, 0.8], [0.7, 0.05, 0.8], [0.9, -0.05, 0.75]])
@@ -37,7 +37,7 @@ def test_free_before_a_return_occupied_at_it_unknown_behind_and_outside_the_view
 
 
 def test_returns_on_the_robots_own_body_are_not_obstacles():
-    scene = VoxelScene(stride=2)
+    scene = VoxelScene(VoxelSceneSettings(stride=2))
     body = np.array([[0.6, y, z] for y in np.linspace(-0.1, 0.1, 11) for z in np.linspace(0.7, 0.9, 11)])
     depth = _wall(1.0)
     depth[20:40, 30:50] = 0.6  # the arm in front of the camera
@@ -48,7 +48,7 @@ def test_returns_on_the_robots_own_body_are_not_obstacles():
 
 
 def test_seen_free_clears_an_old_return_and_the_grid_grows_keeping_what_it_holds():
-    scene = VoxelScene(stride=2)
+    scene = VoxelScene(VoxelSceneSettings(stride=2))
     scene.integrate(_wall(1.0), K, _camera())
     hit = np.array([[1.005, 0.0, 0.8]])
     assert scene.snapshot().state(hit)[0] == OCCUPIED

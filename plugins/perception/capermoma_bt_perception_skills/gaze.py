@@ -8,11 +8,11 @@ from capermoma_bt.framework.skill import InputPort, OutputPort, Status
 from capermoma_bt.perception.entropy import EntropyHeadPolicy, to_gray
 from capermoma_bt.perception.projection import project
 from capermoma_bt.planning.head import solve_head
-from capermoma_bt.skilllib import PerceivingSkill, kinematics, sense, world_model
+from capermoma_bt.skilllib import HeadSkill, PerceivingSkill, sense, world_model
 from capermoma_bt.skilllib.ports import TARGET_POINT
 
 
-class Gaze(PerceivingSkill):
+class Gaze(HeadSkill):
     """Keep the head camera centred on the target while the base moves (runs until halted)."""
 
     stage = "mapping"
@@ -23,13 +23,8 @@ class Gaze(PerceivingSkill):
         OutputPort("gaze_error_px", float, description="distance of the target from the image centre, pixels"),
     )
 
-    def setup(self, context) -> None:
-        super().setup(context)
-        kinematics(self)
-
     def start(self) -> None:
-        self.model = world_model(self)
-        self.kin = kinematics(self)
+        super().start()
         self.pan_tilt: tuple[float, float] | None = None
 
     def step(self) -> Status:

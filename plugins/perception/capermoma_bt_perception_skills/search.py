@@ -23,7 +23,7 @@ from capermoma_bt.planning.head import solve_head
 from capermoma_bt.planning.navigator import Navigator, NavStatus
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.robot.interface import Pose2D
-from capermoma_bt.skilllib import PerceivingSkill, drive, kinematics, sense, world_model
+from capermoma_bt.skilllib import HeadSkill, drive, sense
 from capermoma_bt.skilllib.ports import CONFIRMATIONS
 
 from .approach import approach_goals
@@ -77,7 +77,7 @@ def search_spots(
     return [approach_goals(centre, edge_distance, directions, clearance + extra) for extra in SPOT_STEPS_OUT]
 
 
-class SearchTarget(PerceivingSkill):
+class SearchTarget(HeadSkill):
     """Sweep the head here, then at search spots around the last estimate, until the lost target is seen again."""
 
     stage = "mapping"
@@ -137,13 +137,8 @@ class SearchTarget(PerceivingSkill):
     )
     budget_s = 240.0
 
-    def setup(self, context) -> None:
-        super().setup(context)
-        kinematics(self)
-
     def start(self) -> None:
-        self.model = world_model(self)
-        self.kin = kinematics(self)
+        super().start()
         self.robot.stop_base()
         pans = parse_angles(self.read("pans"), "head_pan_joint")
         tilts = parse_angles(self.read("tilts"), "head_tilt_joint")
