@@ -7,7 +7,7 @@ occupancy map (open3d's ICP) and keeps the map-from-odometry correction. docs/ro
 """
 
 from capermoma_bt.localisation.odometry import OdometryNoise, WheelOdometry, compose, relative
-from capermoma_bt.localisation.scan_matching import MatchResult, MatchSettings, ScanLocaliser, match_scan
+from capermoma_bt.localisation.scan_matching import MatchResult, MatchSettings, MotionGate, ScanLocaliser, match_scan
 
 __all__ = [
     "OdometryNoise",
@@ -16,6 +16,7 @@ __all__ = [
     "relative",
     "MatchResult",
     "MatchSettings",
+    "MotionGate",
     "ScanLocaliser",
     "match_scan",
 ]

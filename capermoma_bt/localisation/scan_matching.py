@@ -6,7 +6,7 @@ in SE(2). Each scan taken after the odometry moved is matched to the map's occup
 open3d's point-to-point ICP (the scan's points at z = 0, the odometry estimate as the initial guess);
 a match that passes the gates of :class:`MatchSettings` (enough points, fitness, inlier RMSE, a
 plausible size of the correction, a planar result) moves the correction, one that fails leaves the
-odometry alone. Every ``key_distance`` / ``key_angle`` of motion the scan is added to the map at the
+odometry alone. Every ``key_motion`` of motion the scan is added to the map at the
 corrected pose (after a good match; after ``blind_distance`` without one the scan is added anyway,
 so that a new room still gets mapped).
 """
@@ -27,19 +27,40 @@ o3d = lazy_module("open3d")
 
 
 @dataclass(frozen=True)
+class MotionGate:
+    """A motion threshold: a translation (m) and a rotation (rad) that a pose change is measured against.
+
+    Attributes:
+        xy: the translation (m), compared with the change's planar distance.
+        theta: the rotation (rad), compared with the change's turn.
+    """
+
+    xy: float
+    theta: float
+
+    def reached_by(self, delta: np.ndarray) -> bool:
+        """Whether the pose change ``delta = (dx, dy, dtheta)`` moved or turned at least this much."""
+        return math.hypot(delta[0], delta[1]) >= self.xy or abs(delta[2]) >= self.theta
+
+    def exceeded_by(self, delta: np.ndarray) -> bool:
+        """Whether ``delta`` moved or turned more than this."""
+        return math.hypot(delta[0], delta[1]) > self.xy or abs(delta[2]) > self.theta
+
+
+@dataclass(frozen=True)
 class MatchSettings:
     """ICP and its gates; lengths in m, angles in rad.
 
-    Args:
+    Attributes:
         max_correspondence: ICP's first pass pairs points closer than this.
         fine_correspondence: a second pass, from the first's result, with this tighter distance.
         max_iterations: ICP iterations per pass.
         min_points: fewest scan points (and map points) to try a match.
         min_fitness: fewest scan points, as a fraction, with a map point within ``fine_correspondence``.
         max_rmse: largest inlier RMSE of the accepted match.
-        max_correction_xy, max_correction_theta: largest accepted move away from the odometry guess.
-        min_motion_xy, min_motion_theta: match only once the odometry moved this much since the last match.
-        key_distance, key_angle: add the scan to the map once the estimate moved this much since the last one.
+        max_correction: largest accepted move away from the odometry guess.
+        min_motion: match only once the odometry moved this much since the last match.
+        key_motion: add the scan to the map once the estimate moved this much since the last one.
         blind_distance: add the scan even without a good match after this much motion without one.
         resolution: cell size of the robot's own map.
     """
@@ -50,12 +71,9 @@ class MatchSettings:
     min_points: int = 60
     min_fitness: float = 0.4
     max_rmse: float = 0.025
-    max_correction_xy: float = 0.15
-    max_correction_theta: float = 0.10
-    min_motion_xy: float = 0.005
-    min_motion_theta: float = math.radians(0.3)
-    key_distance: float = 0.10
-    key_angle: float = math.radians(5.0)
+    max_correction: MotionGate = MotionGate(0.15, 0.10)
+    min_motion: MotionGate = MotionGate(0.005, math.radians(0.3))
+    key_motion: MotionGate = MotionGate(0.10, math.radians(5.0))
     blind_distance: float = 0.5
     resolution: float = 0.025
 
@@ -122,7 +140,7 @@ def match_scan(
         reason = f"fitness {fitness:.2f} < {cfg.min_fitness}"
     elif rmse > cfg.max_rmse:
         reason = f"inlier RMSE {rmse:.3f} > {cfg.max_rmse}"
-    elif math.hypot(move[0], move[1]) > cfg.max_correction_xy or abs(move[2]) > cfg.max_correction_theta:
+    elif cfg.max_correction.exceeded_by(move):
         reason = f"correction ({move[0]:.3f}, {move[1]:.3f}, {move[2]:.3f}) too large"
     else:
         return MatchResult(pose, fitness, rmse, True)
@@ -211,7 +229,7 @@ class ScanLocaliser:
             self._last_match = odom
         else:
             motion = relative(self._last_match, odom)
-            if math.hypot(motion[0], motion[1]) >= cfg.min_motion_xy or abs(motion[2]) >= cfg.min_motion_theta:
+            if cfg.min_motion.reached_by(motion):
                 self._blind += math.hypot(motion[0], motion[1])
                 self._last_match = odom
                 points = scan_points(scan.ranges, scan.angles(), scan.range_max, laser_in_base)
@@ -227,7 +245,7 @@ class ScanLocaliser:
         key = self._last_key is None
         if not key:
             moved = relative(self._last_key, estimate)  # type: ignore[arg-type]
-            far = math.hypot(moved[0], moved[1]) >= cfg.key_distance or abs(moved[2]) >= cfg.key_angle
+            far = cfg.key_motion.reached_by(moved)
             key = far and ((result is not None and result.accepted) or self._blind >= cfg.blind_distance)
         if key:
             self._add_to_map(scan, estimate, laser_in_base)

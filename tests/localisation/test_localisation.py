@@ -7,7 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from capermoma_bt.localisation import MatchSettings, ScanLocaliser, WheelOdometry, compose, match_scan, relative
+from capermoma_bt.localisation import (
+    MatchSettings,
+    MotionGate,
+    ScanLocaliser,
+    WheelOdometry,
+    compose,
+    match_scan,
+    relative,
+)
 from capermoma_bt.localisation.odometry import OdometryNoise
 from capermoma_bt.localisation.scan_matching import scan_points
 from capermoma_bt.robot.interface import LaserScan
@@ -191,3 +199,12 @@ def test_the_icp_target_is_the_cells_mean_hit_not_its_centre():
         errors[mean] = float(np.median(_tour_errors(loc, odo, start, walls)))
     assert errors[True] < 0.004, errors
     assert errors[False] > 3 * errors[True], errors
+
+
+def test_motion_gate_measures_translation_or_rotation_against_its_thresholds():
+    gate = MotionGate(0.1, 0.2)
+    assert gate.reached_by(np.array([0.06, 0.08, 0.0]))  # 0.1 m: at the threshold
+    assert not gate.exceeded_by(np.array([0.06, 0.08, 0.0]))
+    assert gate.reached_by(np.array([0.0, 0.0, -0.2])) and not gate.exceeded_by(np.array([0.0, 0.0, -0.2]))
+    assert gate.exceeded_by(np.array([0.0, 0.0, -0.21]))  # a turn alone is enough
+    assert not gate.reached_by(np.array([0.05, 0.05, 0.1]))
