@@ -22,6 +22,8 @@ Layer: above the framework and the algorithm packages, below the plugins (skills
 from capermoma_bt.skilllib.grasp_sensing import (
     HOLD_MONITOR,
     closed_on_object,
+    creep_report,
+    creep_since_lift,
     fingers_on_something,
     grasp_sensing_on,
     hand_reading,
@@ -31,6 +33,7 @@ from capermoma_bt.skilllib.grasp_sensing import (
     ready_to_tare,
     still_holding,
     tare_wrist,
+    weighed_grip,
 )
 from capermoma_bt.skilllib.robot_state import (
     EMPTY_WIDTH,
@@ -70,6 +73,7 @@ __all__ = [
     "drive",
     "fingers_on_something",
     "grasp_sensing_on",
+    "creep_since_lift",
     "hand_reading",
     "hand_released",
     "held_body",
@@ -82,7 +86,9 @@ __all__ = [
     "rank_base_placements",
     "ready_to_tare",
     "sense",
+    "creep_report",
     "still_holding",
+    "weighed_grip",
     "tare_wrist",
     "world_model",
 ]

@@ -14,7 +14,14 @@ from typing import Any
 
 import numpy as np
 
-from capermoma_bt.grasping.grasp_state import GraspVerdict, HoldMonitor, after_closing, after_lift
+from capermoma_bt.grasping.grasp_state import (
+    CREEP_M,
+    GraspVerdict,
+    HoldMonitor,
+    after_closing,
+    after_lift,
+    grip_force_for_weight,
+)
 from capermoma_bt.robot.interface import HELD_OBJECT, AttachedCloud
 from capermoma_bt.skilllib.robot_state import holding
 from capermoma_bt.skilllib.services import world_model
@@ -79,8 +86,45 @@ def lifted_object(skill: Any, state: Any) -> bool:
     load = wrist_load(skill.robot)
     if after_lift(state.width, load) is not GraspVerdict.HELD:
         return False
-    skill.services[HOLD_MONITOR] = HoldMonitor(weight=load)
+    skill.services[HOLD_MONITOR] = HoldMonitor(weight=load, width=float(state.width))
     return True
+
+
+def weighed_grip(skill: Any) -> float | None:
+    """The squeeze (N) the weight measured on the lift needs (None without grasp sensing or a lift)."""
+    monitor: HoldMonitor | None = skill.services.get(HOLD_MONITOR)
+    if not grasp_sensing_on(skill.robot) or monitor is None:
+        return None
+    return grip_force_for_weight(monitor.weight)
+
+
+def creep_since_lift(skill: Any, state: Any) -> float:
+    """How far (m) the fingers closed in on the held object since the lift (0 without grasp sensing).
+
+    The width the fingers settle at under a new squeeze (a lighter grip after weighing) becomes
+    the reference: only closing in past it counts.
+    """
+    monitor: HoldMonitor | None = skill.services.get(HOLD_MONITOR)
+    if not grasp_sensing_on(skill.robot) or monitor is None:
+        return 0.0
+    if monitor.width is None or state.width > monitor.width:
+        monitor.width = float(state.width)
+    return monitor.creep(state.width)
+
+
+def creep_report(skill: Any, state: Any) -> float | None:
+    """While carrying: the creep (m) to report, when it passed the last one reported by a millimetre.
+
+    The creep (:func:`creep_since_lift`) beyond :data:`~capermoma_bt.grasping.grasp_state.CREEP_M`
+    means the object is being squeezed out of the pads (a grasp off its widest section); None
+    when there is nothing new to report.
+    """
+    creep = creep_since_lift(skill, state)
+    monitor: HoldMonitor | None = skill.services.get(HOLD_MONITOR)
+    if monitor is None or creep <= CREEP_M or creep < monitor.reported + 0.001:
+        return None
+    monitor.reported = creep
+    return creep
 
 
 #: While carrying (contact ids): how far (m) the fingers may have closed in past the width they

@@ -5,13 +5,17 @@ from __future__ import annotations
 import pytest
 
 from capermoma_bt.grasping.grasp_state import (
+    CREEP_M,
     EMPTY_WIDTH,
+    GRIP_MAX_N,
+    GRIP_MIN_N,
     MIN_WEIGHT_N,
     SLIP_PERSIST_S,
     GraspVerdict,
     HoldMonitor,
     after_closing,
     after_lift,
+    grip_force_for_weight,
 )
 
 SQUEEZE = 12.0 * 0.073  # the torque limit of a 12 N close (N m)
@@ -74,3 +78,25 @@ def test_released_when_the_weight_left_the_wrist() -> None:
     monitor = HoldMonitor(weight=1.45)
     assert not monitor.released(1.4)
     assert monitor.released(0.1)
+
+
+def test_the_grip_grows_with_the_weight_measured_on_lift() -> None:
+    apple, can, pitcher = (grip_force_for_weight(w) for w in (1.47, 3.43, 9.8))
+    assert apple == GRIP_MIN_N  # light: the least steady squeeze
+    assert apple < can < pitcher < GRIP_MAX_N
+    # two pads of friction 0.5 at the pitcher's squeeze hold twice its weight, accelerated by 2 m/s^2
+    assert 2 * 0.5 * pitcher == pytest.approx(2.0 * 9.8 * (1 + 2.0 / 9.81))
+    assert grip_force_for_weight(30.0) == GRIP_MAX_N  # beyond the gripper: its limit
+    assert grip_force_for_weight(-0.5) == GRIP_MIN_N  # a noisy near-zero reading
+
+
+def test_fingers_closing_in_on_a_held_object_are_a_creep_before_the_drop() -> None:
+    # a sphere held below its equator: the width sinks ~1 mm per 2 s while the weight stays on the wrist
+    monitor = HoldMonitor(weight=1.47, width=0.0728)
+    trace = [(0.0, 0.0728), (2.0, 0.0722), (4.0, 0.0715), (6.0, 0.0706), (8.0, 0.0695)]
+    seen = [(t, monitor.creeping(w), monitor.update(t, w, 1.47)) for t, w in trace]
+    assert all(verdict is GraspVerdict.HELD for _, _, verdict in seen)  # the load alone sees nothing
+    assert [t for t, creeping, _ in seen if creeping] == [8.0]
+    assert monitor.creep(0.0728 - CREEP_M / 2) == pytest.approx(CREEP_M / 2)
+    assert monitor.creep(0.080) == 0.0  # opening wider is no creep
+    assert not HoldMonitor(weight=1.47).creeping(0.02)  # no width at lift: nothing to compare

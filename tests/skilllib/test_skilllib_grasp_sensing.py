@@ -6,17 +6,21 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pytest
 
+from capermoma_bt.grasping.grasp_state import GRIP_MIN_N, grip_force_for_weight
 from capermoma_bt.robot.interface import HELD_OBJECT, GripperState, WristWrench
 from capermoma_bt.robot.sensing import Sensing
 from capermoma_bt.skilllib import (
     HOLD_MONITOR,
     closed_on_object,
+    creep_report,
     hand_released,
     held_body,
     lifted_object,
     still_holding,
     tare_wrist,
+    weighed_grip,
 )
 
 SQUEEZE = 0.876
@@ -106,3 +110,30 @@ def test_with_grasp_sensing_the_readings_decide_and_no_body_id_is_given() -> Non
     assert not hand_released(skill, HELD)
     tare_wrist(skill)  # the next grasp forgets the weight
     assert HOLD_MONITOR not in skill.services
+
+
+def test_the_grip_the_weight_needs_comes_from_the_wrist_on_lift() -> None:
+    robot = FakeRobot(Sensing(grasp_sensing=True))
+    skill = FakeSkill(robot)
+    assert weighed_grip(skill) is None  # nothing lifted yet
+    robot.load = 9.8  # a 1 kg pitcher
+    assert lifted_object(skill, HELD)
+    assert weighed_grip(skill) == grip_force_for_weight(9.8) > 12.0
+    robot.load = 1.45
+    assert lifted_object(skill, HELD) and weighed_grip(skill) == GRIP_MIN_N
+    assert weighed_grip(FakeSkill(FakeRobot(Sensing()))) is None  # no wrist sensor: the tree's force
+
+
+def test_a_creep_out_of_the_fingers_is_reported_each_millimetre_from_a_sensed_trace() -> None:
+    robot = FakeRobot(Sensing(grasp_sensing=True), load=1.45)
+    skill = FakeSkill(robot)
+    assert lifted_object(skill, GripperState(0.0728, False, (), False, effort=SQUEEZE, effort_limit=SQUEEZE))
+    # the squeeze settles a little wider, then the apple is pressed out of the pads: the width sinks
+    widths = [0.0730, 0.0726, 0.0719, 0.0709, 0.0702, 0.0698, 0.0693, 0.0685, 0.0670]
+    reports = [
+        creep_report(skill, GripperState(w, False, (), False, effort=SQUEEZE, effort_limit=SQUEEZE)) for w in widths
+    ]
+    assert [r is not None for r in reports] == [False] * 5 + [True, False, True, True]
+    assert reports[5] == pytest.approx(0.0032)  # from the wider width the squeeze settled at, 0.0730
+    assert still_holding(skill, GripperState(0.0670, False, (), False))  # the load alone still says held
+    assert creep_report(FakeSkill(FakeRobot(Sensing())), HELD) is None

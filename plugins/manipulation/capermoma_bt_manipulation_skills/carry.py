@@ -31,6 +31,7 @@ from capermoma_bt.reachability.place_spots import nearest_in_region, stop_near
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.robot.interface import Pose2D
 from capermoma_bt.skilllib import (
+    creep_report,
     grasp_sensing_on,
     hand_reading,
     held_body,
@@ -65,6 +66,9 @@ class CarryStep(Skill):
     stage = "place"
     phase = ""
     carrying = True
+    #: Whether this step reports the object creeping out of the fingers (the drives and the fold;
+    #: not the put-down, where the support pushes on the object).
+    watch_creep = False
 
     def start(self) -> None:
         self.model = world_model(self)
@@ -91,6 +95,10 @@ class CarryStep(Skill):
             self.robot.stop_base()
             reading = f"; {hand_reading(self, state)}" if grasp_sensing_on(self.robot) else ""
             return self.failed("dropped", f"the object fell out of the hand ({self.phase}{reading})")
+        if state is not None and self.watch_creep:
+            creep = creep_report(self, state)
+            if creep is not None:  # a sensed slip, before the drop: the width sinks, the weight stays
+                self.log(f"the object creeps out of the fingers ({self.phase}): {creep * 1000:.0f} mm since the lift")
         first, self.first = self.first, False
         return self.act(model, target, first)
 
@@ -199,6 +207,7 @@ class FoldForCarry(ExecuteStep):
     """
 
     phase = "carry pose"
+    watch_creep = True
     stop_when_done = False
     ports = (HELD_BODY.input("from ChooseCarryStop", required=False),)
 
@@ -247,6 +256,7 @@ class DriveNearPlace(CarryStep):
     """
 
     phase = "go near"
+    watch_creep = True
     ports = (
         InputPort("stop", Pose2D, description="where to drive (ChooseCarryStop)"),
         InputPort("near_point", object, description="the region's point to come near"),

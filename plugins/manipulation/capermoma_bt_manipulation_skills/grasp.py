@@ -21,6 +21,7 @@ from capermoma_bt.skilllib import (
     ready_to_tare,
     sense,
     tare_wrist,
+    weighed_grip,
     world_model,
 )
 from capermoma_bt.skilllib.ports import ARM_SEED, FAILURE, GRASP, SUPPORT_HEIGHT
@@ -47,6 +48,8 @@ class GraspObject(Skill):
         plan_time (in float = 1.0): OMPL budget for the pre-grasp motion, s of compute
         support_height (in shared, optional): the closed fingertips stay above it
         centre_on_pads (in bool = True): back the palm off so that the closed pads meet the grasp's closing centre
+        weigh_grip (in bool = True): with grasp sensing, after the lift squeeze at least with the force the
+            weight measured on the wrist needs (grasping.grasp_state.grip_force_for_weight)
         held_grasp (out object): the grasp as executed: palm pose at closing, object centre, width between the fingers
             (for placing)
         failure (out shared): ik_failed, plan_failed, collision, missed, slipped or object_moved
@@ -116,12 +119,21 @@ class GraspObject(Skill):
             if not lifted_object(self, state):
                 return self._failed("slipped", f"the object slipped while lifting ({hand_reading(self, state)})")
             world_model(self).held_object = True
+            self._grip_for_weight()
             held = self._held_grasp()
             self.write("held_grasp", held)
             self.services["held_grasp"] = {"grasp": held, "width": state.width, "bodies": tuple(state.contact_bodies)}
             self.log(f"holding the object, {state.width:.3f} m between the fingers")
             return Status.SUCCESS
         return self._failed("plan_failed", f"unknown phase {self.phase}")
+
+    def _grip_for_weight(self) -> None:
+        """Squeeze with the force the measured weight needs where that is more than the closing force."""
+        force = float(self.read("force"))
+        need = weighed_grip(self) if self.read("weigh_grip") else None
+        if need is not None and need > force:
+            self.robot.close_gripper(need)
+            self.log(f"the object weighs more than {force:.0f} N holds: squeezing with {need:.1f} N")
 
     def _held_grasp(self) -> GraspCandidate:
         """The grasp as the hand closed it: the palm's pose then, the object's centre where it was planned.

@@ -127,6 +127,7 @@ class CarryToPlacement(CarryStep):
     """
 
     phase = "drive"
+    watch_creep = True
     shared_ports = (FAILURE,)
 
     def act(self, model: Any, target: dict[str, Any], first: bool) -> Status:
