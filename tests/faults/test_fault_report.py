@@ -17,7 +17,7 @@ def result(world: str, fault: str, outcome: str, placed: bool = True, reason: st
         seed=11,
         options=options,
     )
-    metrics = {"placed": placed, "detector": "color"}
+    metrics = {"placed": placed, "detector": "color", "sensing": "honest"}  # as run_trial records it
     if fault:
         metrics.update(
             {
