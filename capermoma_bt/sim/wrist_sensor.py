@@ -105,15 +105,31 @@ class WristSensor:
         return total, moment / max(total, 1e-9)
 
     def _contact_wrench(self, origin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Sum of the contact forces other bodies apply to the hand, and their moment about ``origin`` (map)."""
+        """Sum of the contact forces other bodies apply to the hand, and their moment about ``origin`` (map).
+
+        The contacts are read unfiltered, in the order Bullet's contact manifolds hold them: a query
+        filtered by body (``getContactPoints(bodyA=robot)``) swaps a manifold whose first body is the
+        other one and flips its normal, but not its friction directions, so the friction it reports is
+        then the force on the *other* body. (A box held by friction on a slope: the filtered query gives
+        (0, 5.5, -8.1) N on the box from the slope instead of its weight, (0, 0, 9.81) N, whenever the
+        slope's manifold lists the slope first; a held object's weight read as minus its weight.)
+        """
         force, moment = np.zeros(3), np.zeros(3)
-        for link in self._links:
-            for c in p.getContactPoints(bodyA=self._body, linkIndexA=link, physicsClientId=self._client):
-                if c[2] == self._body:
-                    continue
-                f = c[9] * np.array(c[7]) + c[10] * np.array(c[11]) + c[12] * np.array(c[13])
-                force += f
-                moment += np.cross(np.array(c[5]) - origin, f)
+        links = self._links
+        for c in p.getContactPoints(physicsClientId=self._client):
+            if c[1] == c[2]:  # the robot touching itself (or no body at all): no external force
+                continue
+            a_is_hand = c[1] == self._body and c[3] in links
+            b_is_hand = c[2] == self._body and c[4] in links
+            if not (a_is_hand or b_is_hand):
+                continue
+            f = c[9] * np.array(c[7]) + c[10] * np.array(c[11]) + c[12] * np.array(c[13])  # the force on body A
+            if b_is_hand:
+                f, point = -f, np.array(c[6])  # Newton's third law: the force on B, at B's contact point
+            else:
+                point = np.array(c[5])
+            force += f
+            moment += np.cross(point - origin, f)
         return force, moment
 
     def _wrist_wrench(self) -> np.ndarray:

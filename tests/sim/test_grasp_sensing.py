@@ -8,6 +8,7 @@ and effort; contact ids must not reach the robot's user with the step on, and mu
 from __future__ import annotations
 
 import numpy as np
+import pybullet as p
 import pytest
 
 from capermoma_bt.grasping.grasp_state import GraspVerdict, after_closing, after_lift
@@ -15,6 +16,7 @@ from capermoma_bt.planning.profiles import ACCELERATION_LIMITS
 from capermoma_bt.robot import hsrb_model
 from capermoma_bt.robot.sensing import parse_sensing
 from capermoma_bt.sim.session import open_session
+from capermoma_bt.sim.wrist_sensor import WristSensor
 
 APPLE_WEIGHT = 0.15 * 9.81
 
@@ -124,3 +126,60 @@ def test_arm_legs_obey_the_acceleration_limits_and_end_at_rest(room_world):
         a = np.diff(v_smooth, axis=0) * 240.0
         assert np.abs(a[:, 1]).max() < 1.5 * ACCELERATION_LIMITS["arm_flex_joint"]
         assert np.abs(v[-5:]).max() < 0.05  # at rest at the end
+
+
+@pytest.mark.parametrize("object_first", [True, False])
+def test_the_contact_force_on_the_hand_does_not_depend_on_which_body_bullet_lists_first(object_first):
+    """A box resting by friction on a tilted 'hand' plate: the hand carries the box's weight, straight down.
+
+    Whether Bullet's contact manifold lists the box or the hand first depends on the bodies' order;
+    a body-filtered contact query flips the normal of a swapped manifold but not its friction
+    directions, which read the held weight as tilted, or as minus the weight (issue 13's mustard bottle).
+    """
+    cid = p.connect(p.DIRECT)
+    try:
+        p.setGravity(0, 0, -9.81, physicsClientId=cid)
+        tilt = p.getQuaternionFromEuler([0.3, 0.0, 0.0])
+        normal = np.array(p.getMatrixFromQuaternion(tilt)).reshape(3, 3)[:, 2]
+
+        def hand() -> int:
+            plate = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.3, 0.3, 0.02], physicsClientId=cid)
+            return p.createMultiBody(
+                baseMass=0.0,
+                basePosition=[0, 0, 0],
+                linkMasses=[0.5],
+                linkCollisionShapeIndices=[plate],
+                linkVisualShapeIndices=[-1],
+                linkPositions=[[0, 0, 0]],
+                linkOrientations=[tilt],
+                linkInertialFramePositions=[[0, 0, 0]],
+                linkInertialFrameOrientations=[[0, 0, 0, 1]],
+                linkParentIndices=[0],
+                linkJointTypes=[p.JOINT_FIXED],
+                linkJointAxis=[[0, 0, 1]],
+                physicsClientId=cid,
+            )
+
+        def box() -> int:
+            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.05, 0.05, 0.05], physicsClientId=cid)
+            return p.createMultiBody(
+                baseMass=0.4,
+                baseCollisionShapeIndex=shape,
+                basePosition=list(normal * 0.0705),
+                baseOrientation=tilt,
+                physicsClientId=cid,
+            )
+
+        if object_first:
+            obj, robot = box(), hand()
+        else:
+            robot, obj = hand(), box()
+        p.changeDynamics(obj, -1, lateralFriction=1.0, physicsClientId=cid)
+        p.changeDynamics(robot, 0, lateralFriction=1.0, physicsClientId=cid)
+        sensor = WristSensor(cid, robot, 0, [0], np.random.default_rng(0), dt=1.0 / 240.0)
+        for _ in range(480):
+            p.stepSimulation(physicsClientId=cid)
+        force, _moment = sensor._contact_wrench(np.zeros(3))
+        np.testing.assert_allclose(force, [0.0, 0.0, -0.4 * 9.81], atol=0.02)
+    finally:
+        p.disconnect(cid)
