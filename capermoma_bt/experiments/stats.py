@@ -57,13 +57,18 @@ def load_results(path: Path | str) -> list[TrialResult]:
 
 @dataclass(frozen=True)
 class GroupKey:
-    """Trials that are repetitions of one configuration: same campaign, world, variant, object and detector."""
+    """Trials that are repetitions of one configuration: same campaign, world, variant, object, detector and sensing.
+
+    ``sensing`` is the ``--sensing`` spec (canonical); an ablation of the default is labelled with it and
+    compared with the thesis like the default (its variant is the task's, e.g. ``full``).
+    """
 
     campaign: str
     world: str
     variant: str
     object_label: str
     detector: str = "oracle"
+    sensing: str = DEFAULT_SENSING
 
     @property
     def label(self) -> str:
@@ -71,6 +76,8 @@ class GroupKey:
         parts = [scenario]
         if self.variant != "full":
             parts.append(VARIANT_TITLES.get(self.variant, self.variant))
+        if self.sensing != DEFAULT_SENSING:
+            parts.append(f"sensing {self.sensing}")
         if self.object_label != "apple":
             parts.append(self.object_label.replace("_", " "))
         return ", ".join(parts) + f" [{self.detector}]"
@@ -97,11 +104,9 @@ def group_key(result: TrialResult) -> GroupKey:
     faults = fault_label(result)  # trials under faults (docs/faults.md) are a group of their own
     variant = f"{s.variant}, faults {faults}" if faults else s.variant
     sensing = result_sensing(result)  # an ablation of the default (honest) sensing is a group of its own
-    if sensing != DEFAULT_SENSING:
-        variant = f"sensing {sensing}" if variant == "full" else f"{variant}, sensing {sensing}"
     if s.campaign == "generated":  # one world per trial: the features tables break it down instead
-        return GroupKey(s.campaign, "generated worlds", variant, "any object", result_detector(result))
-    return GroupKey(s.campaign, s.scenario, variant, s.object_label or "apple", result_detector(result))
+        return GroupKey(s.campaign, "generated worlds", variant, "any object", result_detector(result), sensing)
+    return GroupKey(s.campaign, s.scenario, variant, s.object_label or "apple", result_detector(result), sensing)
 
 
 def detector_rank(name: str) -> int:
@@ -131,6 +136,8 @@ def group_results(results: Iterable[TrialResult]) -> dict[GroupKey, list[TrialRe
             k.object_label,
             detector_rank(k.detector),
             k.detector,
+            k.sensing != DEFAULT_SENSING,
+            k.sensing,
         ),
     )
     return {k: sorted(groups[k], key=lambda r: (r.spec.pose, r.spec.trial_id)) for k in ordered}
