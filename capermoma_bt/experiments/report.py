@@ -45,8 +45,16 @@ from capermoma_bt.experiments.report_sections import (
     trial_table,
 )
 from capermoma_bt.experiments.results import TrialResult, write_atomic
-from capermoma_bt.experiments.stats import campaign_rank, group_results, load_results
+from capermoma_bt.experiments.stats import (
+    campaign_rank,
+    detector_rank,
+    group_results,
+    load_results,
+    result_detector,
+    result_sensing,
+)
 from capermoma_bt.faults.report import fault_lines
+from capermoma_bt.robot.sensing import DEFAULT_SENSING
 
 CAMPAIGN_TITLES = {
     "exp1": "Experiment 1: four scenarios, five poses of the apple",
@@ -155,6 +163,38 @@ def render_report(
         and r.spec.scenario == "scenario2"
         and (r.spec.object_label or "apple") == "apple"
     ]
+    # each ablation compares with the full system of the same detector and sensing (results/ may hold several)
+    ablations = ("no_gaze", "no_reachability", "perceive_no_gaze")
+    configs = sorted(
+        {(result_detector(r), result_sensing(r)) for r in pool if r.spec.variant in ablations},
+        key=lambda c: (detector_rank(c[0]), c[0], c[1] != DEFAULT_SENSING, c[1]),
+    )
+    if configs:
+        lines += ["## Ablations (scenario 2)", ""]
+    for detector, sensing in configs:
+        same = [r for r in pool if (result_detector(r), result_sensing(r)) == (detector, sensing)]
+        tag = "" if len(configs) == 1 else f"_{detector}_{sensing}".replace(",", "_")
+        what = detector if sensing == DEFAULT_SENSING else f"{detector}, sensing {sensing}"
+        if len(configs) > 1:
+            lines += [
+                f"**[{what}]**: these ablations and the full system they compare with ran with this detector and sensing.",
+                "",
+            ]
+        lines += _ablation_lines(same, fig_dir, fig_link, tag)
+
+    lines += fault_lines(results)  # success per fault beside the fault-free run, when any trial had faults
+    lines += localisation_lines(results)  # estimated against true base pose, when any trial ran --sensing odometry
+    lines += ["## All trials (s)", ""] + trial_table(results)
+    lines += reproduce_lines(results)
+    text = "\n".join(lines).rstrip() + "\n"
+    if heading_level > 1:
+        text = re.sub(r"^(#+) ", lambda m: "#" * (len(m.group(1)) + heading_level - 1) + " ", text, flags=re.M)
+    return text
+
+
+def _ablation_lines(pool: list[TrialResult], fig_dir: Path, fig_link: str, tag: str) -> list[str]:
+    """The gaze and reachability ablations of one detector and sensing, with their figures (``tag`` in names)."""
+    lines: list[str] = []
     full = [r for r in pool if r.spec.variant == "full"]
     full_exp2 = [r for r in full if r.spec.campaign == "exp2"]
     full = full_exp2 or full
@@ -165,31 +205,21 @@ def render_report(
     perceive_no_gaze = [r for r in pool if r.spec.variant == "perceive_no_gaze"]
     gaze_pairs = []
     if no_gaze:
-        gaze_pairs.append((full, no_gaze, "gaze_ablation.png", ""))
+        gaze_pairs.append((full, no_gaze, f"gaze_ablation{tag}.png", ""))
     if perceive_no_gaze:
-        gaze_pairs.append((perceive_gaze, perceive_no_gaze, "gaze_ablation_perceive.png", " (perception half only)"))
-    if gaze_pairs or no_reach:
-        lines += ["## Ablations (scenario 2)", ""]
-        for with_gaze, without_gaze, png, note in gaze_pairs:
-            if note:
-                lines += [f"Trees perceive.xml and perceive_no_gaze.xml{note}.", ""]
-            lines += gaze_ablation_lines(with_gaze, without_gaze)
-            plots.gaze_ablation(with_gaze, without_gaze, fig_dir / png)
-            caption = (
-                f"Mapping time with and without gaze control{note}, per pose, ours beside the thesis (cf. Fig. 5.18)"
-            )
-            lines += [f"![{caption}]({fig_link}/{png})", "", f"*{caption}*", ""]
-        if no_reach:
-            lines += reachability_lines(full, no_reach)
-
-    lines += fault_lines(results)  # success per fault beside the fault-free run, when any trial had faults
-    lines += localisation_lines(results)  # estimated against true base pose, when any trial ran --sensing odometry
-    lines += ["## All trials (s)", ""] + trial_table(results)
-    lines += reproduce_lines(results)
-    text = "\n".join(lines).rstrip() + "\n"
-    if heading_level > 1:
-        text = re.sub(r"^(#+) ", lambda m: "#" * (len(m.group(1)) + heading_level - 1) + " ", text, flags=re.M)
-    return text
+        gaze_pairs.append(
+            (perceive_gaze, perceive_no_gaze, f"gaze_ablation_perceive{tag}.png", " (perception half only)")
+        )
+    for with_gaze, without_gaze, png, note in gaze_pairs:
+        if note:
+            lines += [f"Trees perceive.xml and perceive_no_gaze.xml{note}.", ""]
+        lines += gaze_ablation_lines(with_gaze, without_gaze)
+        plots.gaze_ablation(with_gaze, without_gaze, fig_dir / png)
+        caption = f"Mapping time with and without gaze control{note}, per pose, ours beside the thesis (cf. Fig. 5.18)"
+        lines += [f"![{caption}]({fig_link}/{png})", "", f"*{caption}*", ""]
+    if no_reach:
+        lines += reachability_lines(full, no_reach)
+    return lines
 
 
 def _sibling_reference(results_dir: Path, results: Sequence[TrialResult]) -> list[TrialResult]:

@@ -207,3 +207,18 @@ def test_the_sensing_ablation_is_a_group_of_its_own_beside_the_default(tmp_path)
     text = report.write_report(root).read_text()
     assert "except in the groups labelled 'sensing ...', the named ablations (ideal)" in text
     assert "| Scenario 2, sensing ideal, mustard bottle [oracle] | 1/1 |" in text
+
+
+def test_ablations_compare_within_one_detector_and_sensing(tmp_path):
+    """exp2 under honest and under ideal sensing side by side: each ablation is compared with its own full system."""
+    root = tmp_path / "results"
+    honest = write_campaign(root, "exp2")
+    ideal = write_campaign(root / "ideal", "exp2", options={"sensing": "ideal"})
+    text = report.write_report(root).read_text()
+    assert "**[oracle]**: these ablations" in text and "**[oracle, sensing ideal]**: these ablations" in text
+    for tag, results in (("oracle_honest", honest), ("oracle_ideal", ideal)):
+        assert (root / "figures" / f"gaze_ablation_{tag}.png").read_bytes().startswith(PNG_MAGIC)
+        full = [r.stages["mapping"].total_s for r in results if r.spec.variant == "full"]
+        no_gaze = [r.stages["mapping"].total_s for r in results if r.spec.variant == "no_gaze"]
+        assert f"| ours | {stats.mean_std(full)[0]:.2f} ± " in text
+        assert f"| {stats.mean_std(no_gaze)[0]:.2f} ± " in text
