@@ -248,13 +248,12 @@ def test_a_region_whose_centre_is_out_of_reach_gets_a_reachable_spot_inside_it()
     assert not robot.holding
 
 
-class BlockedPutDownStandin(HoldingStandin):
-    """Holding, and every configuration but the present one collides for the ``blocked_checkers`` put-down
-    checkers made with the object attached after the first (the carry fold's)."""
+class PutDownCheckerStandin(HoldingStandin):
+    """Holding; counts the collision checkers made with the object attached (the carry fold's is the first)
+    and lets :meth:`put_down_checker` replace the one made at that count."""
 
-    def __init__(self, blocked_checkers: int, **kwargs) -> None:
+    def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.blocked_checkers = blocked_checkers
         self.attached_checkers = 0
 
     def collision_checker(self, ignore_bodies=(), attached_body=None):
@@ -262,15 +261,30 @@ class BlockedPutDownStandin(HoldingStandin):
         if attached_body is None:
             return check
         self.attached_checkers += 1
-        if 2 <= self.attached_checkers < 2 + self.blocked_checkers:
-            calls = [0]
+        return self.put_down_checker(self.attached_checkers, check)
 
-            def pre_place_blocked(q):
-                calls[0] += 1
-                return calls[0] == 1  # the present configuration (checked first) is free, the pre-place one not
-
-            return pre_place_blocked
+    def put_down_checker(self, count, check):
         return check
+
+
+class BlockedPutDownStandin(PutDownCheckerStandin):
+    """Every configuration but the present one collides for the ``blocked_checkers`` put-down checkers
+    after the fold's."""
+
+    def __init__(self, blocked_checkers: int, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.blocked_checkers = blocked_checkers
+
+    def put_down_checker(self, count, check):
+        if not 2 <= count < 2 + self.blocked_checkers:
+            return check
+        calls = [0]
+
+        def pre_place_blocked(q):
+            calls[0] += 1
+            return calls[0] == 1  # the present configuration (checked first) is free, the pre-place one not
+
+        return pre_place_blocked
 
 
 def test_a_base_pose_the_arm_cannot_place_from_gives_way_to_the_next():
@@ -365,20 +379,12 @@ def test_a_drive_near_the_place_region_that_fails_drives_to_a_new_stop():
     assert pose.x < 2.7 and np.hypot(pose.x - 2.3, pose.y - 1.0) == pytest.approx(0.9, abs=0.15)
 
 
-class UnseenPathStandin(HoldingStandin):
-    """Holding; the first put-down checker finds the present and the pre-place configuration free but
-    every state between blocked (the space there not yet seen); later checkers are free."""
+class UnseenPathStandin(PutDownCheckerStandin):
+    """The first put-down checker finds the present and the pre-place configuration free but every state
+    between blocked (the space there not yet seen); later checkers are free."""
 
-    def __init__(self, **kwargs) -> None:
-        super().__init__(**kwargs)
-        self.attached_checkers = 0
-
-    def collision_checker(self, ignore_bodies=(), attached_body=None):
-        check = super().collision_checker(ignore_bodies, attached_body)
-        if attached_body is None:
-            return check
-        self.attached_checkers += 1
-        if self.attached_checkers != 2:
+    def put_down_checker(self, count, check):
+        if count != 2:
             return check
         calls = [0]
 
