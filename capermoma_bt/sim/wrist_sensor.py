@@ -116,6 +116,11 @@ class WristSensor:
         """
         force, moment = np.zeros(3), np.zeros(3)
         links = self._links
+        touching = any(
+            p.getContactPoints(bodyA=self._body, linkIndexA=link, physicsClientId=self._client) for link in links
+        )
+        if not touching:  # the hand touches nothing: no need to read every contact in the world
+            return force, moment
         for c in p.getContactPoints(physicsClientId=self._client):
             if c[1] == c[2]:  # the robot touching itself (or no body at all): no external force
                 continue
